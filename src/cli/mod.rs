@@ -1,0 +1,74 @@
+//! The `mjharness` command line.
+
+mod info;
+mod logging;
+mod simulate;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::models::{BUILTIN_PANDA, PANDA_MJCF};
+use crate::mujoco::{Model, MujocoError};
+
+#[derive(Parser)]
+#[command(
+    name = "mjharness",
+    version,
+    about = "Validation harness for model-based control of redundant arms on MuJoCo"
+)]
+struct Cli {
+    /// Print MuJoCo's warnings and the harness's progress messages.
+    #[arg(long, short, global = true)]
+    verbose: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the joints, bodies, actuators, timestep and integrator of an MJCF model.
+    Info(info::Args),
+    /// Simulate the plant passively (zero joint torques) and report its motion and energy.
+    Simulate(simulate::Args),
+}
+
+/// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => {
+            let _ = err.print();
+            return if err.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    logging::init(cli.verbose);
+    let outcome = match cli.command {
+        Command::Info(args) => info::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
+    };
+    match outcome {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// What a subcommand returns: its exit code, or an error printed as `error: ...` with exit code 2.
+type CommandResult = Result<ExitCode, Box<dyn std::error::Error>>;
+
+/// An MJCF path or [`BUILTIN_PANDA`].
+fn load_model(spec: &str) -> Result<Model, MujocoError> {
+    if spec == BUILTIN_PANDA {
+        Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF)
+    } else {
+        Model::from_file(&PathBuf::from(spec))
+    }
+}

@@ -1,0 +1,387 @@
+//! `Data`: the simulation state of one `Model`, with guarded engine calls and divergence checks.
+
+use std::ffi::{c_char, c_int};
+use std::ptr::NonNull;
+use std::sync::Arc;
+
+use super::error::{DivergenceReason, MujocoError};
+use super::ffi;
+use super::handlers::{self, ERROR_BUFFER_LEN};
+use super::model::Model;
+
+/// MuJoCo's own divergence checks; each one resets the simulation to t = 0 when it fires.
+const DIVERGENCE_WARNINGS: [(ffi::mjtWarning, &str); 3] = [
+    (ffi::mjtWarning::mjWARN_BADQPOS, "mjWARN_BADQPOS"),
+    (ffi::mjtWarning::mjWARN_BADQVEL, "mjWARN_BADQVEL"),
+    (ffi::mjtWarning::mjWARN_BADQACC, "mjWARN_BADQACC"),
+];
+
+/// The state of a simulation of `model`. Holds an `Arc` of its model, so it cannot outlive it.
+///
+/// After an engine error or a divergence the `Data` is *poisoned*: every engine call returns
+/// [`MujocoError::NeedsReset`] until [`Data::reset`] is called.
+pub struct Data {
+    raw: NonNull<ffi::mjData>,
+    model: Arc<Model>,
+    poisoned: bool,
+}
+
+// SAFETY: an `mjData` is owned memory used only through `&mut self` (or read through `&self`);
+// MuJoCo keeps no thread-affine state in it, and the error guard's jump target is thread-local.
+// It is deliberately not `Sync`.
+unsafe impl Send for Data {}
+
+impl Drop for Data {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from `mj_makeData` and is freed exactly once, before the model.
+        unsafe { ffi::mj_deleteData(self.raw.as_ptr()) }
+    }
+}
+
+type EngineFn = unsafe extern "C" fn(*const ffi::mjModel, *mut ffi::mjData);
+
+impl Data {
+    /// Allocates the state of `model`, at its reference configuration (`qpos0`).
+    pub fn new(model: Arc<Model>) -> Result<Self, MujocoError> {
+        handlers::install();
+        let mut err = [0 as c_char; ERROR_BUFFER_LEN];
+        let mut raw: *mut ffi::mjData = std::ptr::null_mut();
+        // SAFETY: valid model, out-pointer and buffer of the given size.
+        let status = unsafe {
+            ffi::mjh_guard_make_data(
+                model.as_ptr(),
+                &mut raw,
+                err.as_mut_ptr(),
+                ERROR_BUFFER_LEN as c_int,
+            )
+        };
+        match NonNull::new(raw) {
+            Some(raw) if status == 0 => Ok(Self {
+                raw,
+                model,
+                poisoned: false,
+            }),
+            _ => Err(MujocoError::Engine {
+                call: "mj_makeData",
+                time: 0.0,
+                message: handlers::message_from_buffer(&err),
+            }),
+        }
+    }
+
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    fn raw(&self) -> &ffi::mjData {
+        // SAFETY: valid for the lifetime of `self`.
+        unsafe { self.raw.as_ref() }
+    }
+
+    /// Simulation time, s.
+    pub fn time(&self) -> f64 {
+        self.raw().time
+    }
+
+    /// Whether an earlier error left this `Data` needing [`Data::reset`].
+    pub fn needs_reset(&self) -> bool {
+        self.poisoned
+    }
+
+    /// Resets to the model's reference state at t = 0 and clears the poisoned flag.
+    pub fn reset(&mut self) {
+        // SAFETY: `mj_resetData` only writes the arrays of `raw` and never raises an error.
+        unsafe { ffi::mj_resetData(self.model.as_ptr(), self.raw.as_ptr()) };
+        self.poisoned = false;
+    }
+
+    /// One physics step (`mj_step`), checked for engine errors and divergence.
+    pub fn step(&mut self) -> Result<(), MujocoError> {
+        let before = self.time();
+        let warnings_before = self.divergence_counts();
+        self.call("mj_step", ffi::mj_step)?;
+        self.check_divergence(before, warnings_before)
+    }
+
+    /// `mj_forward`: positions to accelerations, without integrating.
+    pub fn forward(&mut self) -> Result<(), MujocoError> {
+        self.call("mj_forward", ffi::mj_forward)
+    }
+
+    /// `mj_inverse`: the generalised forces (`qfrc_inverse`) that produce the current `qacc`.
+    pub fn inverse(&mut self) -> Result<(), MujocoError> {
+        self.call("mj_inverse", ffi::mj_inverse)
+    }
+
+    /// `mj_kinematics` then `mj_comPos`: frames and the quantities `mj_jacSite` needs.
+    pub fn kinematics(&mut self) -> Result<(), MujocoError> {
+        self.call("mj_kinematics", ffi::mj_kinematics)?;
+        self.call("mj_comPos", ffi::mj_comPos)
+    }
+
+    /// Potential and kinetic energy (J) of the current state, recomputed with `mj_forward`.
+    /// MuJoCo 2.2.2 computes energy only when the model enables it
+    /// ([`Model::set_energy_enabled`]).
+    pub fn energy(&mut self) -> Result<(f64, f64), MujocoError> {
+        if !self.model.energy_enabled() {
+            return Err(MujocoError::InvalidArgument(format!(
+                "energy is not computed for {}: enable it on the model first",
+                self.model.source_name()
+            )));
+        }
+        self.forward()?;
+        let [potential, kinetic] = self.raw().energy;
+        Ok((potential, kinetic))
+    }
+
+    /// Recursive Newton–Euler (`mj_rne`): M·qacc + c(q, q̇) with `with_acceleration`, else the
+    /// bias force c(q, q̇) (Coriolis, centrifugal and gravity). Excludes passive forces.
+    pub fn rne(&mut self, with_acceleration: bool) -> Result<Vec<f64>, MujocoError> {
+        self.check_usable()?;
+        let mut out = vec![0.0; self.model.nv()];
+        let mut err = [0 as c_char; ERROR_BUFFER_LEN];
+        // SAFETY: valid model and data; `out` has nv entries as mj_rne requires.
+        let status = unsafe {
+            ffi::mjh_guard_rne(
+                self.model.as_ptr(),
+                self.raw.as_ptr(),
+                c_int::from(with_acceleration),
+                out.as_mut_ptr(),
+                err.as_mut_ptr(),
+                ERROR_BUFFER_LEN as c_int,
+            )
+        };
+        self.finish_call("mj_rne", status, &err)?;
+        Ok(out)
+    }
+
+    /// The dense nv×nv joint-space inertia matrix (row-major, armature included), from the sparse
+    /// `qM` computed by the last `forward`.
+    pub fn full_mass_matrix(&self) -> Vec<f64> {
+        let nv = self.model.nv();
+        let mut out = vec![0.0; nv * nv];
+        // SAFETY: `out` has nv² entries; `qM` is an array of the model's sparse size.
+        unsafe { ffi::mj_fullM(self.model.as_ptr(), out.as_mut_ptr(), self.raw().qM) };
+        out
+    }
+
+    /// Translational and rotational Jacobians of a site (each 3×nv, row-major), world frame.
+    /// Needs `kinematics` (or `forward`) at the current `qpos` first.
+    pub fn site_jacobian(&self, site: usize) -> Result<(Vec<f64>, Vec<f64>), MujocoError> {
+        let id = self.site_id(site)?;
+        let nv = self.model.nv();
+        let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+        // SAFETY: valid site id; each output has 3·nv entries. `mj_jacSite` allocates nothing.
+        unsafe {
+            ffi::mj_jacSite(
+                self.model.as_ptr(),
+                self.raw.as_ptr(),
+                jacp.as_mut_ptr(),
+                jacr.as_mut_ptr(),
+                id,
+            )
+        };
+        Ok((jacp, jacr))
+    }
+
+    /// World position of a site, from the last kinematics pass.
+    pub fn site_position(&self, site: usize) -> Result<[f64; 3], MujocoError> {
+        let id = self.site_id(site)? as usize;
+        let all = self.array(self.raw().site_xpos, 3 * self.model.nsite());
+        Ok([all[3 * id], all[3 * id + 1], all[3 * id + 2]])
+    }
+
+    /// World rotation matrix of a site (row-major), from the last kinematics pass.
+    pub fn site_rotation(&self, site: usize) -> Result<[f64; 9], MujocoError> {
+        let id = self.site_id(site)? as usize;
+        let all = self.array(self.raw().site_xmat, 9 * self.model.nsite());
+        let mut out = [0.0; 9];
+        out.copy_from_slice(&all[9 * id..9 * id + 9]);
+        Ok(out)
+    }
+
+    /// World position and rotation (row-major 3×3) of a body frame, from the last kinematics pass.
+    pub fn body_pose(&self, body: usize) -> Result<([f64; 3], [f64; 9]), MujocoError> {
+        if body >= self.model.nbody() {
+            return Err(MujocoError::InvalidArgument(format!(
+                "body {body} out of range (model has {})",
+                self.model.nbody()
+            )));
+        }
+        let xpos = self.array(self.raw().xpos, 3 * self.model.nbody());
+        let xmat = self.array(self.raw().xmat, 9 * self.model.nbody());
+        let mut rotation = [0.0; 9];
+        rotation.copy_from_slice(&xmat[9 * body..9 * body + 9]);
+        Ok((
+            [xpos[3 * body], xpos[3 * body + 1], xpos[3 * body + 2]],
+            rotation,
+        ))
+    }
+
+    pub fn qpos(&self) -> &[f64] {
+        self.array(self.raw().qpos, self.model.nq())
+    }
+    pub fn qvel(&self) -> &[f64] {
+        self.array(self.raw().qvel, self.model.nv())
+    }
+    pub fn qacc(&self) -> &[f64] {
+        self.array(self.raw().qacc, self.model.nv())
+    }
+    pub fn ctrl(&self) -> &[f64] {
+        self.array(self.raw().ctrl, self.model.nu())
+    }
+    pub fn qfrc_applied(&self) -> &[f64] {
+        self.array(self.raw().qfrc_applied, self.model.nv())
+    }
+    pub fn qfrc_actuator(&self) -> &[f64] {
+        self.array(self.raw().qfrc_actuator, self.model.nv())
+    }
+    pub fn qfrc_passive(&self) -> &[f64] {
+        self.array(self.raw().qfrc_passive, self.model.nv())
+    }
+    pub fn qfrc_constraint(&self) -> &[f64] {
+        self.array(self.raw().qfrc_constraint, self.model.nv())
+    }
+    pub fn qfrc_inverse(&self) -> &[f64] {
+        self.array(self.raw().qfrc_inverse, self.model.nv())
+    }
+    pub fn qpos_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().qpos, self.model.nq());
+        self.array_mut(ptr, n)
+    }
+    pub fn qvel_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().qvel, self.model.nv());
+        self.array_mut(ptr, n)
+    }
+    pub fn qacc_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().qacc, self.model.nv());
+        self.array_mut(ptr, n)
+    }
+    pub fn ctrl_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().ctrl, self.model.nu());
+        self.array_mut(ptr, n)
+    }
+    pub fn qfrc_applied_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().qfrc_applied, self.model.nv());
+        self.array_mut(ptr, n)
+    }
+
+    fn site_id(&self, site: usize) -> Result<c_int, MujocoError> {
+        if site >= self.model.nsite() {
+            return Err(MujocoError::InvalidArgument(format!(
+                "site {site} out of range (model has {})",
+                self.model.nsite()
+            )));
+        }
+        Ok(site as c_int)
+    }
+
+    fn check_usable(&self) -> Result<(), MujocoError> {
+        if self.poisoned {
+            Err(MujocoError::NeedsReset)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Runs one engine function under the error guard.
+    fn call(&mut self, name: &'static str, f: EngineFn) -> Result<(), MujocoError> {
+        self.check_usable()?;
+        let mut err = [0 as c_char; ERROR_BUFFER_LEN];
+        // SAFETY: valid model and data; `f` is a MuJoCo entry point of this exact signature,
+        // called through the guard so an engine error returns here instead of exiting.
+        let status = unsafe {
+            ffi::mjh_guard(
+                Some(f),
+                self.model.as_ptr(),
+                self.raw.as_ptr(),
+                err.as_mut_ptr(),
+                ERROR_BUFFER_LEN as c_int,
+            )
+        };
+        self.finish_call(name, status, &err)
+    }
+
+    fn finish_call(
+        &mut self,
+        call: &'static str,
+        status: c_int,
+        err: &[c_char],
+    ) -> Result<(), MujocoError> {
+        if status == 0 {
+            return Ok(());
+        }
+        self.poisoned = true;
+        Err(MujocoError::Engine {
+            call,
+            time: self.time(),
+            message: handlers::message_from_buffer(err),
+        })
+    }
+
+    fn divergence_counts(&self) -> [c_int; DIVERGENCE_WARNINGS.len()] {
+        DIVERGENCE_WARNINGS.map(|(w, _)| self.raw().warning[w as usize].number)
+    }
+
+    /// After a step from `before`: MuJoCo's own checks did not fire (they would have reset the
+    /// state to t = 0), the clock advanced by one timestep, and the joint state is finite.
+    fn check_divergence(
+        &mut self,
+        before: f64,
+        warnings_before: [c_int; DIVERGENCE_WARNINGS.len()],
+    ) -> Result<(), MujocoError> {
+        let warnings_after = self.divergence_counts();
+        let reason = if let Some(i) =
+            (0..DIVERGENCE_WARNINGS.len()).find(|&i| warnings_after[i] != warnings_before[i])
+        {
+            let (kind, name) = DIVERGENCE_WARNINGS[i];
+            Some(DivergenceReason::EngineCheck {
+                warning: name,
+                detail: self.raw().warning[kind as usize].lastinfo,
+            })
+        } else if let Some(index) = self
+            .qpos()
+            .iter()
+            .chain(self.qvel())
+            .position(|x| !x.is_finite())
+        {
+            Some(DivergenceReason::NonFiniteState { index })
+        } else {
+            let expected = before + self.model.timestep();
+            let now = self.time();
+            ((now - expected).abs() > 1e-9 * expected.abs().max(1.0)).then_some(
+                DivergenceReason::ClockJump {
+                    from: before,
+                    to: now,
+                },
+            )
+        };
+        match reason {
+            None => Ok(()),
+            Some(reason) => {
+                self.poisoned = true;
+                Err(MujocoError::Diverged {
+                    time: before,
+                    reason,
+                })
+            }
+        }
+    }
+
+    fn array<T>(&self, ptr: *const T, len: usize) -> &[T] {
+        if len == 0 || ptr.is_null() {
+            return &[];
+        }
+        // SAFETY: MuJoCo allocates each data array with the length documented in mjdata.h,
+        // which the callers pass; the memory lives as long as `self`.
+        unsafe { std::slice::from_raw_parts(ptr, len) }
+    }
+
+    fn array_mut<T>(&mut self, ptr: *mut T, len: usize) -> &mut [T] {
+        if len == 0 || ptr.is_null() {
+            return &mut [];
+        }
+        // SAFETY: as in `array`, with exclusive access through `&mut self`.
+        unsafe { std::slice::from_raw_parts_mut(ptr, len) }
+    }
+}

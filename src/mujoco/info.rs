@@ -1,0 +1,172 @@
+//! A readable summary of any MJCF model (`mjharness info`).
+
+use std::fmt;
+
+use super::ffi;
+use super::model::{Model, ObjectKind};
+
+/// What `mjharness info` prints: joints, bodies, actuators and integration settings.
+pub struct ModelSummary {
+    pub source_name: String,
+    pub timestep: f64,
+    pub integrator: String,
+    pub joints: Vec<JointSummary>,
+    pub bodies: Vec<BodySummary>,
+    pub actuators: Vec<ActuatorSummary>,
+}
+
+pub struct JointSummary {
+    pub name: String,
+    pub kind: &'static str,
+    pub axis: [f64; 3],
+    /// (min, max) when limited.
+    pub range: Option<(f64, f64)>,
+    pub armature: f64,
+    pub damping: f64,
+    pub frictionloss: f64,
+}
+
+pub struct BodySummary {
+    pub name: String,
+    pub mass: f64,
+}
+
+pub struct ActuatorSummary {
+    pub name: String,
+    pub target_joint: Option<String>,
+    pub gear: f64,
+    pub ctrl_range: Option<(f64, f64)>,
+    pub force_range: Option<(f64, f64)>,
+}
+
+impl ModelSummary {
+    pub fn of(model: &Model) -> Self {
+        let pair = |v: &[f64], i: usize| (v[2 * i], v[2 * i + 1]);
+        let joints = (0..model.njnt())
+            .map(|j| {
+                let dof = model.jnt_dofadr()[j] as usize;
+                JointSummary {
+                    name: model.name(ObjectKind::Joint, j),
+                    kind: joint_kind(model.jnt_type()[j]),
+                    axis: [0, 1, 2].map(|k| model.jnt_axis()[3 * j + k]),
+                    range: (model.jnt_limited()[j] != 0).then(|| pair(model.jnt_range(), j)),
+                    armature: model.dof_armature()[dof],
+                    damping: model.dof_damping()[dof],
+                    frictionloss: model.dof_frictionloss()[dof],
+                }
+            })
+            .collect();
+        let bodies = (1..model.nbody())
+            .map(|b| BodySummary {
+                name: model.name(ObjectKind::Body, b),
+                mass: model.body_mass()[b],
+            })
+            .collect();
+        let actuators = (0..model.nu())
+            .map(|a| {
+                let joint = (model.actuator_trntype()[a] == ffi::mjtTrn::mjTRN_JOINT as i32)
+                    .then(|| model.actuator_trnid()[2 * a])
+                    .and_then(|j| usize::try_from(j).ok())
+                    .map(|j| model.name(ObjectKind::Joint, j));
+                ActuatorSummary {
+                    name: model.name(ObjectKind::Actuator, a),
+                    target_joint: joint,
+                    gear: model.actuator_gear()[6 * a],
+                    ctrl_range: (model.actuator_ctrllimited()[a] != 0)
+                        .then(|| pair(model.actuator_ctrlrange(), a)),
+                    force_range: (model.actuator_forcelimited()[a] != 0)
+                        .then(|| pair(model.actuator_forcerange(), a)),
+                }
+            })
+            .collect();
+        Self {
+            source_name: model.source_name().to_string(),
+            timestep: model.timestep(),
+            integrator: model
+                .integrator()
+                .map_or_else(|| "unknown".into(), |i| i.name().to_string()),
+            joints,
+            bodies,
+            actuators,
+        }
+    }
+
+    /// Sum of all body masses except the world, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+}
+
+pub(crate) fn joint_kind(raw: i32) -> &'static str {
+    match raw {
+        x if x == ffi::mjtJoint::mjJNT_FREE as i32 => "free",
+        x if x == ffi::mjtJoint::mjJNT_BALL as i32 => "ball",
+        x if x == ffi::mjtJoint::mjJNT_SLIDE as i32 => "slide",
+        _ => "hinge",
+    }
+}
+
+fn range_text(range: Option<(f64, f64)>) -> String {
+    range.map_or_else(
+        || "unlimited".into(),
+        |(lo, hi)| format!("[{lo:.4}, {hi:.4}]"),
+    )
+}
+
+impl fmt::Display for ModelSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "model      {}", self.source_name)?;
+        writeln!(
+            f,
+            "timestep   {} s, integrator {}",
+            self.timestep, self.integrator
+        )?;
+        writeln!(f, "\njoints ({})", self.joints.len())?;
+        writeln!(
+            f,
+            "  {:<12} {:<6} {:<22} {:<20} {:>8} {:>8} {:>8}",
+            "name", "type", "axis", "range (rad or m)", "armature", "damping", "friction"
+        )?;
+        for j in &self.joints {
+            let axis = format!("({:.3}, {:.3}, {:.3})", j.axis[0], j.axis[1], j.axis[2]);
+            writeln!(
+                f,
+                "  {:<12} {:<6} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}",
+                j.name,
+                j.kind,
+                axis,
+                range_text(j.range),
+                j.armature,
+                j.damping,
+                j.frictionloss
+            )?;
+        }
+        writeln!(
+            f,
+            "\nbodies ({}), total mass {:.6} kg",
+            self.bodies.len(),
+            self.total_mass()
+        )?;
+        for b in &self.bodies {
+            writeln!(f, "  {:<12} {:>10.6} kg", b.name, b.mass)?;
+        }
+        writeln!(f, "\nactuators ({})", self.actuators.len())?;
+        writeln!(
+            f,
+            "  {:<12} {:<12} {:>6} {:<20} {:<20}",
+            "name", "joint", "gear", "ctrl range", "force range"
+        )?;
+        for a in &self.actuators {
+            writeln!(
+                f,
+                "  {:<12} {:<12} {:>6.2} {:<20} {:<20}",
+                a.name,
+                a.target_joint.as_deref().unwrap_or("-"),
+                a.gear,
+                range_text(a.ctrl_range),
+                range_text(a.force_range)
+            )?;
+        }
+        Ok(())
+    }
+}

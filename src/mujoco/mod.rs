@@ -1,0 +1,24 @@
+//! The only module that touches MuJoCo's C API: bindings, safe `Model`/`Data` with RAII, the
+//! process-wide error/warning handlers, and the [`MujocoPlant`] implementation of
+//! [`crate::sim::Plant`].
+
+mod data;
+mod error;
+mod ffi;
+mod handlers;
+mod info;
+mod model;
+mod plant;
+
+pub use data::Data;
+pub use error::{DivergenceReason, MujocoError};
+pub use info::ModelSummary;
+pub use model::{Integrator, Model, ObjectKind};
+pub use plant::MujocoPlant;
+
+/// The MuJoCo library version linked at run time, e.g. "2.2.2".
+pub fn version() -> String {
+    // SAFETY: `mj_version` reads a constant.
+    let v = unsafe { ffi::mj_version() };
+    format!("{}.{}.{}", v / 100, (v / 10) % 10, v % 10)
+}

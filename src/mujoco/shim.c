@@ -1,0 +1,76 @@
+// Turns MuJoCo engine errors into return codes, so that an error never exits the process.
+//
+// libmujoco 2.2.2 calls `mju_user_error` as a tail call and expects it not to return: its default
+// prints, waits on stdin and calls exit(1). Our handler jumps back, with longjmp, to the setjmp of
+// the guard that made the call. This is sound because every frame between the setjmp and the
+// longjmp is MuJoCo's own C code (the guards call the engine function pointer directly, never a
+// Rust callback), so no Rust destructor or unwinding state is skipped. MuJoCo's C engine holds no
+// locks across these calls; what it leaves behind is a half-updated mjData (stack pointer,
+// partial results), which the Rust side marks as needing a reset.
+//
+// The jump target is thread-local, so plants on different threads are guarded independently.
+
+#include "shim.h"
+
+#include <setjmp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static _Thread_local jmp_buf* active_guard = NULL;
+static _Thread_local char pending_message[1024];
+
+static void copy_message(char* dst, int dstsz, const char* src) {
+  if (dst == NULL || dstsz <= 0) return;
+  strncpy(dst, src ? src : "", (size_t)dstsz - 1);
+  dst[dstsz - 1] = '\0';
+}
+
+static void harness_error_handler(const char* msg) {
+  if (active_guard != NULL) {
+    copy_message(pending_message, (int)sizeof(pending_message), msg);
+    longjmp(*active_guard, 1);
+  }
+  // An engine call outside every guard is a harness bug: there is no frame to return to, and
+  // returning into the engine would corrupt it. Abort loudly instead of waiting on stdin.
+  fprintf(stderr, "mjharness: MuJoCo error outside a guarded call: %s\n", msg ? msg : "");
+  abort();
+}
+
+void mjh_install_error_handler(void) { mju_user_error = harness_error_handler; }
+
+// The guard body shared by all entry points: `CALL` runs between setjmp and the restore.
+#define MJH_GUARDED(CALL)                                   \
+  do {                                                      \
+    jmp_buf env;                                            \
+    jmp_buf* const previous = active_guard;                 \
+    if (setjmp(env) != 0) {                                 \
+      active_guard = previous;                              \
+      copy_message(err, errsz, pending_message);            \
+      return 1;                                             \
+    }                                                       \
+    active_guard = &env;                                    \
+    CALL;                                                   \
+    active_guard = previous;                                \
+    return 0;                                               \
+  } while (0)
+
+int mjh_guard(mjh_model_data_fn fn, const mjModel* m, mjData* d, char* err, int errsz) {
+  MJH_GUARDED(fn(m, d));
+}
+
+int mjh_guard_rne(const mjModel* m, mjData* d, int flg_acc, mjtNum* result, char* err,
+                  int errsz) {
+  MJH_GUARDED(mj_rne(m, d, flg_acc, result));
+}
+
+int mjh_guard_make_data(const mjModel* m, mjData** out, char* err, int errsz) {
+  *out = NULL;
+  MJH_GUARDED(*out = mj_makeData(m));
+}
+
+int mjh_guard_load_xml(const char* filename, const mjVFS* vfs, mjModel** out, char* err,
+                       int errsz) {
+  *out = NULL;
+  MJH_GUARDED(*out = mj_loadXML(filename, vfs, err, errsz));
+}

@@ -1,0 +1,26 @@
+// Error guard for MuJoCo engine calls. See shim.c for why this is sound.
+#ifndef MJHARNESS_SHIM_H
+#define MJHARNESS_SHIM_H
+
+#include <mujoco/mujoco.h>
+
+// Every engine entry point of the form `void f(const mjModel*, mjData*)`.
+typedef void (*mjh_model_data_fn)(const mjModel* m, mjData* d);
+
+// Installs the harness's error handler (idempotent). Must run before any engine call.
+void mjh_install_error_handler(void);
+
+// Runs `fn(m, d)`. Returns 0 on success; on a MuJoCo engine error returns 1 with the message in
+// `err` (NUL-terminated, at most `errsz` bytes). The mjData is then in an undefined state.
+int mjh_guard(mjh_model_data_fn fn, const mjModel* m, mjData* d, char* err, int errsz);
+
+// mj_rne(m, d, flg_acc, result) under the same guard.
+int mjh_guard_rne(const mjModel* m, mjData* d, int flg_acc, mjtNum* result, char* err, int errsz);
+
+// mj_makeData(m) under the same guard; `*out` is NULL on error.
+int mjh_guard_make_data(const mjModel* m, mjData** out, char* err, int errsz);
+
+// mj_loadXML(filename, vfs, ...) under the same guard; parse errors come back in `err` as usual.
+int mjh_guard_load_xml(const char* filename, const mjVFS* vfs, mjModel** out, char* err, int errsz);
+
+#endif

@@ -1,0 +1,5 @@
+//! The closed loop: plant and controller meet only here, through the [`Plant`] trait.
+
+pub mod plant;
+
+pub use plant::{Plant, PlantError, SaturatedJoints};

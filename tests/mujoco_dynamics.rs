@@ -1,0 +1,93 @@
+//! The plant's dynamics against MuJoCo's own inverse dynamics and against energy conservation.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::{Lcg, panda_model, panda_model_edited, random_configuration};
+use mjharness::mujoco::{Integrator, MujocoPlant};
+use mjharness::sim::Plant;
+
+#[test]
+fn mj_inverse_recovers_the_applied_torques() {
+    let mut rng = Lcg::new(7);
+    let mut plant = MujocoPlant::new(panda_model()).expect("panda");
+    for _ in 0..20 {
+        let q = random_configuration(plant.model(), &mut rng);
+        let qd: Vec<f64> = (0..7).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let tau: Vec<f64> = plant
+            .torque_limits()
+            .iter()
+            .map(|&l| rng.uniform(-0.8 * l, 0.8 * l))
+            .collect();
+        plant.set_state(&q, &qd).expect("state");
+        let saturated = plant.apply_torques(&tau).expect("torques");
+        assert!(saturated.is_empty());
+        let data = plant.data_mut();
+        data.forward().expect("forward");
+        data.inverse().expect("inverse");
+        for (j, (&recovered, &applied)) in data.qfrc_inverse().iter().zip(&tau).enumerate() {
+            let err = (recovered - applied).abs();
+            assert!(
+                err < 1e-6 * (1.0 + applied.abs()),
+                "joint {j}: inverse {recovered} vs applied {applied}"
+            );
+        }
+    }
+}
+
+#[test]
+fn torques_beyond_the_limits_are_clamped_and_reported() {
+    let mut plant = MujocoPlant::new(panda_model()).expect("panda");
+    let tau = [100.0, -20.0, 0.0, 0.0, 12.5, -3.0, 0.0];
+    let saturated = plant.apply_torques(&tau).expect("torques");
+    assert_eq!(saturated.count(), 2);
+    assert!(saturated.contains(0) && saturated.contains(4));
+    plant.step().expect("step");
+    let applied = plant.data().qfrc_actuator();
+    assert_eq!(applied, &[87.0, -20.0, 0.0, 0.0, 12.0, -3.0, 0.0]);
+}
+
+#[test]
+fn a_frictionless_rk4_free_swing_conserves_energy() {
+    let mut model = panda_model_edited(|xml| {
+        xml.replace(r#"damping="1""#, r#"damping="0""#)
+            .replace(r#" limited="true""#, r#" limited="false""#)
+    });
+    for f in model.dof_frictionloss_mut() {
+        *f = 0.0;
+    }
+    assert!(model.dof_damping().iter().all(|&d| d == 0.0));
+    model.set_integrator(Integrator::Rk4);
+    model.set_energy_enabled(true);
+    let mut plant = MujocoPlant::new(Arc::new(model)).expect("plant");
+    plant
+        .set_state(
+            &[0.3, -0.4, 0.2, -1.9, 0.3, 1.2, 0.5],
+            &[0.5, 0.0, -0.5, 0.0, 0.8, 0.0, 0.0],
+        )
+        .expect("state");
+    plant.apply_torques(&[0.0; 7]).expect("zero torques");
+    let energy = |plant: &mut MujocoPlant| {
+        let (p, k) = plant.data_mut().energy().expect("energy");
+        (p + k, k)
+    };
+    let (e0, _) = energy(&mut plant);
+    let (mut worst, mut peak_kinetic) = (0.0f64, 0.0f64);
+    for _ in 0..2000 {
+        plant.step().expect("step");
+        let (e, k) = energy(&mut plant);
+        worst = worst.max((e - e0).abs());
+        peak_kinetic = peak_kinetic.max(k);
+    }
+    assert!(
+        peak_kinetic > 1.0,
+        "the arm really swings (peak kinetic energy {peak_kinetic} J)"
+    );
+    // Relative to the total energy and, more strictly, to the energy that changed form.
+    assert!(worst / e0.abs() < 1e-3, "drift {worst} J of {e0} J");
+    assert!(
+        worst / peak_kinetic < 1e-3,
+        "drift {worst} J against a peak kinetic {peak_kinetic} J"
+    );
+}

@@ -1,0 +1,212 @@
+//! Loading models: the plant files, and bad input that must come back as a clear error.
+
+mod common;
+
+use std::process::Command;
+
+use common::{crate_path, panda_model};
+use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF};
+use mjharness::mujoco::{Model, MujocoError, MujocoPlant};
+use mjharness::sim::Plant;
+
+/// Sum of the link masses 0..7 in panda-facts.md (Gaz et al. 2019).
+const PANDA_TOTAL_MASS: f64 =
+    0.629769 + 4.970684 + 0.646926 + 3.228604 + 3.587895 + 1.225946 + 1.666555 + 0.735522;
+
+#[test]
+fn file_and_embedded_panda_load_with_the_published_masses() {
+    let from_file = panda_model();
+    let embedded = Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF).expect("embedded panda loads");
+    for model in [&*from_file, &embedded] {
+        assert_eq!((model.nq(), model.nv(), model.nu()), (7, 7, 7));
+        let total: f64 = model.body_mass().iter().sum();
+        assert!(
+            (total - PANDA_TOTAL_MASS).abs() < 1e-9,
+            "{}: total mass {total} != {PANDA_TOTAL_MASS}",
+            model.source_name()
+        );
+        assert_eq!(model.timestep(), 0.001);
+        assert!(model.dof_armature().iter().all(|&a| a == 0.1));
+    }
+    let plant = MujocoPlant::new(from_file).expect("the panda is a valid plant");
+    assert_eq!(
+        plant.torque_limits(),
+        &[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    );
+}
+
+fn load_error(path: &std::path::Path) -> (String, String) {
+    match Model::from_file(path) {
+        Err(MujocoError::Load {
+            source_name,
+            message,
+        }) => (source_name, message),
+        Err(other) => panic!("expected a load error, got {other}"),
+        Ok(_) => panic!("{} should not load", path.display()),
+    }
+}
+
+#[test]
+fn bad_files_return_errors_naming_the_file_and_mujocos_message() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cases = [
+        (
+            "malformed.xml",
+            "<mujoco><worldbody><body></worldbody></mujoco>",
+            "XML",
+        ),
+        (
+            "bad-attribute.xml",
+            r#"<mujoco><worldbody><body><joint type="hinge" stiffnes="3"/><geom size="0.1"/></body></worldbody></mujoco>"#,
+            "stiffnes",
+        ),
+        (
+            "bad-mass.xml",
+            r#"<mujoco><worldbody><body><inertial pos="0 0 0" mass="-1" diaginertia="1 1 1"/><joint/></body></worldbody></mujoco>"#,
+            "mass",
+        ),
+    ];
+    for (name, text, expected) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).expect("write model");
+        let (source, message) = load_error(&path);
+        assert!(source.ends_with(name), "error names {source}, not {name}");
+        assert!(
+            message.to_lowercase().contains(&expected.to_lowercase()),
+            "{name}: MuJoCo's message {message:?} should mention {expected:?}"
+        );
+        let shown = Model::from_file(&path)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(shown.contains(name) && shown.contains(&message));
+    }
+    let missing = dir.path().join("missing.xml");
+    let (source, message) = load_error(&missing);
+    assert!(source.ends_with("missing.xml") && message.contains("no such file"));
+}
+
+#[test]
+fn the_cli_reports_bad_models_with_exit_code_2_and_never_waits_on_stdin() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("broken.xml");
+    std::fs::write(&path, "<mujoco><worldbody>").expect("write model");
+    let out = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["info", path.to_str().expect("utf-8 path")])
+        .stdin(std::process::Stdio::piped()) // an open, never-written stdin: a wait would hang
+        .output()
+        .expect("run mjharness");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("broken.xml"), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "stderr: {stderr}");
+}
+
+#[test]
+fn the_cli_summarises_a_model() {
+    let out = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "info",
+            crate_path("models/panda.xml").to_str().expect("utf-8 path"),
+        ])
+        .output()
+        .expect("run mjharness");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for expected in [
+        "joint4",
+        "[-3.0718, -0.0698]",
+        "total mass 16.691901 kg",
+        "motor7",
+        "Euler",
+    ] {
+        assert!(
+            text.contains(expected),
+            "info output lacks {expected:?}:\n{text}"
+        );
+    }
+}
+
+/// Models MuJoCo accepts but a torque-controlled serial arm is not.
+#[test]
+fn the_plant_refuses_models_that_are_not_torque_driven_serial_arms() {
+    let arm = |joint: &str, actuator: &str, extra: &str| {
+        format!(
+            r#"<mujoco><compiler angle="radian"/><option timestep="0.001"/><worldbody>
+               <body name="a"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>{joint}
+               <body name="b" pos="0 0 0.3"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+               <joint name="j2" type="hinge" axis="0 1 0"/></body></body>{extra}</worldbody>
+               <actuator>{actuator}<motor joint="j2" ctrlrange="-5 5" ctrllimited="true"/></actuator></mujoco>"#
+        )
+    };
+    let hinge = r#"<joint name="j1" type="hinge" axis="0 0 1"/>"#;
+    let motor = r#"<motor joint="j1" ctrlrange="-5 5" ctrllimited="true"/>"#;
+    let second_chain = r#"<body name="c"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="j3" type="hinge"/></body>"#;
+    let cases = [
+        (
+            "free joint",
+            arm(r#"<freejoint name="j1"/>"#, "", ""),
+            "hinge",
+        ),
+        (
+            "slide joint",
+            arm(r#"<joint name="j1" type="slide"/>"#, motor, ""),
+            "slide",
+        ),
+        (
+            "no actuators",
+            arm(hinge, "", "").replace(
+                r#"<motor joint="j2" ctrlrange="-5 5" ctrllimited="true"/>"#,
+                "",
+            ),
+            "actuators",
+        ),
+        (
+            "position servo",
+            arm(
+                hinge,
+                r#"<position joint="j1" kp="10" ctrlrange="-1 1" ctrllimited="true"/>"#,
+                "",
+            ),
+            "servo",
+        ),
+        (
+            "unlimited motor",
+            arm(hinge, r#"<motor joint="j1"/>"#, ""),
+            "torque limit",
+        ),
+        (
+            "two chains",
+            arm(
+                hinge,
+                &format!("{motor}<motor joint=\"j3\" ctrlrange=\"-5 5\" ctrllimited=\"true\"/>"),
+                second_chain,
+            ),
+            "chain",
+        ),
+        (
+            "negative timestep",
+            arm(hinge, motor, "").replace(r#"timestep="0.001""#, r#"timestep="-0.001""#),
+            "timestep",
+        ),
+    ];
+    for (what, xml, expected) in cases {
+        let model = Model::from_xml_str(&format!("{what}.xml"), &xml)
+            .unwrap_or_else(|e| panic!("{what}: MuJoCo itself should accept this model: {e}"));
+        match MujocoPlant::new(std::sync::Arc::new(model)) {
+            Err(MujocoError::Unsupported {
+                source_name,
+                reason,
+            }) => {
+                assert!(source_name.contains(what));
+                assert!(
+                    reason.contains(expected),
+                    "{what}: reason {reason:?} lacks {expected:?}"
+                );
+            }
+            Err(other) => panic!("{what}: wrong error {other}"),
+            Ok(_) => panic!("{what}: accepted as a plant"),
+        }
+    }
+}
