@@ -7,4 +7,5 @@
 pub mod cli;
 pub mod models;
 pub mod mujoco;
+pub mod robot;
 pub mod sim;

@@ -1,6 +1,8 @@
 //! The `mjharness` command line.
 
+mod check_model;
 mod info;
+mod inspect;
 mod logging;
 mod simulate;
 
@@ -9,8 +11,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::models::{BUILTIN_PANDA, PANDA_MJCF};
+use crate::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use crate::mujoco::{Model, MujocoError};
+use crate::robot::{Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
 
 #[derive(Parser)]
 #[command(
@@ -32,6 +35,10 @@ enum Command {
     Info(info::Args),
     /// Simulate the plant passively (zero joint torques) and report its motion and energy.
     Simulate(simulate::Args),
+    /// Check that a URDF describes the same arm as an MJCF plant (kinematics, limits, inertias).
+    CheckModel(check_model::Args),
+    /// Print the controller's model (p, q, J, σ_min, M, V_m, G, Y, φ) at one state.
+    Inspect(inspect::Args),
 }
 
 /// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
@@ -51,6 +58,8 @@ pub fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::CheckModel(args) => check_model::run(&args),
+        Command::Inspect(args) => inspect::run(&args),
     };
     match outcome {
         Ok(code) => code,
@@ -70,5 +79,14 @@ fn load_model(spec: &str) -> Result<Model, MujocoError> {
         Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF)
     } else {
         Model::from_file(&PathBuf::from(spec))
+    }
+}
+
+/// A URDF path or [`BUILTIN_PANDA`], with an optional tip link.
+fn load_chain(spec: &str, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+    if spec == BUILTIN_PANDA {
+        chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, tip)
+    } else {
+        chain_from_urdf_file(&PathBuf::from(spec), tip)
     }
 }

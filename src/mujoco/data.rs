@@ -200,20 +200,35 @@ impl Data {
         Ok(out)
     }
 
-    /// World position and rotation (row-major 3×3) of a body frame, from the last kinematics pass.
-    pub fn body_pose(&self, body: usize) -> Result<([f64; 3], [f64; 9]), MujocoError> {
-        if body >= self.model.nbody() {
+    /// A joint's anchor point and unit axis in the world frame, from the last kinematics pass.
+    pub fn joint_axis(&self, joint: usize) -> Result<([f64; 3], [f64; 3]), MujocoError> {
+        let n = self.model.njnt();
+        if joint >= n {
             return Err(MujocoError::InvalidArgument(format!(
-                "body {body} out of range (model has {})",
-                self.model.nbody()
+                "joint {joint} out of range (model has {n})"
             )));
         }
-        let xpos = self.array(self.raw().xpos, 3 * self.model.nbody());
-        let xmat = self.array(self.raw().xmat, 9 * self.model.nbody());
+        let anchor = self.array(self.raw().xanchor, 3 * n);
+        let axis = self.array(self.raw().xaxis, 3 * n);
+        let pick = |v: &[f64]| [v[3 * joint], v[3 * joint + 1], v[3 * joint + 2]];
+        Ok((pick(anchor), pick(axis)))
+    }
+
+    /// A body's centre of mass and the rotation (row-major) of its principal inertia frame in
+    /// the world, from the last kinematics pass.
+    pub fn body_inertia_frame(&self, body: usize) -> Result<([f64; 3], [f64; 9]), MujocoError> {
+        let nb = self.model.nbody();
+        if body >= nb {
+            return Err(MujocoError::InvalidArgument(format!(
+                "body {body} out of range (model has {nb})"
+            )));
+        }
+        let xipos = self.array(self.raw().xipos, 3 * nb);
+        let ximat = self.array(self.raw().ximat, 9 * nb);
         let mut rotation = [0.0; 9];
-        rotation.copy_from_slice(&xmat[9 * body..9 * body + 9]);
+        rotation.copy_from_slice(&ximat[9 * body..9 * body + 9]);
         Ok((
-            [xpos[3 * body], xpos[3 * body + 1], xpos[3 * body + 2]],
+            [xipos[3 * body], xipos[3 * body + 1], xipos[3 * body + 2]],
             rotation,
         ))
     }

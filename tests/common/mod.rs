@@ -54,3 +54,45 @@ pub fn random_configuration(model: &Model, rng: &mut Lcg) -> Vec<f64> {
         })
         .collect()
 }
+
+/// The controller's chain from `models/panda.urdf`.
+pub fn panda_chain() -> mjharness::robot::Chain {
+    mjharness::robot::chain_from_urdf_file(&crate_path("models/panda.urdf"), None)
+        .expect("models/panda.urdf builds a chain")
+}
+
+/// φ from the plant's *true* parameters: MuJoCo's body inertias (the body of each joint, in its
+/// frame, which coincides with the URDF link frame), `dof_damping` and `dof_armature`. Only tests
+/// may do this; the controller never sees MuJoCo's parameters.
+pub fn true_parameters(model: &Model) -> nalgebra::DVector<f64> {
+    use mjharness::robot::RigidInertia;
+    use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+    let links: Vec<RigidInertia> = (0..model.njnt())
+        .map(|j| {
+            let b = model.jnt_bodyid()[j] as usize;
+            let ipos = &model.body_ipos()[3 * b..3 * b + 3];
+            let iq = &model.body_iquat()[4 * b..4 * b + 4];
+            let principal = &model.body_inertia()[3 * b..3 * b + 3];
+            let r = UnitQuaternion::from_quaternion(Quaternion::new(iq[0], iq[1], iq[2], iq[3]))
+                .to_rotation_matrix()
+                .into_inner();
+            let diag =
+                Matrix3::from_diagonal(&Vector3::new(principal[0], principal[1], principal[2]));
+            RigidInertia {
+                mass: model.body_mass()[b],
+                com: Vector3::new(ipos[0], ipos[1], ipos[2]),
+                inertia_com: r * diag * r.transpose(),
+            }
+        })
+        .collect();
+    mjharness::robot::parameters::assemble(&links, model.dof_damping(), model.dof_armature())
+}
+
+/// Largest absolute entry of a difference.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}

@@ -1,0 +1,113 @@
+//! `Chain`: the controller's serial-chain model of the arm, built from a URDF (see `urdf.rs`).
+
+use nalgebra::{DVector, Matrix3, Vector3};
+
+use super::parameters::{self, RigidInertia};
+
+/// One revolute joint of the chain and the link it moves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    pub name: String,
+    /// The link this joint moves (its URDF child).
+    pub link: String,
+    /// Rotation of this joint's frame at θ = 0 in the previous joint's frame (the root link's for
+    /// the first joint); fixed joints in between are folded in.
+    pub origin_rotation: Matrix3<f64>,
+    /// Origin of this joint's frame in the previous joint's frame.
+    pub origin_translation: Vector3<f64>,
+    /// Unit rotation axis in this joint's frame.
+    pub axis: Vector3<f64>,
+    /// Position limits, rad (±∞ for a continuous joint).
+    pub lower: f64,
+    pub upper: f64,
+    /// Velocity limit, rad/s (∞ when the URDF gives none).
+    pub velocity_limit: f64,
+    /// Effort limit, N·m (∞ when the URDF gives none).
+    pub effort_limit: f64,
+    /// Nominal viscous friction (URDF `<dynamics damping>`), N·m·s/rad.
+    pub damping: f64,
+}
+
+/// A fixed-base serial chain of revolute joints from a root link to a tip frame, with the nominal
+/// inertias of its links.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    pub(super) source: String,
+    pub(super) root_link: String,
+    pub(super) tip_link: String,
+    pub(super) joints: Vec<ChainJoint>,
+    /// Tip frame in the last joint's frame (fixed joints after it, then any tool offset).
+    pub(super) tip_rotation: Matrix3<f64>,
+    pub(super) tip_translation: Vector3<f64>,
+    /// Nominal inertia of the body each joint moves (fixed children merged), in its joint frame.
+    pub(super) link_inertias: Vec<RigidInertia>,
+    /// Nominal rotor inertia per joint (URDF has no field for it: zero unless set).
+    pub(super) nominal_armature: Vec<f64>,
+    /// Gravity in the root frame, m/s².
+    pub(super) gravity: Vector3<f64>,
+}
+
+impl Chain {
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+
+    /// The file (or label) the chain was read from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    pub fn root_link(&self) -> &str {
+        &self.root_link
+    }
+
+    pub fn tip_link(&self) -> &str {
+        &self.tip_link
+    }
+
+    /// Gravity acceleration in the root frame (default (0, 0, −9.81)).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    pub fn set_gravity(&mut self, gravity: Vector3<f64>) {
+        self.gravity = gravity;
+    }
+
+    /// Appends a fixed tool transform (rotation, translation in the current tip frame).
+    pub fn append_tool_offset(&mut self, rotation: Matrix3<f64>, translation: Vector3<f64>) {
+        self.tip_translation += self.tip_rotation * translation;
+        self.tip_rotation *= rotation;
+    }
+
+    /// Nominal inertia of the body joint `i` moves, in its joint frame.
+    pub fn link_inertia(&self, i: usize) -> &RigidInertia {
+        &self.link_inertias[i]
+    }
+
+    /// Sets the nominal rotor inertia (armature) of each joint, kg·m².
+    pub fn set_nominal_armature(&mut self, armature: &[f64]) {
+        self.nominal_armature.copy_from_slice(armature);
+    }
+
+    /// The URDF's nominal φ (layout in [`parameters`]).
+    pub fn nominal_parameters(&self) -> DVector<f64> {
+        let damping: Vec<f64> = self.joints.iter().map(|j| j.damping).collect();
+        parameters::assemble(&self.link_inertias, &damping, &self.nominal_armature)
+    }
+
+    /// Number of entries of φ.
+    pub fn parameter_count(&self) -> usize {
+        parameters::PARAMS_PER_JOINT * self.dof()
+    }
+
+    /// Position limits as (lower, upper) per joint.
+    pub fn position_limits(&self) -> Vec<(f64, f64)> {
+        self.joints.iter().map(|j| (j.lower, j.upper)).collect()
+    }
+}

@@ -1,0 +1,241 @@
+//! Rigid-body dynamics of the chain in the form the paper assumes, (1)–(4):
+//! M(θ)θ̈ + V_m(θ,θ̇)θ̇ + G(θ) + F_d θ̇ = τ, with ½Ṁ − V_m skew-symmetric (3).
+//!
+//! V_m is the body-level Coriolis factorisation of Echeandia & Wensing (2021): each body
+//! contributes B(I, v) = ½(v×* I − I v× + (I v)×̄*), where (f ×̄*) w = w ×* f. Then
+//! İ − 2B is skew for every body, which makes Ṁ − 2V_m skew, and B(I, v) v = v ×* I v, so
+//! V_m θ̇ is the true Coriolis/centripetal torque. The recursion below evaluates
+//! M a + V_m(θ, θ̇) v + G for any reference velocity v and acceleration a in O(n) (a Slotine–Li
+//! Newton–Euler pass); `regressor.rs` factors the same pass as Y(θ, θ̇, v, a) φ.
+
+use nalgebra::{DMatrix, DVector, Matrix3, RealField, Vector3};
+
+use super::chain::Chain;
+use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
+use super::spatial::{Force, Motion, axis_angle, lift, lift_matrix, lift_vector};
+
+/// Body-frame quantities of one link from the forward pass.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LinkMotion<T: RealField + Copy> {
+    /// Rotation and origin of this link's frame in its parent's.
+    pub rotation: Matrix3<T>,
+    pub origin: Vector3<T>,
+    /// Spatial velocity v_i = J_i θ̇.
+    pub velocity: Motion<T>,
+    /// Reference velocity J_i v.
+    pub reference_velocity: Motion<T>,
+    /// Reference acceleration J_i a + J̇_i v − g (gravity enters as a base acceleration).
+    pub reference_acceleration: Motion<T>,
+}
+
+impl Chain {
+    /// Forward pass in body coordinates: v_i, v_r,i = J_i v and a_r,i = J_i a + J̇_i v (− g).
+    pub(super) fn forward_pass<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        a: &[T],
+        with_gravity: bool,
+    ) -> Vec<LinkMotion<T>> {
+        let n = self.dof();
+        assert!(q.len() == n && qd.len() == n && v.len() == n && a.len() == n);
+        let mut out = Vec::with_capacity(n);
+        let mut velocity = Motion::zero();
+        let mut reference_velocity = Motion::zero();
+        let mut reference_acceleration = Motion {
+            angular: Vector3::zeros(),
+            linear: if with_gravity {
+                -lift_vector::<T>(&self.gravity)
+            } else {
+                Vector3::zeros()
+            },
+        };
+        for (i, joint) in self.joints.iter().enumerate() {
+            let rotation = lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, q[i]);
+            let origin = lift_vector::<T>(&joint.origin_translation);
+            let axis = Motion {
+                angular: lift_vector::<T>(&joint.axis),
+                linear: Vector3::zeros(),
+            };
+            velocity = velocity
+                .in_child_frame(&rotation, &origin)
+                .add_scaled(&axis, qd[i]);
+            reference_velocity = reference_velocity
+                .in_child_frame(&rotation, &origin)
+                .add_scaled(&axis, v[i]);
+            let joint_reference = Motion {
+                angular: axis.angular * v[i],
+                linear: Vector3::zeros(),
+            };
+            reference_acceleration = reference_acceleration
+                .in_child_frame(&rotation, &origin)
+                .add_scaled(&axis, a[i]);
+            let bias = velocity.cross_motion(&joint_reference);
+            reference_acceleration.angular += bias.angular;
+            reference_acceleration.linear += bias.linear;
+            out.push(LinkMotion {
+                rotation,
+                origin,
+                velocity,
+                reference_velocity,
+                reference_acceleration,
+            });
+        }
+        out
+    }
+
+    /// M(θ)a + V_m(θ, θ̇)v + G(θ) + F_d θ̇ with parameters φ (layout in `parameters`).
+    pub fn inverse_dynamics<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        a: &[T],
+        phi: &DVector<f64>,
+    ) -> DVector<T> {
+        self.slotine_li_torque(q, qd, v, a, phi, Terms::ALL)
+    }
+
+    /// The Slotine–Li Newton–Euler pass: M a + V_m v, plus G and F_d θ̇ as `terms` asks.
+    fn slotine_li_torque<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        a: &[T],
+        phi: &DVector<f64>,
+        terms: Terms,
+    ) -> DVector<T> {
+        let n = self.dof();
+        assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        let links = self.forward_pass(q, qd, v, a, terms.gravity);
+        let mut tau = DVector::zeros(n);
+        let mut carried = Force::<T>::zero();
+        for i in (0..n).rev() {
+            let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let link = &links[i];
+            let own = body_force(
+                block,
+                &link.velocity,
+                &link.reference_velocity,
+                &link.reference_acceleration,
+            );
+            let total = own.add(&carried);
+            let axis = lift_vector::<T>(&self.joints[i].axis);
+            tau[i] = axis.dot(&total.moment) + lift::<T>(block[ARMATURE]) * a[i];
+            if terms.viscous {
+                tau[i] += lift::<T>(block[VISCOUS]) * qd[i];
+            }
+            carried = total.in_parent_frame(&link.rotation, &link.origin);
+        }
+        tau
+    }
+
+    /// The joint-space inertia matrix M(θ) (2), armature included: column k is the torque of a
+    /// unit acceleration of joint k at rest without gravity.
+    pub fn mass_matrix<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DMatrix<T> {
+        let n = self.dof();
+        let zero = vec![T::zero(); n];
+        let mut m = DMatrix::zeros(n, n);
+        let mut unit = zero.clone();
+        for k in 0..n {
+            unit[k] = T::one();
+            let column = self.slotine_li_torque(q, &zero, &zero, &unit, phi, Terms::INERTIAL);
+            m.set_column(k, &column);
+            unit[k] = T::zero();
+        }
+        m
+    }
+
+    /// The gravity torque G(θ) (1): the torque that holds the arm at rest.
+    pub fn gravity_torque<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DVector<T> {
+        let zero = vec![T::zero(); self.dof()];
+        self.slotine_li_torque(q, &zero, &zero, &zero, phi, Terms::GRAVITY)
+    }
+
+    /// V_m(θ, θ̇) v, the Coriolis/centripetal term of (1) applied to v.
+    pub fn coriolis_times<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        phi: &DVector<f64>,
+    ) -> DVector<T> {
+        let zero = vec![T::zero(); self.dof()];
+        self.slotine_li_torque(q, qd, v, &zero, phi, Terms::INERTIAL)
+    }
+
+    /// The Coriolis matrix V_m(θ, θ̇) of (1), column by column.
+    pub fn coriolis_matrix(&self, q: &[f64], qd: &[f64], phi: &DVector<f64>) -> DMatrix<f64> {
+        let n = self.dof();
+        let mut out = DMatrix::zeros(n, n);
+        let mut unit = vec![0.0; n];
+        for k in 0..n {
+            unit[k] = 1.0;
+            out.set_column(k, &self.coriolis_times(q, qd, &unit, phi));
+            unit[k] = 0.0;
+        }
+        out
+    }
+}
+
+/// Which terms beyond M a + V_m v a Newton–Euler pass includes.
+#[derive(Debug, Clone, Copy)]
+struct Terms {
+    gravity: bool,
+    viscous: bool,
+}
+
+impl Terms {
+    const ALL: Self = Self {
+        gravity: true,
+        viscous: true,
+    };
+    const GRAVITY: Self = Self {
+        gravity: true,
+        viscous: false,
+    };
+    const INERTIAL: Self = Self {
+        gravity: false,
+        viscous: false,
+    };
+}
+
+/// I x for the spatial inertia of one link's 10 standard parameters (about its frame origin):
+/// [I_o ω + h × u; m u − h × ω] for x = [ω; u].
+fn inertia_times<T: RealField + Copy>(p: &[f64], x: &Motion<T>) -> Force<T> {
+    let m = lift::<T>(p[0]);
+    let h = Vector3::<T>::new(lift(p[1]), lift(p[2]), lift(p[3]));
+    let [xx, yy, zz, xy, xz, yz]: [T; 6] = std::array::from_fn(|k| lift(p[4 + k]));
+    let w = x.angular;
+    let io_w = Vector3::new(
+        xx * w.x + xy * w.y + xz * w.z,
+        xy * w.x + yy * w.y + yz * w.z,
+        xz * w.x + yz * w.y + zz * w.z,
+    );
+    Force {
+        moment: io_w + h.cross(&x.linear),
+        force: x.linear * m - h.cross(&w),
+    }
+}
+
+/// One body's Slotine–Li force I a_r + B(I, v) v_r with B the Echeandia–Wensing factorisation:
+/// I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)].
+fn body_force<T: RealField + Copy>(
+    p: &[f64],
+    velocity: &Motion<T>,
+    reference_velocity: &Motion<T>,
+    reference_acceleration: &Motion<T>,
+) -> Force<T> {
+    let half: T = lift(0.5);
+    let vxw = velocity.cross_motion(reference_velocity);
+    let shifted = reference_acceleration.add_scaled(&vxw, -half);
+    let f_a = inertia_times(p, &shifted);
+    let f_1 = velocity.cross_force(&inertia_times(p, reference_velocity));
+    let f_2 = reference_velocity.cross_force(&inertia_times(p, velocity));
+    Force {
+        moment: f_a.moment + (f_1.moment + f_2.moment) * half,
+        force: f_a.force + (f_1.force + f_2.force) * half,
+    }
+}

@@ -1,0 +1,119 @@
+//! The Slotine–Li regressor Y(θ, θ̇, v, a) of (4) and (34):
+//! Y φ = M(θ)a + V_m(θ, θ̇)v + G(θ) + F_d θ̇, with V_m the skew-compatible factorisation of
+//! `dynamics.rs`.
+//!
+//! Each body's force I a_r + B(I, v) v_r is linear in its 10 parameters: a 6×10 block K_i in
+//! body coordinates, in closed form (`body_regressor`). The torque of joint j ≤ i is the
+//! projection of K_i onto joint j's axis, a motion vector S_j re-expressed in body i's
+//! coordinates: τ_j += S_jᵀ K_i φ_i. The armature column of joint i is a_i and its viscous column
+//! θ̇_i.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::chain::Chain;
+use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
+use super::spatial::{Force, Motion};
+
+impl Chain {
+    /// Y(θ, θ̇, v, a), an n × 12n matrix (φ layout in `parameters`).
+    pub fn regressor(&self, q: &[f64], qd: &[f64], v: &[f64], a: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        let mut y = DMatrix::zeros(n, self.parameter_count());
+        self.regressor_into(q, qd, v, a, &mut y);
+        y
+    }
+
+    /// [`Chain::regressor`] into a caller-owned n × 12n matrix (every entry is overwritten).
+    pub fn regressor_into(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        v: &[f64],
+        a: &[f64],
+        y: &mut DMatrix<f64>,
+    ) {
+        let n = self.dof();
+        assert_eq!(
+            y.shape(),
+            (n, self.parameter_count()),
+            "regressor has the wrong shape"
+        );
+        y.fill(0.0);
+        let links = self.forward_pass(q, qd, v, a, true);
+        // Axes of joints 0..=i in the coordinates of body i, carried down the chain.
+        let mut axes: Vec<Motion<f64>> = Vec::with_capacity(n);
+        for (i, link) in links.iter().enumerate() {
+            for axis in axes.iter_mut() {
+                *axis = axis.in_child_frame(&link.rotation, &link.origin);
+            }
+            axes.push(Motion {
+                angular: self.joints[i].axis,
+                linear: Vector3::zeros(),
+            });
+            let block = body_regressor(
+                &link.velocity,
+                &link.reference_velocity,
+                &link.reference_acceleration,
+            );
+            for (k, column) in block.iter().enumerate() {
+                let mut out = y.column_mut(PARAMS_PER_JOINT * i + k);
+                for (j, axis) in axes.iter().enumerate() {
+                    out[j] = axis.angular.dot(&column.moment) + axis.linear.dot(&column.force);
+                }
+            }
+            y[(i, PARAMS_PER_JOINT * i + VISCOUS)] = qd[i];
+            y[(i, PARAMS_PER_JOINT * i + ARMATURE)] = a[i];
+        }
+    }
+}
+
+/// K with K φ_i = I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)], column by column in closed
+/// form. With v = [ω; u], v_r = [ω_r; u_r], α = a_r − ½ v × v_r and
+/// β = α_u + ½(ω × u_r + ω_r × u) (the identity [a×][b×] = b aᵀ − (a·b)I does the rest):
+/// * mass: [0; β];
+/// * first moment h = e: [e × β; α_ω × e + ½(ω_r (ω·e) + ω (ω_r·e)) − (ω·ω_r) e];
+/// * rotational inertia S (symmetric basis): [S α_ω + ½(ω × S ω_r + ω_r × S ω); 0].
+fn body_regressor(
+    velocity: &Motion<f64>,
+    reference_velocity: &Motion<f64>,
+    reference_acceleration: &Motion<f64>,
+) -> [Force<f64>; 10] {
+    let (w, u) = (velocity.angular, velocity.linear);
+    let (wr, ur) = (reference_velocity.angular, reference_velocity.linear);
+    let alpha = reference_acceleration.add_scaled(&velocity.cross_motion(reference_velocity), -0.5);
+    let beta = alpha.linear + (w.cross(&ur) + wr.cross(&u)) * 0.5;
+    let w_dot_wr = w.dot(&wr);
+    let first_moment = |e: Vector3<f64>| Force {
+        moment: e.cross(&beta),
+        force: alpha.angular.cross(&e) + (wr * w.dot(&e) + w * wr.dot(&e)) * 0.5 - e * w_dot_wr,
+    };
+    // S x for the six symmetric basis tensors (xx, yy, zz, xy, xz, yz).
+    let basis = |k: usize, x: &Vector3<f64>| match k {
+        0 => Vector3::new(x.x, 0.0, 0.0),
+        1 => Vector3::new(0.0, x.y, 0.0),
+        2 => Vector3::new(0.0, 0.0, x.z),
+        3 => Vector3::new(x.y, x.x, 0.0),
+        4 => Vector3::new(x.z, 0.0, x.x),
+        _ => Vector3::new(0.0, x.z, x.y),
+    };
+    let rotational = |k: usize| Force {
+        moment: basis(k, &alpha.angular)
+            + (w.cross(&basis(k, &wr)) + wr.cross(&basis(k, &w))) * 0.5,
+        force: Vector3::zeros(),
+    };
+    [
+        Force {
+            moment: Vector3::zeros(),
+            force: beta,
+        },
+        first_moment(Vector3::x()),
+        first_moment(Vector3::y()),
+        first_moment(Vector3::z()),
+        rotational(0),
+        rotational(1),
+        rotational(2),
+        rotational(3),
+        rotational(4),
+        rotational(5),
+    ]
+}

@@ -1,0 +1,345 @@
+//! Building a [`Chain`] from a URDF (urdf-rs).
+//!
+//! The chain runs from the URDF's single root link to a tip link (by default the single leaf).
+//! Revolute and continuous joints become chain joints; fixed joints are folded into the
+//! neighbouring transform, and the inertias of links attached by fixed joints (on the chain or in
+//! side branches made only of fixed joints) are merged into the moving link they ride on. Anything
+//! else — a movable joint off the chain, prismatic/planar/floating joints, several roots — is
+//! refused with a message naming the file.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use urdf_rs::{JointType, Robot};
+
+use super::chain::{Chain, ChainJoint};
+use super::error::RobotModelError;
+use super::parameters::RigidInertia;
+
+/// Fewest joints the task-space controller can use (position and orientation).
+pub const MIN_JOINTS: usize = 6;
+
+/// Reads a URDF file; `tip` names the tip link (default: the single leaf).
+pub fn chain_from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| RobotModelError::Read {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    chain_from_urdf_str(&file, &text, tip)
+}
+
+/// Parses URDF text; `file` names it in messages.
+pub fn chain_from_urdf_str(
+    file: &str,
+    text: &str,
+    tip: Option<&str>,
+) -> Result<Chain, RobotModelError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| RobotModelError::Read {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    ChainBuilder::new(file, &robot)?.build(tip)
+}
+
+/// A rigid transform (rotation, translation).
+#[derive(Clone, Copy)]
+struct Pose {
+    rotation: Matrix3<f64>,
+    translation: Vector3<f64>,
+}
+
+impl Pose {
+    fn identity() -> Self {
+        Self {
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+        }
+    }
+
+    fn from_urdf(pose: &urdf_rs::Pose) -> Self {
+        let [roll, pitch, yaw] = pose.rpy.0;
+        Self {
+            rotation: Rotation3::from_euler_angles(roll, pitch, yaw).into_inner(),
+            translation: Vector3::from(pose.xyz.0),
+        }
+    }
+
+    fn then(&self, child: &Self) -> Self {
+        Self {
+            rotation: self.rotation * child.rotation,
+            translation: self.translation + self.rotation * child.translation,
+        }
+    }
+}
+
+struct ChainBuilder<'a> {
+    file: &'a str,
+    robot: &'a Robot,
+    /// Index of the joint whose child is each link.
+    parent_joint: HashMap<&'a str, usize>,
+    links: HashMap<&'a str, usize>,
+}
+
+impl<'a> ChainBuilder<'a> {
+    fn new(file: &'a str, robot: &'a Robot) -> Result<Self, RobotModelError> {
+        let err = |m: String| RobotModelError::structure(file, m);
+        let mut links = HashMap::new();
+        for (i, link) in robot.links.iter().enumerate() {
+            if links.insert(link.name.as_str(), i).is_some() {
+                return Err(err(format!("link {:?} is defined twice", link.name)));
+            }
+        }
+        if links.is_empty() {
+            return Err(err("it defines no links".into()));
+        }
+        let mut parent_joint = HashMap::new();
+        for (j, joint) in robot.joints.iter().enumerate() {
+            for end in [&joint.parent.link, &joint.child.link] {
+                if !links.contains_key(end.as_str()) {
+                    return Err(err(format!(
+                        "joint {:?} refers to unknown link {end:?}",
+                        joint.name
+                    )));
+                }
+            }
+            if parent_joint.insert(joint.child.link.as_str(), j).is_some() {
+                return Err(err(format!(
+                    "link {:?} is the child of two joints",
+                    joint.child.link
+                )));
+            }
+        }
+        Ok(Self {
+            file,
+            robot,
+            parent_joint,
+            links,
+        })
+    }
+
+    fn error(&self, message: impl Into<String>) -> RobotModelError {
+        RobotModelError::structure(self.file, message)
+    }
+
+    fn build(&self, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+        let root = self.root()?;
+        let tip = self.tip(tip)?;
+        let path = self.path_to(tip)?; // joint indices from the root to the tip
+
+        // Walk the path, folding fixed joints. `pending` is the pose of the current link in the
+        // frame of the last movable joint (or the root).
+        let mut joints = Vec::new();
+        let mut owner_of_link: HashMap<&str, (Option<usize>, Pose)> = HashMap::new();
+        owner_of_link.insert(root, (None, Pose::identity()));
+        let mut pending = Pose::identity();
+        for &j in &path {
+            let joint = &self.robot.joints[j];
+            let origin = pending.then(&Pose::from_urdf(&joint.origin));
+            match joint.joint_type {
+                JointType::Revolute | JointType::Continuous => {
+                    joints.push(self.chain_joint(j, origin)?);
+                    pending = Pose::identity();
+                }
+                JointType::Fixed => pending = origin,
+                ref other => {
+                    return Err(self.error(format!(
+                        "joint {:?} is {}; only revolute, continuous and fixed joints are supported",
+                        joint.name,
+                        joint_type_name(other)
+                    )));
+                }
+            }
+            let owner = joints.len().checked_sub(1);
+            owner_of_link.insert(joint.child.link.as_str(), (owner, pending));
+        }
+        if joints.len() < MIN_JOINTS {
+            return Err(self.error(format!(
+                "the chain from {root:?} to {tip:?} has {} movable joints; at least {MIN_JOINTS} are needed",
+                joints.len()
+            )));
+        }
+
+        let mut link_inertias = vec![RigidInertia::zero(); joints.len()];
+        for (link_index, link) in self.robot.links.iter().enumerate() {
+            let (owner, pose) = self.owner(link.name.as_str(), &owner_of_link)?;
+            let Some(owner) = owner else { continue }; // rides on the fixed base
+            let inertia = self
+                .inertia_of(link_index)
+                .in_parent_frame(&pose.rotation, &pose.translation);
+            link_inertias[owner] = link_inertias[owner].combine(&inertia);
+        }
+
+        let n = joints.len();
+        Ok(Chain {
+            source: self.file.to_string(),
+            root_link: root.to_string(),
+            tip_link: tip.to_string(),
+            joints,
+            tip_rotation: pending.rotation,
+            tip_translation: pending.translation,
+            link_inertias,
+            nominal_armature: vec![0.0; n],
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+        })
+    }
+
+    /// The single link that is no joint's child.
+    fn root(&self) -> Result<&'a str, RobotModelError> {
+        let roots: Vec<&str> = self
+            .robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|l| !self.parent_joint.contains_key(l))
+            .collect();
+        match roots.as_slice() {
+            [root] => Ok(root),
+            [] => Err(self.error("the joints form a cycle: no link is a root")),
+            many => Err(self.error(format!(
+                "the tree is disconnected: {} root links ({})",
+                many.len(),
+                many.join(", ")
+            ))),
+        }
+    }
+
+    fn tip(&self, tip: Option<&'a str>) -> Result<&'a str, RobotModelError> {
+        if let Some(tip) = tip {
+            return self
+                .links
+                .get_key_value(tip)
+                .map(|(k, _)| *k)
+                .ok_or_else(|| self.error(format!("unknown tip link {tip:?}")));
+        }
+        let leaves: Vec<&str> = self
+            .robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|l| !self.robot.joints.iter().any(|j| j.parent.link == *l))
+            .collect();
+        match leaves.as_slice() {
+            [leaf] => Ok(leaf),
+            _ => Err(self.error(format!(
+                "the tree branches into {} leaves ({}); name the tip link",
+                leaves.len(),
+                leaves.join(", ")
+            ))),
+        }
+    }
+
+    /// Joint indices from the root down to `link`.
+    fn path_to(&self, link: &str) -> Result<Vec<usize>, RobotModelError> {
+        let mut path = Vec::new();
+        let mut current = link;
+        while let Some(&j) = self.parent_joint.get(current) {
+            if path.len() > self.robot.joints.len() {
+                return Err(self.error("the joints form a cycle"));
+            }
+            path.push(j);
+            current = self.robot.joints[j].parent.link.as_str();
+        }
+        if path.is_empty() {
+            return Err(self.error(format!(
+                "tip link {link:?} is the root: the chain has no joints"
+            )));
+        }
+        path.reverse();
+        Ok(path)
+    }
+
+    /// The movable joint a link rides on and its pose in that joint's frame. Links off the chain
+    /// must hang from it through fixed joints only.
+    fn owner(
+        &self,
+        link: &'a str,
+        on_chain: &HashMap<&str, (Option<usize>, Pose)>,
+    ) -> Result<(Option<usize>, Pose), RobotModelError> {
+        let mut pose = Pose::identity();
+        let mut current = link;
+        loop {
+            if let Some(&(owner, at)) = on_chain.get(current) {
+                return Ok((owner, at.then(&pose)));
+            }
+            let Some(&j) = self.parent_joint.get(current) else {
+                return Err(self.error(format!("link {link:?} is not connected to the chain")));
+            };
+            let joint = &self.robot.joints[j];
+            if joint.joint_type != JointType::Fixed {
+                return Err(self.error(format!(
+                    "the tree branches: {} joint {:?} is not on the chain from the root to the tip",
+                    joint_type_name(&joint.joint_type),
+                    joint.name
+                )));
+            }
+            pose = Pose::from_urdf(&joint.origin).then(&pose);
+            current = joint.parent.link.as_str();
+        }
+    }
+
+    fn inertia_of(&self, link: usize) -> RigidInertia {
+        let inertial = &self.robot.links[link].inertial;
+        let i = &inertial.inertia;
+        let tensor = Matrix3::new(
+            i.ixx, i.ixy, i.ixz, //
+            i.ixy, i.iyy, i.iyz, //
+            i.ixz, i.iyz, i.izz,
+        );
+        let frame = Pose::from_urdf(&inertial.origin);
+        RigidInertia {
+            mass: inertial.mass.value,
+            com: Vector3::zeros(),
+            inertia_com: tensor,
+        }
+        .in_parent_frame(&frame.rotation, &frame.translation)
+    }
+
+    fn chain_joint(&self, j: usize, origin: Pose) -> Result<ChainJoint, RobotModelError> {
+        let joint = &self.robot.joints[j];
+        let axis = Vector3::from(joint.axis.xyz.0);
+        let norm = axis.norm();
+        if !(norm.is_finite() && (norm - 1.0).abs() <= 1e-6) {
+            return Err(self.error(format!(
+                "joint {:?} has axis {:?} of length {norm}; a unit axis is required",
+                joint.name, joint.axis.xyz.0
+            )));
+        }
+        let (lower, upper) = match joint.joint_type {
+            JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            _ => (joint.limit.lower, joint.limit.upper),
+        };
+        if lower.is_nan() || upper.is_nan() || lower >= upper {
+            return Err(self.error(format!(
+                "joint {:?} has limits [{lower}, {upper}]; lower must be below upper",
+                joint.name
+            )));
+        }
+        let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+        Ok(ChainJoint {
+            name: joint.name.clone(),
+            link: joint.child.link.clone(),
+            origin_rotation: origin.rotation,
+            origin_translation: origin.translation,
+            axis: axis / norm,
+            lower,
+            upper,
+            velocity_limit: positive_or_inf(joint.limit.velocity),
+            effort_limit: positive_or_inf(joint.limit.effort),
+            damping: joint.dynamics.as_ref().map_or(0.0, |d| d.damping),
+        })
+    }
+}
+
+fn joint_type_name(kind: &JointType) -> &'static str {
+    match kind {
+        JointType::Revolute => "revolute",
+        JointType::Continuous => "continuous",
+        JointType::Prismatic => "prismatic",
+        JointType::Fixed => "fixed",
+        JointType::Floating => "floating",
+        JointType::Planar => "planar",
+        JointType::Spherical => "spherical",
+    }
+}

@@ -1,0 +1,315 @@
+//! `check-model`: does the controller's URDF describe the same arm as the MuJoCo plant?
+//!
+//! Joints are paired by order (names compared and reported), then axes, limits and the tip pose
+//! are compared over random configurations within the limits. Inertias are compared for
+//! information only: the controller adapts its parameters and never uses the plant's.
+
+use std::fmt;
+use std::sync::Arc;
+
+use nalgebra::{Matrix3, Vector3};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+
+use crate::mujoco::{Data, Model, MujocoError, ObjectKind};
+use crate::robot::Chain;
+
+/// Largest deviation (m or rad) that still counts as the same kinematics.
+pub const KINEMATIC_TOLERANCE: f64 = 1e-9;
+
+/// One joint pair, plant and controller.
+#[derive(Debug, Clone)]
+pub struct JointComparison {
+    pub plant_name: String,
+    pub urdf_name: String,
+    /// Largest difference of the (lower, upper) limits, rad.
+    pub limit_deviation: f64,
+    /// Plant torque limit and URDF effort limit, when both exist.
+    pub torque_limits: Option<(f64, f64)>,
+}
+
+/// Nominal (URDF) minus plant inertia of the body one joint moves, compared in the world frame.
+#[derive(Debug, Clone)]
+pub struct InertiaComparison {
+    pub link: String,
+    pub plant_mass: f64,
+    pub urdf_mass: f64,
+    /// Distance between the two centres of mass, m.
+    pub com_distance: f64,
+    /// ‖I_urdf − I_plant‖_F about each body's own centre of mass, kg·m².
+    pub inertia_difference: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct ModelCheckReport {
+    pub plant: String,
+    pub urdf: String,
+    pub site: String,
+    pub tip: String,
+    pub samples: usize,
+    pub joints: Vec<JointComparison>,
+    /// Largest angle between paired world-frame joint axes, rad.
+    pub axis_deviation: f64,
+    /// Largest distance of a plant joint anchor from the URDF joint's axis line, m.
+    pub anchor_deviation: f64,
+    /// Largest tip position deviation, m.
+    pub position_deviation: f64,
+    /// Largest tip orientation deviation (angle of R_plantᵀ R_urdf), rad.
+    pub orientation_deviation: f64,
+    pub inertias: Vec<InertiaComparison>,
+}
+
+impl ModelCheckReport {
+    /// Whether the two descriptions have the same kinematics and limits.
+    pub fn passes(&self) -> bool {
+        self.failures().is_empty()
+    }
+
+    /// What differs beyond [`KINEMATIC_TOLERANCE`].
+    pub fn failures(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |what: &str, value: f64| {
+            if value.is_nan() || value > KINEMATIC_TOLERANCE {
+                out.push(format!("{what} deviates by {value:.3e}"));
+            }
+        };
+        check("tip position (m)", self.position_deviation);
+        check("tip orientation (rad)", self.orientation_deviation);
+        check("joint axis direction (rad)", self.axis_deviation);
+        check("joint axis location (m)", self.anchor_deviation);
+        for j in &self.joints {
+            check(
+                &format!("joint {} limits (rad)", j.plant_name),
+                j.limit_deviation,
+            );
+        }
+        out
+    }
+}
+
+/// Compares `model` (with tip site `site`) against `chain` on `samples` random configurations.
+pub fn check_model(
+    model: Arc<Model>,
+    site: &str,
+    chain: &Chain,
+    samples: usize,
+    seed: u64,
+) -> Result<ModelCheckReport, MujocoError> {
+    let n = chain.dof();
+    let invalid = |m: String| MujocoError::InvalidArgument(m);
+    if model.njnt() != n || model.nq() != n || model.nv() != n {
+        return Err(invalid(format!(
+            "{} has {} joints (nq = {}), {} has {n}: they cannot describe the same arm",
+            model.source_name(),
+            model.njnt(),
+            model.nq(),
+            chain.source()
+        )));
+    }
+    let site_id = model.id(ObjectKind::Site, site).ok_or_else(|| {
+        invalid(format!(
+            "{} has no site named {site:?}",
+            model.source_name()
+        ))
+    })?;
+
+    let joints = compare_joints(&model, chain);
+    let mut data = Data::new(model.clone())?;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let (mut position, mut orientation, mut axis_angle, mut anchor_distance) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..samples {
+        let q: Vec<f64> = chain
+            .joints()
+            .iter()
+            .map(|j| {
+                let (lo, hi) = (
+                    j.lower.max(-std::f64::consts::PI),
+                    j.upper.min(std::f64::consts::PI),
+                );
+                rng.random_range(lo..hi)
+            })
+            .collect();
+        data.qpos_mut().copy_from_slice(&q);
+        data.kinematics()?;
+        let kin = chain.kinematics(&q);
+        let p = Vector3::from(data.site_position(site_id)?);
+        let r = Matrix3::from_row_slice(&data.site_rotation(site_id)?);
+        position = position.max((p - kin.tip_position).norm());
+        orientation = orientation.max(rotation_angle(&(r.transpose() * kin.tip_rotation)));
+        for j in 0..n {
+            let (anchor, axis) = data.joint_axis(j)?;
+            let (anchor, axis) = (Vector3::from(anchor), Vector3::from(axis));
+            let ours = kin.axes[j];
+            axis_angle = axis_angle.max(axis.cross(&ours).norm().atan2(axis.dot(&ours)));
+            anchor_distance = anchor_distance.max((anchor - kin.origins[j]).cross(&ours).norm());
+        }
+    }
+    let inertias = compare_inertias(&mut data, chain)?;
+    Ok(ModelCheckReport {
+        plant: model.source_name().to_string(),
+        urdf: chain.source().to_string(),
+        site: site.to_string(),
+        tip: chain.tip_link().to_string(),
+        samples,
+        joints,
+        axis_deviation: axis_angle,
+        anchor_deviation: anchor_distance,
+        position_deviation: position,
+        orientation_deviation: orientation,
+        inertias,
+    })
+}
+
+fn compare_joints(model: &Model, chain: &Chain) -> Vec<JointComparison> {
+    chain
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(j, urdf)| {
+            let (lo, hi) = if model.jnt_limited()[j] != 0 {
+                (model.jnt_range()[2 * j], model.jnt_range()[2 * j + 1])
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+            let gap = |a: f64, b: f64| if a == b { 0.0 } else { (a - b).abs() };
+            let actuator = (0..model.nu()).find(|&a| {
+                model.actuator_trnid()[2 * a] == j as i32 && model.actuator_ctrllimited()[a] != 0
+            });
+            JointComparison {
+                plant_name: model.name(ObjectKind::Joint, j),
+                urdf_name: urdf.name.clone(),
+                limit_deviation: gap(lo, urdf.lower).max(gap(hi, urdf.upper)),
+                torque_limits: actuator.map(|a| {
+                    let gear = model.actuator_gear()[6 * a];
+                    (
+                        model.actuator_ctrlrange()[2 * a + 1] * gear,
+                        urdf.effort_limit,
+                    )
+                }),
+            }
+        })
+        .collect()
+}
+
+/// Inertias compared at the model's reference configuration, in the world frame, so that the
+/// two descriptions may use different link frames.
+fn compare_inertias(data: &mut Data, chain: &Chain) -> Result<Vec<InertiaComparison>, MujocoError> {
+    let model = data.model().clone();
+    let q = vec![0.0; chain.dof()];
+    data.qpos_mut().copy_from_slice(&q);
+    data.kinematics()?;
+    let kin = chain.kinematics(&q);
+    let mut out = Vec::with_capacity(chain.dof());
+    for (j, joint) in chain.joints().iter().enumerate() {
+        let body = model.jnt_bodyid()[j] as usize;
+        let (com, frame) = data.body_inertia_frame(body)?;
+        let frame = Matrix3::from_row_slice(&frame);
+        let principal = &model.body_inertia()[3 * body..3 * body + 3];
+        let plant_inertia =
+            frame * Matrix3::from_diagonal(&Vector3::from_row_slice(principal)) * frame.transpose();
+        let nominal = chain.link_inertia(j);
+        let r = kin.rotations[j];
+        let urdf_com = kin.origins[j] + r * nominal.com;
+        let urdf_inertia = r * nominal.inertia_com * r.transpose();
+        out.push(InertiaComparison {
+            link: joint.link.clone(),
+            plant_mass: model.body_mass()[body],
+            urdf_mass: nominal.mass,
+            com_distance: (urdf_com - Vector3::from(com)).norm(),
+            inertia_difference: (urdf_inertia - plant_inertia).norm(),
+        });
+    }
+    Ok(out)
+}
+
+/// The rotation angle of a rotation matrix, accurate near 0 and π.
+fn rotation_angle(r: &Matrix3<f64>) -> f64 {
+    let skew = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    (0.5 * skew.norm()).atan2(0.5 * (r.trace() - 1.0))
+}
+
+impl fmt::Display for ModelCheckReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "plant  {} (site {})", self.plant, self.site)?;
+        writeln!(f, "urdf   {} (tip {})", self.urdf, self.tip)?;
+        writeln!(f, "\njoints (paired by order)")?;
+        writeln!(
+            f,
+            "  {:<14} {:<14} {:>12} {:>18}",
+            "plant", "urdf", "limits Δ", "torque / effort"
+        )?;
+        for j in &self.joints {
+            let torque = j
+                .torque_limits
+                .map_or_else(|| "-".into(), |(p, u)| format!("{p:.1} / {u:.1}"));
+            let mark = if j.plant_name == j.urdf_name {
+                ""
+            } else {
+                "  (names differ)"
+            };
+            writeln!(
+                f,
+                "  {:<14} {:<14} {:>12.3e} {:>18}{mark}",
+                j.plant_name, j.urdf_name, j.limit_deviation, torque
+            )?;
+        }
+        writeln!(
+            f,
+            "\nover {} random configurations within the limits:",
+            self.samples
+        )?;
+        writeln!(
+            f,
+            "  max tip position deviation     {:.3e} m",
+            self.position_deviation
+        )?;
+        writeln!(
+            f,
+            "  max tip orientation deviation  {:.3e} rad",
+            self.orientation_deviation
+        )?;
+        writeln!(
+            f,
+            "  max joint axis angle           {:.3e} rad",
+            self.axis_deviation
+        )?;
+        writeln!(
+            f,
+            "  max joint anchor offset        {:.3e} m",
+            self.anchor_deviation
+        )?;
+        writeln!(
+            f,
+            "\nnominal (URDF) vs plant inertia, for information (the controller adapts its own):"
+        )?;
+        writeln!(
+            f,
+            "  {:<12} {:>10} {:>10} {:>12} {:>14}",
+            "link", "plant kg", "urdf kg", "com Δ (m)", "‖ΔI_c‖ kg·m²"
+        )?;
+        for i in &self.inertias {
+            writeln!(
+                f,
+                "  {:<12} {:>10.4} {:>10.4} {:>12.3e} {:>14.3e}",
+                i.link, i.plant_mass, i.urdf_mass, i.com_distance, i.inertia_difference
+            )?;
+        }
+        let failures = self.failures();
+        if failures.is_empty() {
+            writeln!(
+                f,
+                "\nverdict: same kinematics and limits (tolerance {KINEMATIC_TOLERANCE:e})"
+            )
+        } else {
+            writeln!(f, "\nverdict: MISMATCH")?;
+            for failure in failures {
+                writeln!(f, "  - {failure}")?;
+            }
+            Ok(())
+        }
+    }
+}

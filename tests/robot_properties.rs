@@ -1,0 +1,224 @@
+//! Exact properties of the controller's model: the skew property (3), the Moore–Penrose and
+//! projector identities (17)–(18), quaternion identities (7)–(12), and linearity in φ (4).
+
+mod common;
+
+use common::{Lcg, max_abs_diff, panda_chain, panda_model, random_configuration};
+use mjharness::robot::quaternion::{
+    QuaternionTracker, b_matrix, quaternion_from_rotation, rotation_from_quaternion,
+};
+use mjharness::robot::{Chain, null_space_projector, pseudo_inverse, smallest_singular_value};
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3, Vector4};
+use num_dual::Dual64;
+
+fn random_state(chain: &Chain, rng: &mut Lcg) -> (Vec<f64>, Vec<f64>) {
+    let q = random_configuration(&panda_model(), rng);
+    let qd = (0..chain.dof()).map(|_| rng.uniform(-2.0, 2.0)).collect();
+    (q, qd)
+}
+
+/// θ + ε θ̇ as dual numbers: derivatives along the motion are time derivatives.
+fn along(q: &[f64], qd: &[f64]) -> Vec<Dual64> {
+    q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect()
+}
+
+/// A physically plausible random φ (positive masses, inertias about the origin from a random
+/// body), random viscous and armature terms.
+fn random_parameters(chain: &Chain, rng: &mut Lcg) -> DVector<f64> {
+    let links: Vec<_> = (0..chain.dof())
+        .map(|_| {
+            let r = Rotation3::from_euler_angles(
+                rng.uniform(-3.0, 3.0),
+                rng.uniform(-1.5, 1.5),
+                rng.uniform(-3.0, 3.0),
+            );
+            let principal = Vector3::new(
+                rng.uniform(0.01, 0.1),
+                rng.uniform(0.01, 0.1),
+                rng.uniform(0.01, 0.1),
+            );
+            mjharness::robot::RigidInertia {
+                mass: rng.uniform(0.5, 5.0),
+                com: Vector3::new(
+                    rng.uniform(-0.1, 0.1),
+                    rng.uniform(-0.1, 0.1),
+                    rng.uniform(-0.1, 0.1),
+                ),
+                inertia_com: r.matrix()
+                    * Matrix3::from_diagonal(&principal)
+                    * r.matrix().transpose(),
+            }
+        })
+        .collect();
+    let viscous: Vec<f64> = (0..chain.dof()).map(|_| rng.uniform(0.0, 2.0)).collect();
+    let armature: Vec<f64> = (0..chain.dof()).map(|_| rng.uniform(0.0, 0.2)).collect();
+    mjharness::robot::parameters::assemble(&links, &viscous, &armature)
+}
+
+#[test]
+fn m_dot_minus_two_v_m_is_skew_symmetric() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(10);
+    for _ in 0..100 {
+        let (q, qd) = random_state(&chain, &mut rng);
+        let phi = random_parameters(&chain, &mut rng);
+        let m_dot = chain.mass_matrix(&along(&q, &qd), &phi).map(|x| x.eps);
+        let v_m = chain.coriolis_matrix(&q, &qd, &phi);
+        let s = &m_dot - &v_m * 2.0;
+        let asymmetry = (&s + s.transpose()).norm() / m_dot.norm().max(1e-9);
+        assert!(
+            asymmetry <= 1e-12,
+            "Ṁ − 2V_m is not skew: ‖S + Sᵀ‖/‖Ṁ‖ = {asymmetry}"
+        );
+        let x = DVector::from_fn(7, |_, _| rng.uniform(-1.0, 1.0));
+        let quadratic = (x.transpose() * &s * &x)[(0, 0)];
+        assert!(quadratic.abs() <= 1e-12 * m_dot.norm());
+    }
+}
+
+#[test]
+fn the_regressor_is_linear_in_phi_and_agrees_with_newton_euler() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(11);
+    for _ in 0..100 {
+        let (q, qd) = random_state(&chain, &mut rng);
+        let v: Vec<f64> = (0..7).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let a: Vec<f64> = (0..7).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let y = chain.regressor(&q, &qd, &v, &a);
+        let (phi1, phi2) = (
+            random_parameters(&chain, &mut rng),
+            random_parameters(&chain, &mut rng),
+        );
+        let direct1 = chain.inverse_dynamics(&q, &qd, &v, &a, &phi1);
+        let direct2 = chain.inverse_dynamics(&q, &qd, &v, &a, &phi2);
+        let tol = 1e-10 * direct1.amax().max(direct2.amax()).max(1.0);
+        assert!(max_abs_diff((&y * &phi1).as_slice(), direct1.as_slice()) <= tol);
+        let combined = chain.inverse_dynamics(&q, &qd, &v, &a, &(&phi1 * 2.0 - &phi2 * 0.5));
+        let expected = &direct1 * 2.0 - &direct2 * 0.5;
+        assert!(max_abs_diff(combined.as_slice(), expected.as_slice()) <= 4.0 * tol);
+        // And its pieces: M a + V_m v + G + F_d θ̇.
+        let m = chain.mass_matrix(&q, &phi1);
+        let pieces = &m * DVector::from_column_slice(&a)
+            + chain.coriolis_times(&q, &qd, &v, &phi1)
+            + chain.gravity_torque(&q, &phi1)
+            + DVector::from_fn(7, |i, _| phi1[12 * i + 10] * qd[i]);
+        assert!(max_abs_diff(pieces.as_slice(), direct1.as_slice()) <= tol);
+    }
+}
+
+#[test]
+fn the_analytic_jacobian_derivative_matches_dual_numbers() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(12);
+    for _ in 0..100 {
+        let (q, qd) = random_state(&chain, &mut rng);
+        let exact = chain.kinematics(&along(&q, &qd)).jacobian.map(|x| x.eps);
+        let analytic = chain.kinematics(&q).jacobian_derivative(&qd);
+        assert!(
+            (&analytic - &exact).amax() <= 1e-12,
+            "J̇ deviates by {}",
+            (&analytic - &exact).amax()
+        );
+    }
+}
+
+#[test]
+fn pseudo_inverse_and_projector_identities_hold() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(13);
+    for _ in 0..200 {
+        let (q, _) = random_state(&chain, &mut rng);
+        let j = chain.kinematics(&q).jacobian;
+        let Ok(pinv) = pseudo_inverse(&j) else {
+            continue;
+        };
+        let n = null_space_projector(&j, &pinv);
+        let jd = DMatrix::from_iterator(6, 7, j.iter().copied());
+        let pd = DMatrix::from_iterator(7, 6, pinv.iter().copied());
+        let tol = 1e-12 * (1.0 + pd.norm().powi(2));
+        assert!((&jd * &pd * &jd - &jd).amax() <= tol, "J J⁺ J = J");
+        assert!(
+            (&pd * &jd * &pd - &pd).amax() <= tol * pd.norm(),
+            "J⁺ J J⁺ = J⁺"
+        );
+        let jp = &jd * &pd;
+        assert!((&jp - jp.transpose()).amax() <= tol, "(J J⁺)ᵀ = J J⁺");
+        assert!(
+            (&jp - DMatrix::identity(6, 6)).amax() <= tol,
+            "J J⁺ = I (full row rank)"
+        );
+        assert!((&n - n.transpose()).amax() <= tol, "N symmetric");
+        assert!((&n * &n - &n).amax() <= tol, "N idempotent");
+        assert!((&jd * &n).amax() <= tol, "J N = 0");
+        // σ_min against nalgebra's SVD, an independent computation.
+        let svd_min = jd.clone().svd(false, false).singular_values.min();
+        assert!((smallest_singular_value(&j) - svd_min).abs() <= 1e-12);
+    }
+}
+
+#[test]
+fn a_singular_jacobian_is_detected() {
+    let chain = panda_chain();
+    // All joints at zero: the axes of joints 1, 3 and 5 lie on one vertical line, so three columns
+    // of J coincide and J loses rank (Remark 1 fails).
+    let j = chain.kinematics(&[0.0; 7]).jacobian;
+    assert!(smallest_singular_value(&j) < 1e-9);
+    assert!(pseudo_inverse(&j).is_err());
+    // Slightly away from it, J⁺ exists again.
+    let j = chain
+        .kinematics(&[0.0, 0.3, 0.0, -1.5, 0.0, 1.5, 0.0])
+        .jacobian;
+    assert!(smallest_singular_value(&j) > 0.01);
+    assert!(pseudo_inverse(&j).is_ok());
+}
+
+#[test]
+fn quaternion_identities_hold() {
+    let mut rng = Lcg::new(14);
+    for _ in 0..1000 {
+        let r = Rotation3::from_euler_angles(
+            rng.uniform(-3.1, 3.1),
+            rng.uniform(-1.5, 1.5),
+            rng.uniform(-3.1, 3.1),
+        );
+        let q = quaternion_from_rotation(r.matrix());
+        assert!((q.norm() - 1.0).abs() <= 1e-14, "‖q‖ = 1 (24)");
+        assert!(
+            (rotation_from_quaternion(&q) - r.matrix()).amax() <= 1e-14,
+            "R(q) of (7)"
+        );
+        let b = b_matrix(&q);
+        assert!(
+            (b.transpose() * b * 4.0 - Matrix3::identity()).amax() <= 1e-14,
+            "(2B)ᵀ(2B) = I₃ (12)"
+        );
+        // q̇ = B(q)ω (10): compare with the derivative of q(exp(ω^× t) R) at t = 0.
+        let w = Vector3::new(
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        );
+        let h = 1e-6;
+        let ahead = quaternion_from_rotation(&(Rotation3::new(w * h).matrix() * r.matrix()));
+        let behind = quaternion_from_rotation(&(Rotation3::new(-w * h).matrix() * r.matrix()));
+        let fd = (ahead - behind) / (2.0 * h);
+        assert!((fd - b * w).amax() <= 1e-8, "q̇ = B(q)ω");
+    }
+}
+
+#[test]
+fn the_quaternion_tracker_keeps_the_signal_continuous() {
+    let mut tracker = QuaternionTracker::starting_near(Vector4::new(0.0, 0.0, 0.0, -1.0));
+    // A rotation about z through π: q₀ changes sign, Shepperd's q₀ ≥ 0 convention flips it back.
+    let mut previous: Option<Vector4<f64>> = None;
+    for k in 0..=400 {
+        let angle = 2.0 * std::f64::consts::PI * f64::from(k) / 400.0 + 3.0;
+        let q = tracker.track(quaternion_from_rotation(
+            Rotation3::from_axis_angle(&Vector3::z_axis(), angle).matrix(),
+        ));
+        if let Some(p) = previous {
+            assert!((q - p).norm() < 0.05, "jump at step {k}");
+        }
+        previous = Some(q);
+    }
+}
