@@ -5,7 +5,11 @@
 //! URDF-based model of the arm; [`sim`] joins plant and controller through [`sim::Plant`].
 
 pub mod cli;
+pub mod control;
 pub mod models;
 pub mod mujoco;
+pub mod record;
 pub mod robot;
+pub mod scenario;
 pub mod sim;
+pub mod trajectory;

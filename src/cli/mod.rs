@@ -4,6 +4,8 @@ mod check_model;
 mod info;
 mod inspect;
 mod logging;
+mod rrd_info;
+mod run;
 mod simulate;
 
 use std::path::PathBuf;
@@ -31,6 +33,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario: the adaptive controller on the plant, with a recording, summary and verdict.
+    Run(run::Args),
     /// Print the joints, bodies, actuators, timestep and integrator of an MJCF model.
     Info(info::Args),
     /// Simulate the plant passively (zero joint torques) and report its motion and energy.
@@ -39,6 +43,8 @@ enum Command {
     CheckModel(check_model::Args),
     /// Print the controller's model (p, q, J, σ_min, M, V_m, G, Y, φ) at one state.
     Inspect(inspect::Args),
+    /// Read a recording back and list its entities and row counts.
+    RrdInfo(rrd_info::Args),
 }
 
 /// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
@@ -56,10 +62,12 @@ pub fn main() -> ExitCode {
     };
     logging::init(cli.verbose);
     let outcome = match cli.command {
+        Command::Run(args) => run::run(&args),
         Command::Info(args) => info::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::CheckModel(args) => check_model::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::RrdInfo(args) => rrd_info::run(&args),
     };
     match outcome {
         Ok(code) => code,

@@ -200,6 +200,24 @@ impl Data {
         Ok(out)
     }
 
+    /// World position and rotation (row-major 3×3) of a body frame, from the last kinematics pass.
+    pub fn body_pose(&self, body: usize) -> Result<([f64; 3], [f64; 9]), MujocoError> {
+        let nb = self.model.nbody();
+        if body >= nb {
+            return Err(MujocoError::InvalidArgument(format!(
+                "body {body} out of range (model has {nb})"
+            )));
+        }
+        let xpos = self.array(self.raw().xpos, 3 * nb);
+        let xmat = self.array(self.raw().xmat, 9 * nb);
+        let mut rotation = [0.0; 9];
+        rotation.copy_from_slice(&xmat[9 * body..9 * body + 9]);
+        Ok((
+            [xpos[3 * body], xpos[3 * body + 1], xpos[3 * body + 2]],
+            rotation,
+        ))
+    }
+
     /// A joint's anchor point and unit axis in the world frame, from the last kinematics pass.
     pub fn joint_axis(&self, joint: usize) -> Result<([f64; 3], [f64; 3]), MujocoError> {
         let n = self.model.njnt();

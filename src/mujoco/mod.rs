@@ -13,7 +13,7 @@ mod plant;
 pub use data::Data;
 pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
-pub use model::{Integrator, Model, ObjectKind};
+pub use model::{GeomShape, Integrator, Model, ObjectKind};
 pub use plant::MujocoPlant;
 
 /// The MuJoCo library version linked at run time, e.g. "2.2.2".

@@ -39,6 +39,32 @@ pub enum ObjectKind {
     Site,
 }
 
+/// The geom shapes the harness draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeomShape {
+    Plane,
+    Sphere,
+    Capsule,
+    Cylinder,
+    Box,
+    /// Anything else (meshes, height fields, ellipsoids), not drawn.
+    Other,
+}
+
+impl GeomShape {
+    pub fn of(raw: i32) -> Self {
+        use ffi::mjtGeom::*;
+        match raw {
+            x if x == mjGEOM_PLANE as i32 => Self::Plane,
+            x if x == mjGEOM_SPHERE as i32 => Self::Sphere,
+            x if x == mjGEOM_CAPSULE as i32 => Self::Capsule,
+            x if x == mjGEOM_CYLINDER as i32 => Self::Cylinder,
+            x if x == mjGEOM_BOX as i32 => Self::Box,
+            _ => Self::Other,
+        }
+    }
+}
+
 impl ObjectKind {
     fn raw(self) -> c_int {
         (match self {
@@ -155,6 +181,9 @@ impl Model {
     /// Number of bodies, including the world body 0.
     pub fn nbody(&self) -> usize {
         count(self.raw().nbody)
+    }
+    pub fn ngeom(&self) -> usize {
+        count(self.raw().ngeom)
     }
     pub fn nsite(&self) -> usize {
         count(self.raw().nsite)
@@ -333,6 +362,29 @@ impl Model {
     }
     pub fn actuator_forcerange(&self) -> &[f64] {
         self.array(self.raw().actuator_forcerange, 2 * self.nu())
+    }
+    /// Geom type (`mjtGeom`), one per geom.
+    pub fn geom_type(&self) -> &[i32] {
+        self.array(self.raw().geom_type, self.ngeom())
+    }
+    pub fn geom_bodyid(&self) -> &[i32] {
+        self.array(self.raw().geom_bodyid, self.ngeom())
+    }
+    /// Geom size parameters, 3 per geom (meaning by type, see MuJoCo's documentation).
+    pub fn geom_size(&self) -> &[f64] {
+        self.array(self.raw().geom_size, 3 * self.ngeom())
+    }
+    /// Geom position in its body frame, 3 per geom.
+    pub fn geom_pos(&self) -> &[f64] {
+        self.array(self.raw().geom_pos, 3 * self.ngeom())
+    }
+    /// Geom orientation in its body frame (w, x, y, z), 4 per geom.
+    pub fn geom_quat(&self) -> &[f64] {
+        self.array(self.raw().geom_quat, 4 * self.ngeom())
+    }
+    /// Geom colour (r, g, b, a), 4 per geom.
+    pub fn geom_rgba(&self) -> &[f32] {
+        self.array(self.raw().geom_rgba, 4 * self.ngeom())
     }
     pub fn site_bodyid(&self) -> &[i32] {
         self.array(self.raw().site_bodyid, self.nsite())

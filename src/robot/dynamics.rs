@@ -148,6 +148,17 @@ impl Chain {
         m
     }
 
+    /// M(θ)a in one Newton–Euler pass (armature included), without forming M.
+    pub fn mass_times<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        a: &[T],
+        phi: &DVector<f64>,
+    ) -> DVector<T> {
+        let zero = vec![T::zero(); self.dof()];
+        self.slotine_li_torque(q, &zero, &zero, a, phi, Terms::INERTIAL)
+    }
+
     /// The gravity torque G(θ) (1): the torque that holds the arm at rest.
     pub fn gravity_torque<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DVector<T> {
         let zero = vec![T::zero(); self.dof()];

@@ -100,13 +100,23 @@ impl QuaternionTracker {
         }
     }
 
-    /// The sample on the branch continuous with the previous one.
+    /// Whether no sample (and no reference) has been seen yet.
+    pub fn is_unset(&self) -> bool {
+        self.previous.is_none()
+    }
+
+    /// The sample on the branch continuous with the previous one, which it then becomes.
     pub fn track(&mut self, q: Quaternion<f64>) -> Quaternion<f64> {
-        let q = match self.previous {
-            Some(p) if p.dot(&q) < 0.0 => -q,
-            _ => q,
-        };
+        let q = self.peek(q);
         self.previous = Some(q);
         q
+    }
+
+    /// The sample on the branch continuous with the previous one, without remembering it.
+    pub fn peek(&self, q: Quaternion<f64>) -> Quaternion<f64> {
+        match self.previous {
+            Some(p) if p.dot(&q) < 0.0 => -q,
+            _ => q,
+        }
     }
 }

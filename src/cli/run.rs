@@ -1,0 +1,187 @@
+//! `mjharness run [SCENARIO.toml] [--out DIR] [--no-record]`: one closed-loop run, its recording,
+//! summary and verdict.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use super::CommandResult;
+use crate::record::{RerunRecorder, write_summary};
+use crate::scenario::{DEFAULT_SCENARIO, load_scenario_file, load_scenario_str};
+use crate::sim::{Observer, Run, RunReport, TickSample};
+
+#[derive(clap::Args)]
+pub(super) struct Args {
+    /// Scenario file (default: the embedded default scenario on the embedded Panda).
+    scenario: Option<PathBuf>,
+    /// Output folder for `<name>.rrd` and `summary.json`.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Do not write a Rerun recording.
+    #[arg(long)]
+    no_record: bool,
+    /// Also stream to a Rerun viewer spawned on this machine.
+    #[arg(long)]
+    spawn: bool,
+    /// Also stream to a running Rerun viewer at this gRPC URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long)]
+    connect: Option<String>,
+}
+
+/// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
+pub(super) fn run(args: &Args) -> CommandResult {
+    let scenario = match &args.scenario {
+        Some(path) => load_scenario_file(path)?,
+        None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
+    };
+    let record = scenario.record.enabled && !args.no_record;
+    let name = scenario.name.clone();
+    let run = Run::prepare(scenario)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create output folder {}: {e}", args.out.display()))?;
+
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = cancel.clone();
+        // A second Ctrl-C while the first is being handled falls through to the default.
+        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
+    }
+    let rrd_path = args.out.join(format!("{name}.rrd"));
+    let mut recorder = if record {
+        Some(RerunRecorder::create(
+            &rrd_path,
+            args.spawn,
+            args.connect.as_deref(),
+        )?)
+    } else {
+        None
+    };
+    let mut progress = Progress::new(run.scenario.duration);
+    let report = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut progress];
+        if let Some(r) = recorder.as_mut() {
+            observers.push(r);
+        }
+        run.execute(&mut observers, &cancel)
+    };
+    if let Some(r) = recorder.take() {
+        r.close()?;
+    }
+    let summary_path = args.out.join("summary.json");
+    write_summary(
+        &summary_path,
+        &run_summary_scenario(&args.scenario),
+        &report,
+    )?;
+    print_report(&report);
+    if record {
+        println!("recording: {}", rrd_path.display());
+    }
+    println!("summary:   {}", summary_path.display());
+    Ok(if report.passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn run_summary_scenario(path: &Option<PathBuf>) -> String {
+    path.as_ref()
+        .map_or_else(|| "builtin:default".into(), |p| p.display().to_string())
+}
+
+fn print_report(report: &RunReport) {
+    let m = &report.metrics;
+    println!("\nscenario {} — {}", report.scenario, report.end.describe());
+    println!(
+        "start {:.1} mm / {:.1}° from the trajectory; {:.2} s simulated in {:.2} s ({:.0}x real time)",
+        report.initial_position_error * 1e3,
+        report.initial_orientation_error.to_degrees(),
+        m.simulated_time,
+        report.wall_time,
+        report.real_time_factor
+    );
+    println!("{:<28} {:>12} {:>12} {:>12}", "", "RMS", "max", "final");
+    let row = |label: &str, s: &crate::sim::metrics::SignalStats, scale: f64| {
+        println!(
+            "{label:<28} {:>12.4e} {:>12.4e} {:>12.4e}",
+            s.rms * scale,
+            s.max * scale,
+            s.final_value * scale
+        );
+        println!(
+            "{:<28} {:>12.4e} {:>12.4e}",
+            format!("  last {:.1} s", m.final_window),
+            s.window_rms * scale,
+            s.window_max * scale
+        );
+    };
+    row("‖e_p‖ (m)", &m.position_error, 1.0);
+    row("‖e_v‖", &m.orientation_error, 1.0);
+    row("‖r‖ (rad/s)", &m.filtered_error, 1.0);
+    println!(
+        "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; Lyapunov: largest increase {:.3e}, V {:.3e} → {:.3e}",
+        m.saturation_any * 100.0,
+        m.min_sigma,
+        m.negative_e0_ticks,
+        m.max_lyapunov_increase,
+        m.lyapunov_initial,
+        m.lyapunov_final
+    );
+    for c in &report.criteria {
+        println!(
+            "  [{}] {}: {:.4e} (limit {:.4e})",
+            if c.passed { "pass" } else { "FAIL" },
+            c.name,
+            c.value,
+            c.threshold
+        );
+    }
+    println!("verdict: {}", if report.passed { "PASS" } else { "FAIL" });
+}
+
+/// A progress line on a terminal (stderr), nothing otherwise.
+struct Progress {
+    duration: f64,
+    enabled: bool,
+    last: Instant,
+}
+
+impl Progress {
+    fn new(duration: f64) -> Self {
+        Self {
+            duration,
+            enabled: std::io::stderr().is_terminal(),
+            last: Instant::now(),
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn tick(&mut self, sample: &TickSample<'_>) {
+        if !self.enabled || self.last.elapsed().as_millis() < 100 {
+            return;
+        }
+        self.last = Instant::now();
+        let fraction = (sample.time / self.duration).clamp(0.0, 1.0);
+        let filled = (fraction * 30.0) as usize;
+        eprint!(
+            "\r[{}{}] {:5.1}% t = {:.2} s ‖e_p‖ = {:.2e} m",
+            "#".repeat(filled),
+            " ".repeat(30 - filled),
+            fraction * 100.0,
+            sample.time,
+            sample.output.errors.e_p.norm()
+        );
+        let _ = std::io::stderr().flush();
+    }
+
+    fn finish(&mut self, _report: &RunReport) {
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}

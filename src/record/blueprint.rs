@@ -1,0 +1,43 @@
+//! The layout a recording opens with: the 3D scene and the event log on the left, the time
+//! series in a grid on the right.
+
+use rerun::blueprint::components::PanelState;
+use rerun::blueprint::{
+    Blueprint, BlueprintPanel, Grid, Horizontal, SelectionPanel, Spatial3DView, TextLogView,
+    TimeSeriesView, Vertical,
+};
+
+use super::scene::WORLD;
+
+pub fn blueprint() -> Blueprint {
+    let series = |title: &str, contents: &[&str]| {
+        TimeSeriesView::new(title)
+            .with_origin("/")
+            .with_contents(contents.iter().map(|c| c.to_string()))
+            .into()
+    };
+    let left = Vertical::new([
+        Spatial3DView::new("arm")
+            .with_origin(format!("/{WORLD}"))
+            .into(),
+        TextLogView::new("events").with_origin("/events").into(),
+    ])
+    .with_row_shares([3.0, 1.0]);
+    let right = Grid::new([
+        series("position error e_p (m)", &["/errors/position"]),
+        series(
+            "orientation error e_v, e₀",
+            &["/errors/orientation", "/errors/e0"],
+        ),
+        series("joint angles θ and limits (rad)", &["/joints/**"]),
+        series("joint torques τ and limits (N·m)", &["/torque/**"]),
+        series("filtered error ‖r‖ (rad/s)", &["/errors/filtered"]),
+        series("adaptation ‖φ̂‖ and link masses (kg)", &["/adaptation/**"]),
+        series("Lyapunov V and its increase", &["/lyapunov/**"]),
+        series("σ_min(J) and self-motion", &["/jacobian/**"]),
+    ])
+    .with_grid_columns(2);
+    Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([2.0, 3.0]))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+}

@@ -1,0 +1,13 @@
+//! Evidence of a run: the Rerun recording (`.rrd`, with a blueprint), `summary.json`, and reading
+//! recordings back.
+
+mod blueprint;
+mod recorder;
+mod scene;
+mod series;
+mod summary;
+mod verify;
+
+pub use recorder::{RecordError, RerunRecorder};
+pub use summary::write_summary;
+pub use verify::{RrdContents, read_rrd};

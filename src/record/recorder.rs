@@ -1,0 +1,394 @@
+//! `RerunRecorder`: an [`Observer`] that writes a run to a `.rrd` file (and optionally a viewer).
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Matrix3, Vector3};
+use rerun::sink::{FileSink, GrpcSink, LogSink};
+use rerun::{
+    Color, LineStrips3D, RecordingStream, RecordingStreamBuilder, SeriesLines, TextLog, Transform3D,
+};
+
+use super::blueprint::blueprint;
+use super::scene::{self, WORLD};
+use super::series::{SeriesBuffer, TIMELINE};
+use crate::robot::quaternion::rotation_from_quaternion;
+use crate::sim::{Event, Observer, Plant, Run, RunReport, TickSample};
+
+/// Why a recording could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("cannot write recording {path}: {message}")]
+    Create { path: PathBuf, message: String },
+    #[error("recording {path}: {message}")]
+    Write { path: PathBuf, message: String },
+}
+
+/// Seconds of actual end-effector trail shown.
+const TRAIL_SECONDS: f64 = 2.0;
+
+/// Handles of the buffered series.
+struct Handles {
+    position_error: usize,
+    orientation_error: usize,
+    e0: usize,
+    joints: usize,
+    torque: usize,
+    filtered_error: usize,
+    phi_norm: usize,
+    link_mass: usize,
+    lyapunov: usize,
+    lyapunov_increase: usize,
+    sigma_min: usize,
+    self_motion: usize,
+}
+
+pub struct RerunRecorder {
+    rec: RecordingStream,
+    path: PathBuf,
+    series: SeriesBuffer,
+    handles: Option<Handles>,
+    series_every: usize,
+    tick: usize,
+    trail: VecDeque<[f32; 3]>,
+    trail_length: usize,
+    last_tick: Option<LastTick>,
+    error: Option<String>,
+}
+
+/// What the scene needs from the most recent tick.
+struct LastTick {
+    position: Vector3<f64>,
+    rotation: Matrix3<f64>,
+    desired_position: Vector3<f64>,
+    desired_rotation: Matrix3<f64>,
+}
+
+impl RerunRecorder {
+    /// Opens `path` for writing; with `spawn` also streams to a newly started viewer, with
+    /// `connect` to a running one at that gRPC URL.
+    pub fn create(path: &Path, spawn: bool, connect: Option<&str>) -> Result<Self, RecordError> {
+        let fail = |message: String| RecordError::Create {
+            path: path.to_path_buf(),
+            message,
+        };
+        let mut sinks: Vec<Box<dyn LogSink>> = vec![Box::new(
+            FileSink::new(path).map_err(|e| fail(e.to_string()))?,
+        )];
+        let mut url = connect.map(str::to_string);
+        if spawn {
+            rerun::spawn(&rerun::SpawnOptions::default()).map_err(|e| fail(e.to_string()))?;
+            url.get_or_insert_with(|| {
+                format!(
+                    "rerun+http://127.0.0.1:{}/proxy",
+                    rerun::DEFAULT_SERVER_PORT
+                )
+            });
+        }
+        if let Some(url) = url {
+            let rerun::external::re_uri::RedapUri::Proxy(uri) = url
+                .parse()
+                .map_err(|e: rerun::external::re_uri::Error| fail(format!("{url}: {e}")))?
+            else {
+                return Err(fail(format!("{url} is not a viewer (proxy) URL")));
+            };
+            sinks.push(Box::new(GrpcSink::new(uri)));
+        }
+        let rec = RecordingStreamBuilder::new("mjharness")
+            .set_sinks(sinks)
+            .map_err(|e| fail(e.to_string()))?;
+        Ok(Self {
+            rec,
+            path: path.to_path_buf(),
+            series: SeriesBuffer::new(),
+            handles: None,
+            series_every: 1,
+            tick: 0,
+            trail: VecDeque::new(),
+            trail_length: 1,
+            last_tick: None,
+            error: None,
+        })
+    }
+
+    /// Flushes everything to disk. The file is complete after this, whatever the run's outcome.
+    pub fn close(mut self) -> Result<(), RecordError> {
+        self.attempt(|s| s.series.flush(&s.rec).map_err(|e| e.to_string()));
+        if let Err(e) = self.rec.flush_blocking() {
+            self.error.get_or_insert(e.to_string());
+        }
+        match self.error.take() {
+            None => Ok(()),
+            Some(message) => Err(RecordError::Write {
+                path: self.path.clone(),
+                message,
+            }),
+        }
+    }
+
+    /// Runs a logging step, remembering the first failure (logging never stops the run).
+    fn attempt(&mut self, f: impl FnOnce(&mut Self) -> Result<(), String>) {
+        if self.error.is_none()
+            && let Err(e) = f(self)
+        {
+            self.error = Some(e);
+        }
+    }
+
+    fn log_text(&self, time: f64, level: &str, text: String) -> Result<(), String> {
+        self.rec.set_duration_secs(TIMELINE, time);
+        self.rec
+            .log("events", &TextLog::new(text).with_level(level))
+            .map_err(|e| e.to_string())
+    }
+
+    fn start_run(&mut self, run: &Run) -> Result<(), String> {
+        let rec = &self.rec;
+        let err = |e: rerun::RecordingStreamError| e.to_string();
+        let chain = run.controller.chain();
+        let n = chain.dof();
+        let joint_names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
+        blueprint()
+            .send(rec, rerun::blueprint::BlueprintActivation::default())
+            .map_err(err)?;
+        scene::log_geometry(rec, run.plant.model()).map_err(err)?;
+        scene::log_desired_path(rec, &run.scenario.trajectory, run.scenario.duration)
+            .map_err(err)?;
+        scene::log_frame_axes(rec, &format!("{WORLD}/ee/actual")).map_err(err)?;
+        scene::log_frame_axes(rec, &format!("{WORLD}/ee/desired")).map_err(err)?;
+
+        let names = |entity: &str, names: Vec<String>| -> Result<(), String> {
+            rec.log_static(entity, &SeriesLines::new().with_names(names))
+                .map_err(err)
+        };
+        let xyz_norm = |label: &str| {
+            ["x", "y", "z"]
+                .iter()
+                .map(|a| format!("{label}_{a}"))
+                .chain([format!("‖{label}‖")])
+                .collect()
+        };
+        names("errors/position", xyz_norm("e_p"))?;
+        names("errors/orientation", xyz_norm("e_v"))?;
+        names("errors/e0", vec!["e₀".into()])?;
+        names("joints/angle", joint_names.clone())?;
+        names(
+            "torque/applied",
+            joint_names.iter().map(|j| format!("τ {j}")).collect(),
+        )?;
+        names("errors/filtered", vec!["‖r‖".into()])?;
+        names("adaptation/phi_norm", vec!["‖φ̂‖".into()])?;
+        names(
+            "adaptation/link_mass",
+            (1..=n).map(|i| format!("m̂{i}")).collect(),
+        )?;
+        names("lyapunov/V", vec!["V".into()])?;
+        names("lyapunov/increase", vec!["ΔV".into()])?;
+        names("jacobian/sigma_min", vec!["σ_min(J)".into()])?;
+        names("jacobian/self_motion", vec!["‖(I − J⁺J)θ̇‖".into()])?;
+
+        // Limits as flat lines from t = 0 to the end, beside the signals they bound.
+        let duration = run.scenario.duration;
+        let limit_line = |entity: &str, lo: Vec<f64>, hi: Vec<f64>| -> Result<(), String> {
+            let mut values = Vec::new();
+            for _ in 0..2 {
+                values.extend(lo.iter().chain(&hi).copied());
+            }
+            let width = lo.len() + hi.len();
+            let time = rerun::TimeColumn::new_duration_secs(TIMELINE, [0.0, duration]);
+            let cols = rerun::Scalars::new(values)
+                .columns(std::iter::repeat_n(width, 2))
+                .map_err(|e| e.to_string())?;
+            rec.send_columns(entity, [time], cols).map_err(err)?;
+            rec.log_static(
+                entity,
+                &SeriesLines::new()
+                    .with_colors(vec![Color::from_rgb(150, 150, 150); width])
+                    .with_widths(vec![1.0; width]),
+            )
+            .map_err(err)
+        };
+        let (lo, hi): (Vec<f64>, Vec<f64>) = chain.position_limits().into_iter().unzip();
+        limit_line("joints/limits", lo, hi)?;
+        let tau: Vec<f64> = run.plant.torque_limits().to_vec();
+        limit_line("torque/limits", tau.iter().map(|t| -t).collect(), tau)?;
+
+        let s = &mut self.series;
+        self.handles = Some(Handles {
+            position_error: s.add("errors/position", 4),
+            orientation_error: s.add("errors/orientation", 4),
+            e0: s.add("errors/e0", 1),
+            joints: s.add("joints/angle", n),
+            torque: s.add("torque/applied", n),
+            filtered_error: s.add("errors/filtered", 1),
+            phi_norm: s.add("adaptation/phi_norm", 1),
+            link_mass: s.add("adaptation/link_mass", n),
+            lyapunov: s.add("lyapunov/V", 1),
+            lyapunov_increase: s.add("lyapunov/increase", 1),
+            sigma_min: s.add("jacobian/sigma_min", 1),
+            self_motion: s.add("jacobian/self_motion", 1),
+        });
+        let dt = run.control_period();
+        self.series_every = run
+            .scenario
+            .record
+            .series_rate
+            .map_or(1, |rate| ((1.0 / (rate * dt)).round() as usize).max(1));
+        self.trail_length =
+            ((TRAIL_SECONDS * run.scenario.record.scene_rate).round() as usize).max(2);
+        Ok(())
+    }
+
+    fn record_tick(&mut self, s: &TickSample<'_>) -> Result<(), String> {
+        self.last_tick = Some(LastTick {
+            position: s.output.position,
+            rotation: rotation_from_quaternion(&s.output.quaternion),
+            desired_position: s.desired.position,
+            desired_rotation: s.desired.rotation,
+        });
+        let due = self.tick.is_multiple_of(self.series_every);
+        self.tick += 1;
+        let Some(h) = &self.handles else {
+            return Ok(());
+        };
+        if !due {
+            return Ok(());
+        }
+        let e = &s.output.errors;
+        let b = &mut self.series;
+        b.start_row(s.time);
+        b.push(h.position_error, &[e.e_p.x, e.e_p.y, e.e_p.z, e.e_p.norm()]);
+        b.push(
+            h.orientation_error,
+            &[e.e_v.x, e.e_v.y, e.e_v.z, e.e_v.norm()],
+        );
+        b.push(h.e0, &[e.e0]);
+        b.push(h.joints, s.q);
+        b.push(h.torque, s.applied_torque);
+        b.push(h.filtered_error, &[s.output.r.norm()]);
+        b.push(h.phi_norm, &[s.phi_hat.norm()]);
+        let masses: Vec<f64> = (0..s.q.len())
+            .map(|i| s.phi_hat[crate::robot::parameters::PARAMS_PER_JOINT * i])
+            .collect();
+        b.push(h.link_mass, &masses);
+        b.push(h.lyapunov, &[s.lyapunov]);
+        b.push(h.lyapunov_increase, &[s.lyapunov_increase]);
+        b.push(h.sigma_min, &[s.output.sigma_min]);
+        b.push(h.self_motion, &[s.output.self_motion.norm()]);
+        b.maybe_flush(&self.rec).map_err(|e| e.to_string())
+    }
+
+    fn record_scene(
+        &mut self,
+        time: f64,
+        plant: &crate::mujoco::MujocoPlant,
+    ) -> Result<(), String> {
+        let rec = &self.rec;
+        let err = |e: rerun::RecordingStreamError| e.to_string();
+        rec.set_duration_secs(TIMELINE, time);
+        scene::log_bodies(rec, plant).map_err(err)?;
+        let Some(last) = &self.last_tick else {
+            return Ok(());
+        };
+        let pose = |p: &Vector3<f64>, r: &Matrix3<f64>| {
+            let rows: [f64; 9] = std::array::from_fn(|k| r[(k / 3, k % 3)]);
+            Transform3D::from_translation_mat3x3(
+                [p.x as f32, p.y as f32, p.z as f32],
+                rerun::datatypes::Mat3x3(scene::column_major(&rows)),
+            )
+        };
+        rec.log(
+            format!("{WORLD}/ee/actual"),
+            &pose(&last.position, &last.rotation),
+        )
+        .map_err(err)?;
+        rec.log(
+            format!("{WORLD}/ee/desired"),
+            &pose(&last.desired_position, &last.desired_rotation),
+        )
+        .map_err(err)?;
+        self.trail.push_back([
+            last.position.x as f32,
+            last.position.y as f32,
+            last.position.z as f32,
+        ]);
+        while self.trail.len() > self.trail_length {
+            self.trail.pop_front();
+        }
+        rec.log(
+            format!("{WORLD}/actual_trail"),
+            &LineStrips3D::new([self.trail.iter().copied().collect::<Vec<_>>()])
+                .with_colors([Color::from_rgb(255, 140, 40)])
+                .with_radii([0.0025]),
+        )
+        .map_err(err)
+    }
+}
+
+impl Observer for RerunRecorder {
+    fn start(&mut self, run: &Run) {
+        self.attempt(|s| s.start_run(run));
+    }
+
+    fn tick(&mut self, sample: &TickSample<'_>) {
+        self.attempt(|s| s.record_tick(sample));
+    }
+
+    fn scene(&mut self, time: f64, plant: &crate::mujoco::MujocoPlant) {
+        self.attempt(|s| s.record_scene(time, plant));
+    }
+
+    fn event(&mut self, time: f64, event: &Event) {
+        let (level, text) = match event {
+            Event::SaturationStarted { joint } => {
+                ("WARN", format!("joint {} torque saturated", joint + 1))
+            }
+            Event::VelocityLimitExceeded {
+                joint,
+                velocity,
+                limit,
+            } => (
+                "WARN",
+                format!(
+                    "joint {} at {velocity:.3} rad/s exceeds its {limit} rad/s limit",
+                    joint + 1
+                ),
+            ),
+            Event::NegativeE0 { e0 } => (
+                "WARN",
+                format!("e₀ = {e0:.4} < 0: orientation error beyond 180°"),
+            ),
+            Event::LowManipulability { sigma_min } => (
+                "WARN",
+                format!("σ_min(J) = {sigma_min:.4}: near a singular configuration (Remark 1)"),
+            ),
+        };
+        self.attempt(|s| s.log_text(time, level, text));
+    }
+
+    fn finish(&mut self, report: &RunReport) {
+        let time = report.metrics.simulated_time;
+        self.attempt(|s| {
+            s.series.flush(&s.rec).map_err(|e| e.to_string())?;
+            if !matches!(report.end, crate::sim::RunEnd::Completed) {
+                s.log_text(time, "ERROR", report.end.describe())?;
+            }
+            for c in report.criteria.iter().filter(|c| !c.passed) {
+                s.log_text(
+                    time,
+                    "ERROR",
+                    format!(
+                        "criterion failed: {} = {:.4e} > {:.4e}",
+                        c.name, c.value, c.threshold
+                    ),
+                )?;
+            }
+            let verdict = if report.passed { "PASS" } else { "FAIL" };
+            s.log_text(
+                time,
+                if report.passed { "INFO" } else { "ERROR" },
+                format!("verdict: {verdict} ({})", report.end.describe()),
+            )
+        });
+    }
+}

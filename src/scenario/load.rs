@@ -1,0 +1,637 @@
+//! Reading and checking scenario files.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
+use toml::Spanned;
+
+use super::raw::*;
+use super::*;
+use crate::models::BUILTIN_PANDA;
+use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
+
+/// `scenarios/default.toml`, embedded: the main job.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/default.toml");
+
+/// A scenario that cannot be run: the file, the line (when known), the key and the problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub struct ScenarioError {
+    pub file: String,
+    pub line: Option<usize>,
+    pub key: String,
+    pub message: String,
+}
+
+impl ScenarioError {
+    pub(crate) fn new(
+        file: &str,
+        line: Option<usize>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> Self {
+        Self {
+            file: file.to_string(),
+            line,
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "scenario {}", self.file)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        if !self.key.is_empty() {
+            write!(f, ": {}", self.key)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+/// Checked parameters of a circle or lemniscate.
+struct Planar {
+    center: Vector3<f64>,
+    size: f64,
+    axis_a: Vector3<f64>,
+    axis_b: Vector3<f64>,
+    period: f64,
+    phase: f64,
+}
+
+/// The lines of keys whose checks need the models (sizes per joint, limits).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct KeyLines(HashMap<String, usize>);
+
+impl KeyLines {
+    pub(crate) fn line_of(&self, key: &str) -> Option<usize> {
+        self.0.get(key).copied()
+    }
+}
+
+/// Reads a scenario file; relative model paths resolve against its folder.
+pub fn load_scenario_file(path: &Path) -> Result<Scenario, ScenarioError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ScenarioError::new(&file, None, "", format!("cannot read: {e}")))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    load_scenario_str(&file, &text, &base)
+}
+
+/// Parses scenario text; `file` names it in messages, `base` resolves relative paths.
+pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario, ScenarioError> {
+    let raw: RawScenario = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|span| line_at(text, span.start));
+        ScenarioError::new(file, line, "", e.message().trim().to_string())
+    })?;
+    Checker {
+        file,
+        text,
+        base,
+        lines: KeyLines::default(),
+    }
+    .scenario(raw)
+}
+
+fn line_at(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+struct Checker<'a> {
+    file: &'a str,
+    text: &'a str,
+    base: &'a Path,
+    lines: KeyLines,
+}
+
+impl Checker<'_> {
+    fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> ScenarioError {
+        ScenarioError::new(
+            self.file,
+            Some(line_at(self.text, span.start)),
+            key,
+            message,
+        )
+    }
+
+    fn remember<T>(&mut self, key: &str, value: &Spanned<T>) {
+        let line = line_at(self.text, value.span().start);
+        self.lines.0.insert(key.to_string(), line);
+    }
+
+    fn positive(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let v = *value.get_ref();
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(
+                value.span(),
+                key,
+                format!("must be a positive number, got {v}"),
+            ))
+        }
+    }
+
+    fn non_negative(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let v = *value.get_ref();
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(
+                value.span(),
+                key,
+                format!("must be zero or positive, got {v}"),
+            ))
+        }
+    }
+
+    fn model_source(&self, spec: &str) -> ModelSource {
+        if spec == BUILTIN_PANDA {
+            ModelSource::Builtin
+        } else {
+            ModelSource::File(self.base.join(spec))
+        }
+    }
+
+    fn scenario(mut self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+        let duration = self.positive("duration", &raw.duration)?;
+        let plant = self.plant(&raw.plant)?;
+        let controller = self.controller(&raw.controller)?;
+        let initial = self.initial(&raw.initial)?;
+        let trajectory = self.trajectory(&raw.trajectory)?;
+        let criteria = self.criteria(&raw.criteria)?;
+        let record = self.record(&raw.record)?;
+        Ok(Scenario {
+            name: raw.name.unwrap_or_else(|| {
+                Path::new(self.file)
+                    .file_stem()
+                    .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
+            }),
+            description: raw.description.unwrap_or_default(),
+            source: self.file.to_string(),
+            text: self.text.to_string(),
+            duration,
+            plant,
+            controller,
+            initial,
+            trajectory,
+            criteria,
+            record,
+            lines: self.lines,
+        })
+    }
+
+    /// A per-joint list (or a scalar for every joint) of non-negative numbers; its length is
+    /// checked against the model later.
+    fn per_joint(
+        &mut self,
+        key: &str,
+        value: &Option<Spanned<ScalarOrList>>,
+    ) -> Result<Option<Vec<f64>>, ScenarioError> {
+        let Some(value) = value else { return Ok(None) };
+        self.remember(key, value);
+        let list = match value.get_ref() {
+            ScalarOrList::Scalar(x) => vec![*x],
+            ScalarOrList::List(v) => v.clone(),
+        };
+        if list.is_empty() || list.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(self.error(value.span(), key, "needs non-negative numbers"));
+        }
+        Ok(Some(list))
+    }
+
+    fn plant(&mut self, raw: &RawPlant) -> Result<PlantSpec, ScenarioError> {
+        self.remember("plant.model", &raw.model);
+        self.remember("plant.site", &raw.site);
+        Ok(PlantSpec {
+            model: self.model_source(raw.model.get_ref()),
+            site: raw.site.get_ref().clone(),
+            overrides: PlantOverrides {
+                damping: self.per_joint("plant.damping", &raw.damping)?,
+                frictionloss: self.per_joint("plant.frictionloss", &raw.frictionloss)?,
+                armature: self.per_joint("plant.armature", &raw.armature)?,
+            },
+        })
+    }
+
+    fn gain3(
+        &self,
+        key: &str,
+        value: &Spanned<ScalarOrList>,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        let v = match value.get_ref() {
+            ScalarOrList::Scalar(x) => Vector3::repeat(*x),
+            ScalarOrList::List(v) if v.len() == 3 => Vector3::new(v[0], v[1], v[2]),
+            ScalarOrList::List(v) => {
+                return Err(self.error(
+                    value.span(),
+                    key,
+                    format!("needs 3 gains, got {}", v.len()),
+                ));
+            }
+        };
+        if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+            Ok(v)
+        } else {
+            Err(self.error(
+                value.span(),
+                key,
+                "gains must be positive (positive-definite diagonal)",
+            ))
+        }
+    }
+
+    fn controller(&mut self, raw: &RawController) -> Result<ControllerSpec, ScenarioError> {
+        self.remember("controller.urdf", &raw.urdf);
+        let rate = self.positive("controller.rate", &raw.rate)?;
+        self.remember("controller.rate", &raw.rate);
+        let initial_parameters = match (raw.initial_parameters, &raw.initial_parameters_scale) {
+            (RawInitialParameters::Zero, None) => InitialParameters::Zero,
+            (RawInitialParameters::Zero, Some(scale)) => {
+                return Err(self.error(
+                    scale.span(),
+                    "controller.initial_parameters_scale",
+                    "only applies with initial_parameters = \"nominal\"",
+                ));
+            }
+            (RawInitialParameters::Nominal, scale) => InitialParameters::Nominal {
+                scale: match scale {
+                    Some(s) => self.non_negative("controller.initial_parameters_scale", s)?,
+                    None => 1.0,
+                },
+            },
+        };
+        let kr = self
+            .per_joint("controller.gains.kr", &Some(raw.gains.kr.clone()))?
+            .unwrap_or_default();
+        if kr.iter().any(|&k| k <= 0.0) {
+            return Err(self.error(
+                raw.gains.kr.span(),
+                "controller.gains.kr",
+                "gains must be positive",
+            ));
+        }
+        let g = &raw.gains.gamma;
+        let gamma = GammaByKind {
+            mass: self.positive("controller.gains.gamma.mass", &g.mass)?,
+            first_moment: self.positive("controller.gains.gamma.first_moment", &g.first_moment)?,
+            inertia: self.positive("controller.gains.gamma.inertia", &g.inertia)?,
+            viscous: self.positive("controller.gains.gamma.viscous", &g.viscous)?,
+            armature: self.positive("controller.gains.gamma.armature", &g.armature)?,
+        };
+        Ok(ControllerSpec {
+            urdf: self.model_source(raw.urdf.get_ref()),
+            tip: raw.tip.clone(),
+            rate,
+            lambda: match raw.lambda {
+                RawLambda::Corrected => LambdaConvention::Corrected,
+                RawLambda::AsPrinted => LambdaConvention::AsPrinted,
+            },
+            ud_dot: match raw.ud_dot {
+                RawUdDot::Exact => UdDotMethod::Exact,
+                RawUdDot::BackwardDifference => UdDotMethod::BackwardDifference,
+            },
+            adapt: raw.adapt,
+            initial_parameters,
+            nominal_armature: self
+                .per_joint("controller.nominal_armature", &raw.nominal_armature)?,
+            k1: self.gain3("controller.gains.k1", &raw.gains.k1)?,
+            k2: self.gain3("controller.gains.k2", &raw.gains.k2)?,
+            kr,
+            gamma,
+        })
+    }
+
+    fn vector3(&self, key: &str, value: &Spanned<Vec<f64>>) -> Result<Vector3<f64>, ScenarioError> {
+        self.vector3_at(key, value.get_ref(), value.span())
+    }
+
+    fn vector3_at(
+        &self,
+        key: &str,
+        v: &[f64],
+        span: Range<usize>,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+            return Err(self.error(span, key, format!("needs 3 finite numbers, got {v:?}")));
+        }
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    }
+
+    fn initial(&mut self, raw: &RawInitial) -> Result<InitialState, ScenarioError> {
+        self.remember("initial.q", &raw.q);
+        if raw.q.get_ref().iter().any(|x| !x.is_finite()) {
+            return Err(self.error(raw.q.span(), "initial.q", "needs finite joint angles"));
+        }
+        let qd = match &raw.qd {
+            Some(qd) => {
+                self.remember("initial.qd", qd);
+                if qd.get_ref().len() != raw.q.get_ref().len() {
+                    return Err(self.error(
+                        qd.span(),
+                        "initial.qd",
+                        "needs as many entries as initial.q",
+                    ));
+                }
+                qd.get_ref().clone()
+            }
+            None => vec![0.0; raw.q.get_ref().len()],
+        };
+        if let Some(p) = &raw.offset_position {
+            self.remember("initial.offset_position", p);
+        }
+        let offset = match (&raw.offset_position, &raw.offset_rotation_deg) {
+            (None, None) => None,
+            (p, r) => Some(PoseOffset {
+                position: match p {
+                    Some(p) => self.vector3("initial.offset_position", p)?,
+                    None => Vector3::zeros(),
+                },
+                rotation: match r {
+                    Some(r) => {
+                        let v = self.vector3("initial.offset_rotation_deg", r)?;
+                        Rotation3::new(v.map(f64::to_radians)).into_inner()
+                    }
+                    None => Matrix3::identity(),
+                },
+            }),
+        };
+        Ok(InitialState {
+            q: raw.q.get_ref().clone(),
+            qd,
+            offset,
+        })
+    }
+
+    fn rotation(
+        &self,
+        key: &str,
+        raw: &RawRotation,
+        span: Range<usize>,
+    ) -> Result<Matrix3<f64>, ScenarioError> {
+        match (&raw.rpy_deg, &raw.quat_wxyz) {
+            (Some(rpy), None) => {
+                let v = self.vector3_at(&format!("{key}.rpy_deg"), rpy, span)?;
+                let r = v.map(f64::to_radians);
+                Ok(Rotation3::from_euler_angles(r.x, r.y, r.z).into_inner())
+            }
+            (None, Some(q)) if q.len() == 4 && q.iter().all(|x| x.is_finite()) => {
+                let quat = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
+                if (quat.norm() - 1.0).abs() > 1e-6 {
+                    return Err(self.error(
+                        span,
+                        &format!("{key}.quat_wxyz"),
+                        "must be a unit quaternion",
+                    ));
+                }
+                Ok(UnitQuaternion::from_quaternion(quat)
+                    .to_rotation_matrix()
+                    .into_inner())
+            }
+            (None, Some(_)) => Err(self.error(
+                span,
+                &format!("{key}.quat_wxyz"),
+                "needs 4 finite numbers (w, x, y, z)",
+            )),
+            _ => Err(self.error(span, key, "give exactly one of rpy_deg or quat_wxyz")),
+        }
+    }
+
+    /// Two in-plane axes: unit (normalised) and perpendicular.
+    fn plane(
+        &self,
+        key: &str,
+        a: &[f64],
+        b: &[f64],
+        span: Range<usize>,
+    ) -> Result<(Vector3<f64>, Vector3<f64>), ScenarioError> {
+        let a = self.vector3_at(&format!("{key}.axis_a"), a, span.clone())?;
+        let b = self.vector3_at(&format!("{key}.axis_b"), b, span.clone())?;
+        if a.norm() < 1e-9 || b.norm() < 1e-9 {
+            return Err(self.error(span, key, "axis_a and axis_b must be non-zero"));
+        }
+        let (a, b) = (a.normalize(), b.normalize());
+        if a.dot(&b).abs() > 1e-6 {
+            return Err(self.error(span, key, "axis_a and axis_b must be perpendicular"));
+        }
+        Ok((a, b))
+    }
+
+    /// The shared parameters of the planar periodic paths (circle, lemniscate).
+    #[allow(clippy::too_many_arguments)]
+    fn planar(
+        &self,
+        key: &str,
+        size_name: &str,
+        size: f64,
+        center: &[f64],
+        axis_a: &[f64],
+        axis_b: &[f64],
+        period: f64,
+        phase_deg: f64,
+        span: Range<usize>,
+    ) -> Result<Planar, ScenarioError> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(self.error(
+                    span.clone(),
+                    &format!("{key}.{name}"),
+                    format!("must be positive, got {v}"),
+                ))
+            }
+        };
+        let (axis_a, axis_b) = self.plane(key, axis_a, axis_b, span.clone())?;
+        Ok(Planar {
+            center: self.vector3_at(&format!("{key}.center"), center, span.clone())?,
+            size: positive(size_name, size)?,
+            axis_a,
+            axis_b,
+            period: positive("period", period)?,
+            phase: phase_deg.to_radians(),
+        })
+    }
+
+    fn trajectory(&mut self, raw: &Spanned<Vec<RawSegment>>) -> Result<Trajectory, ScenarioError> {
+        if raw.get_ref().is_empty() {
+            return Err(self.error(
+                raw.span(),
+                "trajectory",
+                "needs at least one [[trajectory]] segment",
+            ));
+        }
+        let mut segments = Vec::new();
+        for (i, seg) in raw.get_ref().iter().enumerate() {
+            let key = format!("trajectory[{i}]");
+            let duration = self.positive(&format!("{key}.duration"), &seg.duration)?;
+            let positive = |name: &str, v: f64, span: Range<usize>| {
+                if v.is_finite() && v > 0.0 {
+                    Ok(v)
+                } else {
+                    Err(self.error(
+                        span,
+                        &format!("{key}.{name}"),
+                        format!("must be positive, got {v}"),
+                    ))
+                }
+            };
+            let pspan = seg.position.span();
+            let pkey = format!("{key}.position");
+            let position = match seg.position.get_ref() {
+                RawPosition::Hold { point } => PositionMotion::Hold {
+                    point: self.vector3_at(&format!("{pkey}.point"), point, pspan)?,
+                },
+                RawPosition::Circle {
+                    center,
+                    radius,
+                    axis_a,
+                    axis_b,
+                    period,
+                    phase_deg,
+                } => {
+                    let p = self.planar(
+                        &pkey, "radius", *radius, center, axis_a, axis_b, *period, *phase_deg,
+                        pspan,
+                    )?;
+                    PositionMotion::Circle {
+                        center: p.center,
+                        radius: p.size,
+                        axis_a: p.axis_a,
+                        axis_b: p.axis_b,
+                        period: p.period,
+                        phase: p.phase,
+                    }
+                }
+                RawPosition::Lemniscate {
+                    center,
+                    amplitude,
+                    axis_a,
+                    axis_b,
+                    period,
+                    phase_deg,
+                } => {
+                    let p = self.planar(
+                        &pkey,
+                        "amplitude",
+                        *amplitude,
+                        center,
+                        axis_a,
+                        axis_b,
+                        *period,
+                        *phase_deg,
+                        pspan,
+                    )?;
+                    PositionMotion::Lemniscate {
+                        center: p.center,
+                        amplitude: p.size,
+                        axis_a: p.axis_a,
+                        axis_b: p.axis_b,
+                        period: p.period,
+                        phase: p.phase,
+                    }
+                }
+                RawPosition::MinimumJerk { from, to } => PositionMotion::MinimumJerk {
+                    from: self.vector3_at(&format!("{pkey}.from"), from, pspan.clone())?,
+                    to: self.vector3_at(&format!("{pkey}.to"), to, pspan)?,
+                    duration,
+                },
+            };
+            let ospan = seg.orientation.span();
+            let okey = format!("{key}.orientation");
+            let orientation = match seg.orientation.get_ref() {
+                RawOrientation::Hold { rotation } => OrientationMotion::Hold {
+                    rotation: self.rotation(&format!("{okey}.rotation"), rotation, ospan)?,
+                },
+                RawOrientation::Sinusoid {
+                    base,
+                    axis,
+                    amplitude_deg,
+                    period,
+                    phase_deg,
+                } => {
+                    let axis = self.vector3_at(&format!("{okey}.axis"), axis, ospan.clone())?;
+                    if axis.norm() < 1e-9 {
+                        return Err(self.error(ospan, &format!("{okey}.axis"), "must be non-zero"));
+                    }
+                    OrientationMotion::Sinusoid {
+                        base: self.rotation(&format!("{okey}.base"), base, ospan.clone())?,
+                        axis: Unit::new_normalize(axis),
+                        amplitude: amplitude_deg.to_radians(),
+                        period: positive("orientation.period", *period, ospan)?,
+                        phase: phase_deg.to_radians(),
+                    }
+                }
+                RawOrientation::MinimumJerkSlerp { from, to } => {
+                    OrientationMotion::MinimumJerkSlerp {
+                        from: self.rotation(&format!("{okey}.from"), from, ospan.clone())?,
+                        to: self.rotation(&format!("{okey}.to"), to, ospan)?,
+                        duration,
+                    }
+                }
+            };
+            segments.push(Segment {
+                duration,
+                position,
+                orientation,
+            });
+        }
+        Ok(Trajectory::new(segments))
+    }
+
+    fn optional_positive(
+        &self,
+        key: &str,
+        value: &Option<Spanned<f64>>,
+    ) -> Result<Option<f64>, ScenarioError> {
+        value.as_ref().map(|v| self.positive(key, v)).transpose()
+    }
+
+    fn criteria(&mut self, raw: &RawCriteria) -> Result<Criteria, ScenarioError> {
+        let max_saturation =
+            self.optional_positive("criteria.max_saturation", &raw.max_saturation)?;
+        if let (Some(s), Some(span)) = (
+            max_saturation,
+            raw.max_saturation.as_ref().map(Spanned::span),
+        ) && s > 1.0
+        {
+            return Err(self.error(
+                span,
+                "criteria.max_saturation",
+                "is a fraction of ticks: at most 1",
+            ));
+        }
+        let final_window = self
+            .optional_positive("criteria.final_window", &raw.final_window)?
+            .unwrap_or(2.0);
+        Ok(Criteria {
+            final_window,
+            max_final_position_error: self.optional_positive(
+                "criteria.max_final_position_error",
+                &raw.max_final_position_error,
+            )?,
+            max_final_orientation_error: self.optional_positive(
+                "criteria.max_final_orientation_error",
+                &raw.max_final_orientation_error,
+            )?,
+            max_saturation,
+            max_lyapunov_increase: self
+                .optional_positive("criteria.max_lyapunov_increase", &raw.max_lyapunov_increase)?,
+        })
+    }
+
+    fn record(&mut self, raw: &RawRecord) -> Result<RecordSpec, ScenarioError> {
+        Ok(RecordSpec {
+            enabled: raw.enabled.unwrap_or(true),
+            scene_rate: self
+                .optional_positive("record.scene_rate", &raw.scene_rate)?
+                .unwrap_or(50.0),
+            series_rate: self.optional_positive("record.series_rate", &raw.series_rate)?,
+        })
+    }
+}

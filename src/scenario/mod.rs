@@ -1,0 +1,135 @@
+//! Scenarios: TOML files that say which plant, which controller, which trajectory, how long, and
+//! what counts as a pass. `load.rs` checks them; errors name the file, the line and the key.
+
+mod load;
+mod raw;
+
+use std::path::PathBuf;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::control::{LambdaConvention, UdDotMethod};
+use crate::trajectory::Trajectory;
+
+pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
+
+/// Where a model comes from: a file, or the model embedded in the binary.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub enum ModelSource {
+    Builtin,
+    File(PathBuf),
+}
+
+/// Per-joint plant parameters a scenario may override (scalar = every joint).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct PlantOverrides {
+    pub damping: Option<Vec<f64>>,
+    pub frictionloss: Option<Vec<f64>>,
+    pub armature: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantSpec {
+    pub model: ModelSource,
+    pub site: String,
+    pub overrides: PlantOverrides,
+}
+
+/// φ̂(0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InitialParameters {
+    Zero,
+    /// The URDF's nominal φ times a factor.
+    Nominal {
+        scale: f64,
+    },
+}
+
+/// Γ by kind of parameter.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct GammaByKind {
+    pub mass: f64,
+    pub first_moment: f64,
+    pub inertia: f64,
+    pub viscous: f64,
+    pub armature: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSpec {
+    pub urdf: ModelSource,
+    pub tip: Option<String>,
+    pub rate: f64,
+    pub lambda: LambdaConvention,
+    pub ud_dot: UdDotMethod,
+    pub adapt: bool,
+    pub initial_parameters: InitialParameters,
+    pub nominal_armature: Option<Vec<f64>>,
+    pub k1: Vector3<f64>,
+    pub k2: Vector3<f64>,
+    pub kr: Vec<f64>,
+    pub gamma: GammaByKind,
+}
+
+/// Where the arm starts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialState {
+    /// The configuration, or the seed of the inverse kinematics when an offset is given.
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    /// Start pose = trajectory start pose moved by this offset (solved by IK from `q`).
+    pub offset: Option<PoseOffset>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseOffset {
+    pub position: Vector3<f64>,
+    /// Applied on the left: R₀ = offset · R_d(0).
+    pub rotation: Matrix3<f64>,
+}
+
+/// Pass/fail thresholds; a `None` is not checked.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Criteria {
+    pub final_window: f64,
+    pub max_final_position_error: Option<f64>,
+    pub max_final_orientation_error: Option<f64>,
+    pub max_saturation: Option<f64>,
+    pub max_lyapunov_increase: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RecordSpec {
+    pub enabled: bool,
+    pub scene_rate: f64,
+    /// `None`: every control tick.
+    pub series_rate: Option<f64>,
+}
+
+/// A checked scenario. Sizes are checked against the URDF when the run is built.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    /// The file it came from (or a label for the embedded default).
+    pub source: String,
+    /// The TOML text, kept for the summary.
+    pub text: String,
+    pub duration: f64,
+    pub plant: PlantSpec,
+    pub controller: ControllerSpec,
+    pub initial: InitialState,
+    pub trajectory: Trajectory,
+    pub criteria: Criteria,
+    pub record: RecordSpec,
+    /// Lines of the size-dependent keys, for errors found when the models are loaded.
+    pub(crate) lines: load::KeyLines,
+}
+
+impl Scenario {
+    /// A size or limit problem found once the models are known, naming this file, the key's line
+    /// and the key.
+    pub fn error_at(&self, key: &str, message: impl Into<String>) -> ScenarioError {
+        ScenarioError::new(&self.source, self.lines.line_of(key), key, message)
+    }
+}

@@ -1,0 +1,216 @@
+//! The TOML form of a scenario, exactly as written (serde), before validation.
+//!
+//! Every table denies unknown keys. Values that get checked beyond their type are `Spanned`, so
+//! that a check can name the line.
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A number or one number per element.
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(untagged)]
+pub enum ScalarOrList {
+    Scalar(f64),
+    List(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub duration: Spanned<f64>,
+    pub plant: RawPlant,
+    pub controller: RawController,
+    pub initial: RawInitial,
+    pub trajectory: Spanned<Vec<RawSegment>>,
+    #[serde(default)]
+    pub criteria: RawCriteria,
+    #[serde(default)]
+    pub record: RawRecord,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlant {
+    pub model: Spanned<String>,
+    pub site: Spanned<String>,
+    pub damping: Option<Spanned<ScalarOrList>>,
+    pub frictionloss: Option<Spanned<ScalarOrList>>,
+    pub armature: Option<Spanned<ScalarOrList>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawController {
+    pub urdf: Spanned<String>,
+    pub tip: Option<String>,
+    /// Control rate, Hz.
+    pub rate: Spanned<f64>,
+    #[serde(default)]
+    pub lambda: RawLambda,
+    #[serde(default)]
+    pub ud_dot: RawUdDot,
+    #[serde(default = "yes")]
+    pub adapt: bool,
+    #[serde(default)]
+    pub initial_parameters: RawInitialParameters,
+    /// Multiplies the nominal φ when `initial_parameters = "nominal"`.
+    pub initial_parameters_scale: Option<Spanned<f64>>,
+    /// Nominal rotor inertia per joint (URDF has no field for it).
+    pub nominal_armature: Option<Spanned<ScalarOrList>>,
+    pub gains: RawGains,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawLambda {
+    #[default]
+    Corrected,
+    AsPrinted,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawUdDot {
+    #[default]
+    Exact,
+    BackwardDifference,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawInitialParameters {
+    #[default]
+    Zero,
+    Nominal,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGains {
+    pub k1: Spanned<ScalarOrList>,
+    pub k2: Spanned<ScalarOrList>,
+    pub kr: Spanned<ScalarOrList>,
+    pub gamma: RawGamma,
+}
+
+/// Γ by kind of parameter (each joint's block of φ shares them).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGamma {
+    pub mass: Spanned<f64>,
+    pub first_moment: Spanned<f64>,
+    pub inertia: Spanned<f64>,
+    pub viscous: Spanned<f64>,
+    pub armature: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInitial {
+    /// The starting configuration, or the seed of the inverse kinematics when an offset is given.
+    pub q: Spanned<Vec<f64>>,
+    pub qd: Option<Spanned<Vec<f64>>>,
+    /// Start this far (m, base frame) from the trajectory's initial position.
+    pub offset_position: Option<Spanned<Vec<f64>>>,
+    /// Start rotated by this rotation vector (degrees, base frame) from the initial orientation.
+    pub offset_rotation_deg: Option<Spanned<Vec<f64>>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSegment {
+    pub duration: Spanned<f64>,
+    pub position: Spanned<RawPosition>,
+    pub orientation: Spanned<RawOrientation>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum RawPosition {
+    Hold {
+        point: Vec<f64>,
+    },
+    Circle {
+        center: Vec<f64>,
+        radius: f64,
+        axis_a: Vec<f64>,
+        axis_b: Vec<f64>,
+        period: f64,
+        #[serde(default)]
+        phase_deg: f64,
+    },
+    Lemniscate {
+        center: Vec<f64>,
+        amplitude: f64,
+        axis_a: Vec<f64>,
+        axis_b: Vec<f64>,
+        period: f64,
+        #[serde(default)]
+        phase_deg: f64,
+    },
+    MinimumJerk {
+        from: Vec<f64>,
+        to: Vec<f64>,
+    },
+}
+
+/// An orientation: roll-pitch-yaw in degrees (R = Rz(yaw) Ry(pitch) Rx(roll)) or a unit
+/// quaternion (w, x, y, z).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRotation {
+    pub rpy_deg: Option<Vec<f64>>,
+    pub quat_wxyz: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum RawOrientation {
+    Hold {
+        rotation: RawRotation,
+    },
+    Sinusoid {
+        base: RawRotation,
+        axis: Vec<f64>,
+        amplitude_deg: f64,
+        period: f64,
+        #[serde(default)]
+        phase_deg: f64,
+    },
+    MinimumJerkSlerp {
+        from: RawRotation,
+        to: RawRotation,
+    },
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCriteria {
+    /// Length of the final window the "final" criteria look at, s (default 2).
+    pub final_window: Option<Spanned<f64>>,
+    /// Largest ‖e_p‖ allowed in the final window, m.
+    pub max_final_position_error: Option<Spanned<f64>>,
+    /// Largest ‖e_v‖ allowed in the final window.
+    pub max_final_orientation_error: Option<Spanned<f64>>,
+    /// Largest fraction of control ticks with any joint saturated.
+    pub max_saturation: Option<Spanned<f64>>,
+    /// Largest increase of the Lyapunov function V between two ticks.
+    pub max_lyapunov_increase: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRecord {
+    /// Write a `.rrd` (default true).
+    pub enabled: Option<bool>,
+    /// Rate of the 3D scene, Hz (default 50).
+    pub scene_rate: Option<Spanned<f64>>,
+    /// Rate of the time series, Hz (default: every control tick).
+    pub series_rate: Option<Spanned<f64>>,
+}

@@ -1,0 +1,44 @@
+//! The starting configuration: given directly, or solved by inverse kinematics for a pose offset
+//! from the trajectory's start.
+
+use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
+
+use crate::robot::Chain;
+
+/// Damped least-squares inverse kinematics from `seed` to the pose (p, R), staying within the
+/// joint limits. Returns the configuration and the remaining (position, orientation) error.
+pub fn solve_pose(
+    chain: &Chain,
+    seed: &[f64],
+    position: &Vector3<f64>,
+    rotation: &Matrix3<f64>,
+) -> (Vec<f64>, f64, f64) {
+    const DAMPING: f64 = 1e-3;
+    const ITERATIONS: usize = 500;
+    let limits = chain.position_limits();
+    let mut q = seed.to_vec();
+    let mut errors = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..ITERATIONS {
+        let kin = chain.kinematics(&q);
+        let e_p = position - kin.tip_position;
+        let e_r =
+            Rotation3::from_matrix_unchecked(rotation * kin.tip_rotation.transpose()).scaled_axis();
+        errors = (e_p.norm(), e_r.norm());
+        if errors.0 < 1e-12 && errors.1 < 1e-12 {
+            break;
+        }
+        let mut e = Vector6::zeros();
+        e.fixed_rows_mut::<3>(0).copy_from(&e_p);
+        e.fixed_rows_mut::<3>(3).copy_from(&e_r);
+        let j = &kin.jacobian;
+        let jjt: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * (DAMPING * DAMPING);
+        let Some(step) = jjt.cholesky().map(|c| j.transpose() * c.solve(&e)) else {
+            break;
+        };
+        for (i, qi) in q.iter_mut().enumerate() {
+            let (lo, hi) = limits[i];
+            *qi = (*qi + step[i]).clamp(lo, hi);
+        }
+    }
+    (q, errors.0, errors.1)
+}

@@ -1,0 +1,162 @@
+//! The adaptive controller closing the loop around the MuJoCo Panda.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use mjharness::control::{
+    Gains, LambdaConvention, NullSpaceInput, TrackingController, UdDotMethod,
+};
+use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
+use mjharness::mujoco::{Model, MujocoPlant};
+use mjharness::robot::chain_from_urdf_str;
+use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::sim::{Plant, Run, RunEnd, RunReport};
+use nalgebra::{DVector, Vector3};
+
+/// The default scenario with its text edited by `edit`, run to the end.
+fn run_default(edit: impl Fn(String) -> String) -> RunReport {
+    let text = edit(DEFAULT_SCENARIO.to_string());
+    let scenario =
+        load_scenario_str("edited-default.toml", &text, Path::new("")).expect("scenario");
+    Run::prepare(scenario)
+        .expect("setup")
+        .execute(&mut [], &AtomicBool::new(false))
+}
+
+#[test]
+fn the_default_scenario_converges_from_zero_parameter_knowledge() {
+    let report = run_default(|s| s);
+    assert_eq!(report.end, RunEnd::Completed);
+    assert!(report.initial_position_error >= 0.05, "starts ≥ 5 cm off");
+    assert!(
+        report.initial_orientation_error >= 10f64.to_radians(),
+        "starts ≥ 10° off"
+    );
+    assert!(report.final_phi_hat.len() == 84 && report.metrics.lyapunov_initial > 0.0);
+    let m = &report.metrics;
+    assert!(
+        m.position_error.window_max < 1e-3,
+        "final-window ‖e_p‖ {}",
+        m.position_error.window_max
+    );
+    assert!(
+        m.orientation_error.window_max < 1e-3,
+        "final-window ‖e_v‖ {}",
+        m.orientation_error.window_max
+    );
+    assert!(m.saturation_any < 0.05);
+    assert!(report.passed, "{:?}", report.criteria);
+
+    // Adaptation frozen at φ̂(0) = 0 tracks far worse.
+    let frozen = run_default(|s| s.replace("adapt = true", "adapt = false"));
+    let f = &frozen.metrics;
+    assert!(
+        f.position_error.window_max > 20.0 * m.position_error.window_max,
+        "adaptation on {} vs frozen {}",
+        m.position_error.window_max,
+        f.position_error.window_max
+    );
+    assert!(!frozen.passed);
+}
+
+#[test]
+fn the_printed_lambda_fails_where_the_corrected_one_converges() {
+    let printed = run_default(|s| s.replace(r#"lambda = "corrected""#, r#"lambda = "as-printed""#));
+    assert!(!printed.passed);
+    let m = &printed.metrics;
+    assert!(
+        printed.end != RunEnd::Completed || m.position_error.window_max > 0.1,
+        "as printed, the position error grows: final-window max {} m",
+        m.position_error.window_max
+    );
+}
+
+#[test]
+fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
+    // Frictionless: V decreases at every tick but for a handful of ticks of discretisation
+    // error right after the initial torque saturation.
+    let clean = run_default(|s| s);
+    let coulomb = run_default(|s| s.replace("frictionloss = 0.0 ", "frictionloss = 0.5 "));
+    let (c, f) = (&clean.metrics, &coulomb.metrics);
+    assert!(
+        c.lyapunov_increases <= 20,
+        "frictionless: {} increasing ticks",
+        c.lyapunov_increases
+    );
+    assert!(
+        c.max_lyapunov_increase < 1e-4 * c.lyapunov_initial,
+        "frictionless max increase {}",
+        c.max_lyapunov_increase
+    );
+    assert!(
+        f.lyapunov_increases >= 100 * c.lyapunov_increases.max(10),
+        "Coulomb: {} increasing ticks",
+        f.lyapunov_increases
+    );
+    assert!(
+        f.position_error.window_max > c.position_error.window_max,
+        "friction costs accuracy"
+    );
+}
+
+#[test]
+fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
+    let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
+    let chain = chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, None).expect("chain");
+    let n = chain.dof();
+    let gains = Gains {
+        k1: scenario.controller.k1,
+        k2: scenario.controller.k2,
+        kr: DVector::from_vec(scenario.controller.kr.clone()),
+        gamma: DVector::from_element(chain.parameter_count(), 1.0),
+    };
+    let phi0 = DVector::zeros(chain.parameter_count());
+    let mut controller = TrackingController::new(
+        chain,
+        gains,
+        LambdaConvention::Corrected,
+        UdDotMethod::Exact,
+        true,
+        phi0,
+    );
+    let mut model = Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF).expect("model");
+    model.dof_frictionloss_mut().fill(0.0);
+    let mut plant = MujocoPlant::new(std::sync::Arc::new(model)).expect("plant");
+    plant
+        .set_state(&[0.1, -0.3, 0.1, -2.3, 0.1, 2.1, 0.7], &[0.0; 7])
+        .expect("state");
+    let zero = NullSpaceInput::zero(n);
+    let h = 1e-6;
+    let mut checked = 0;
+    for tick in 0..3000 {
+        let t = plant.time();
+        let (q, qd) = (plant.positions().to_vec(), plant.velocities().to_vec());
+        let desired = scenario.trajectory.sample(t);
+        let out = controller
+            .tick(t, &q, &qd, &desired, &zero, 1e-3)
+            .expect("regular");
+        if tick % 250 == 100 {
+            let shifted = |s: f64| {
+                let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, v)| a + s * v).collect();
+                controller
+                    .desired_joint_velocity(t + s, &qs, &scenario.trajectory.sample(t + s), &zero.h)
+                    .expect("regular")
+            };
+            let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+            let scale = out.u_d_dot.amax().max(1.0);
+            let err = (&fd - &out.u_d_dot).amax() / scale;
+            assert!(
+                err < 1e-6,
+                "t = {t}: exact u̇_d {} vs central difference {}",
+                out.u_d_dot,
+                fd
+            );
+            checked += 1;
+        }
+        plant.apply_torques(out.torque.as_slice()).expect("finite");
+        plant.step().expect("steps");
+    }
+    assert_eq!(checked, 12);
+    // The motion really excited the trajectory derivatives.
+    assert!(Vector3::from_row_slice(&plant.velocities()[..3]).norm() > 1e-3);
+}

@@ -1,0 +1,162 @@
+//! Recordings are complete and readable with Rerun's own decoder, whatever the run's outcome.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use mjharness::models::PANDA_MJCF;
+use mjharness::record::read_rrd;
+use mjharness::scenario::DEFAULT_SCENARIO;
+
+fn mjharness(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(args)
+        .output()
+        .expect("run mjharness")
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn the_default_run_passes_and_its_recording_holds_every_stream() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = mjharness(&["run", "--out", path_str(dir.path())]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("verdict: PASS"), "{stdout}");
+
+    let contents = read_rrd(&dir.path().join("default.rrd")).expect("readable recording");
+    assert!(contents.has_blueprint);
+    // 10 s at 1 kHz: one row per control tick (+ the static series style row).
+    for series in [
+        "/errors/position",
+        "/errors/orientation",
+        "/errors/e0",
+        "/joints/angle",
+        "/torque/applied",
+        "/errors/filtered",
+        "/adaptation/phi_norm",
+        "/adaptation/link_mass",
+        "/lyapunov/V",
+        "/lyapunov/increase",
+        "/jacobian/sigma_min",
+    ] {
+        assert_eq!(
+            contents.rows.get(series),
+            Some(&10_001),
+            "{series}: {:?}",
+            contents.rows.get(series)
+        );
+    }
+    // The scene at 50 Hz: 500 frames plus the final one.
+    for entity in ["/world/arm/link7", "/world/actual_trail"] {
+        assert_eq!(contents.rows.get(entity), Some(&501), "{entity}");
+    }
+    assert!(contents.rows.contains_key("/world/desired/path"));
+    assert!(contents.rows.contains_key("/world/ee/desired"));
+    assert!(
+        contents.rows.get("/events").is_some_and(|&n| n >= 1),
+        "the verdict is logged"
+    );
+
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert_eq!(summary["report"]["passed"], serde_json::Value::Bool(true));
+    assert!(
+        summary["report"]["metrics"]["position_error"]["window_max"]
+            .as_f64()
+            .expect("number")
+            < 1e-3
+    );
+}
+
+/// A plant without torque limits and a much too stiff K_r: the loop blows up within ~10 ms.
+fn diverging_scenario(dir: &Path) -> std::path::PathBuf {
+    let model = PANDA_MJCF
+        .replace(r#"ctrlrange="-87 87""#, r#"ctrlrange="-1e12 1e12""#)
+        .replace(r#"ctrlrange="-12 12""#, r#"ctrlrange="-1e12 1e12""#);
+    std::fs::write(dir.join("unlimited.xml"), model).expect("write model");
+    let scenario = DEFAULT_SCENARIO
+        .replace(r#"model = "builtin:panda""#, r#"model = "unlimited.xml""#)
+        .replace("kr = [40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 8.0]", "kr = 300.0")
+        .replace(r#"name = "default""#, r#"name = "diverging""#);
+    let path = dir.join("diverging.toml");
+    std::fs::write(&path, scenario).expect("write scenario");
+    path
+}
+
+#[test]
+fn a_diverging_run_is_reported_and_still_leaves_a_readable_recording() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = diverging_scenario(dir.path());
+    let out = mjharness(&["run", path_str(&scenario), "--out", path_str(dir.path())]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("diverged at t = "), "{stdout}");
+    assert!(
+        stdout.contains("mjWARN_BADQACC") || stdout.contains("non-finite"),
+        "{stdout}"
+    );
+    let contents = read_rrd(&dir.path().join("diverging.rrd")).expect("readable recording");
+    let rows = contents.rows.get("/errors/position").copied().unwrap_or(0);
+    assert!(
+        rows >= 3,
+        "the ticks before the blow-up are in the file ({rows} rows)"
+    );
+    assert!(
+        contents.rows.get("/events").is_some_and(|&n| n >= 2),
+        "divergence and verdict logged"
+    );
+    let summary = std::fs::read_to_string(dir.path().join("summary.json")).expect("summary");
+    assert!(summary.contains("\"diverged\""));
+}
+
+#[test]
+fn ctrl_c_stops_the_run_and_the_recording_is_complete() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A long run, interrupted once it has started.
+    let scenario = DEFAULT_SCENARIO
+        .replace("duration = 10.0\n\n[plant]", "duration = 600.0\n\n[plant]")
+        .replace(r#"name = "default""#, r#"name = "long""#);
+    let path = dir.path().join("long.toml");
+    std::fs::write(&path, scenario).expect("write");
+    let child = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["run", path_str(&path), "--out", path_str(dir.path())])
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let rrd = dir.path().join("long.rrd");
+    let started = Instant::now();
+    while std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0) < 1_000_000 {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run did not start writing"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("wait");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(stdout.contains("interrupted at t = "), "{stdout}");
+    let contents = read_rrd(&rrd).expect("readable after Ctrl-C");
+    assert!(
+        contents
+            .rows
+            .get("/errors/position")
+            .is_some_and(|&n| n > 100)
+    );
+}

@@ -1,0 +1,164 @@
+//! Every trajectory primitive's derivatives against central differences of its own samples.
+
+use std::f64::consts::PI;
+
+use mjharness::trajectory::{DesiredState, OrientationMotion, PositionMotion, Segment, Trajectory};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+
+fn rpy(r: f64, p: f64, y: f64) -> Matrix3<f64> {
+    Rotation3::from_euler_angles(r, p, y).into_inner()
+}
+
+/// ω from Ṙ = ω^× R, by central differences of R.
+fn angular_velocity_fd(f: &dyn Fn(f64) -> DesiredState, t: f64, h: f64) -> Vector3<f64> {
+    let r_dot = (f(t + h).rotation - f(t - h).rotation) / (2.0 * h);
+    let w = r_dot * f(t).rotation.transpose();
+    Vector3::new(
+        w[(2, 1)] - w[(1, 2)],
+        w[(0, 2)] - w[(2, 0)],
+        w[(1, 0)] - w[(0, 1)],
+    ) * 0.5
+}
+
+fn check(name: &str, f: &dyn Fn(f64) -> DesiredState, times: &[f64]) {
+    let h = 1e-5;
+    for &t in times {
+        let (a, b, s) = (f(t - h), f(t + h), f(t));
+        let v_fd = (b.position - a.position) / (2.0 * h);
+        let a_fd = (b.velocity - a.velocity) / (2.0 * h);
+        let w_fd = angular_velocity_fd(f, t, h);
+        let wd_fd = (b.angular_velocity - a.angular_velocity) / (2.0 * h);
+        assert!((v_fd - s.velocity).norm() < 1e-8, "{name} ṗ at t = {t}");
+        assert!((a_fd - s.acceleration).norm() < 1e-7, "{name} p̈ at t = {t}");
+        assert!(
+            (w_fd - s.angular_velocity).norm() < 1e-8,
+            "{name} ω at t = {t}: {w_fd} vs {}",
+            s.angular_velocity
+        );
+        assert!(
+            (wd_fd - s.angular_acceleration).norm() < 1e-7,
+            "{name} ω̇ at t = {t}"
+        );
+        assert!(
+            (s.rotation.transpose() * s.rotation - Matrix3::identity()).amax() < 1e-12,
+            "{name} R orthonormal"
+        );
+    }
+}
+
+#[test]
+fn primitives_have_exact_derivatives() {
+    let base = rpy(PI, 0.1, -0.3);
+    let a = Vector3::new(1.0, 1.0, 0.0).normalize();
+    let b = Vector3::new(-1.0, 1.0, 1.0).normalize();
+    let b = (b - a * a.dot(&b)).normalize();
+    let positions = [
+        PositionMotion::Circle {
+            center: Vector3::new(0.4, 0.1, 0.5),
+            radius: 0.1,
+            axis_a: a,
+            axis_b: b,
+            period: 3.0,
+            phase: 0.3,
+        },
+        PositionMotion::Lemniscate {
+            center: Vector3::new(0.4, 0.0, 0.4),
+            amplitude: 0.15,
+            axis_a: a,
+            axis_b: b,
+            period: 4.0,
+            phase: 1.0,
+        },
+        PositionMotion::MinimumJerk {
+            from: Vector3::new(0.3, -0.2, 0.5),
+            to: Vector3::new(0.5, 0.2, 0.3),
+            duration: 2.0,
+        },
+    ];
+    let orientations = [
+        OrientationMotion::Sinusoid {
+            base,
+            axis: Unit::new_normalize(Vector3::new(0.3, -1.0, 0.2)),
+            amplitude: 0.4,
+            period: 2.5,
+            phase: 0.2,
+        },
+        OrientationMotion::MinimumJerkSlerp {
+            from: base,
+            to: rpy(2.0, -0.4, 0.9),
+            duration: 2.0,
+        },
+    ];
+    for (i, position) in positions.iter().enumerate() {
+        for (k, orientation) in orientations.iter().enumerate() {
+            let segment = Segment {
+                duration: 2.0,
+                position: position.clone(),
+                orientation: orientation.clone(),
+            };
+            check(
+                &format!("position {i} × orientation {k}"),
+                &|t| segment.sample(t),
+                &[0.1, 0.77, 1.3, 1.9],
+            );
+        }
+    }
+}
+
+#[test]
+fn minimum_jerk_moves_start_and_end_at_rest_on_their_poses() {
+    let (from, to) = (rpy(0.1, 0.2, 0.3), rpy(-1.0, 0.5, 2.0));
+    let segment = Segment {
+        duration: 1.5,
+        position: PositionMotion::MinimumJerk {
+            from: Vector3::new(0.1, 0.2, 0.3),
+            to: Vector3::new(0.4, 0.0, 0.5),
+            duration: 1.5,
+        },
+        orientation: OrientationMotion::MinimumJerkSlerp {
+            from,
+            to,
+            duration: 1.5,
+        },
+    };
+    let (start, end) = (segment.sample(0.0), segment.sample(1.5));
+    assert!((start.rotation - from).amax() < 1e-12 && (end.rotation - to).amax() < 1e-12);
+    assert!((end.position - Vector3::new(0.4, 0.0, 0.5)).norm() < 1e-12);
+    for s in [start, end] {
+        assert!(s.velocity.norm() < 1e-12 && s.acceleration.norm() < 1e-12);
+        assert!(s.angular_velocity.norm() < 1e-12 && s.angular_acceleration.norm() < 1e-12);
+    }
+}
+
+#[test]
+fn a_sequence_switches_segments_and_holds_the_final_pose() {
+    let r = rpy(PI, 0.0, 0.0);
+    let p0 = Vector3::new(0.5, 0.0, 0.4);
+    let p1 = Vector3::new(0.4, 0.1, 0.5);
+    let trajectory = Trajectory::new(vec![
+        Segment {
+            duration: 1.0,
+            position: PositionMotion::Hold { point: p0 },
+            orientation: OrientationMotion::Hold { rotation: r },
+        },
+        Segment {
+            duration: 2.0,
+            position: PositionMotion::MinimumJerk {
+                from: p0,
+                to: p1,
+                duration: 2.0,
+            },
+            orientation: OrientationMotion::Hold { rotation: r },
+        },
+    ]);
+    assert_eq!(trajectory.duration(), 3.0);
+    assert!((trajectory.sample(0.5).position - p0).norm() < 1e-15);
+    let middle = trajectory.sample(2.0);
+    assert!(
+        (middle.position - (p0 + p1) * 0.5).norm() < 1e-12,
+        "half-way at the middle of the move"
+    );
+    check("sequence", &|t| trajectory.sample(t), &[1.5, 2.0, 2.5]);
+    let after = trajectory.sample(10.0);
+    assert!((after.position - p1).norm() < 1e-12 && after.velocity.norm() == 0.0);
+}
