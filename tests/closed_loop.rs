@@ -4,7 +4,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use mjharness::control::{
-    Gains, LambdaConvention, NullSpaceInput, TrackingController, UdDotMethod,
+    Gains, LambdaConvention, Objective, SubTask, TrackingController, UdDotMethod,
 };
 use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use mjharness::mujoco::{Model, MujocoPlant};
@@ -99,11 +99,11 @@ fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
     );
 }
 
-#[test]
-fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
+/// Runs the controller on the frictionless plant for 3 s and compares u̇_d with a central
+/// difference of u_d along (θ + sθ̇, t + s) at 12 ticks.
+fn check_ud_dot(sub_task: Option<SubTask>) {
     let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
     let chain = chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, None).expect("chain");
-    let n = chain.dof();
     let gains = Gains {
         k1: scenario.controller.k1,
         k2: scenario.controller.k2,
@@ -119,13 +119,15 @@ fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
         true,
         phi0,
     );
+    if let Some(task) = sub_task {
+        controller = controller.with_sub_task(task);
+    }
     let mut model = Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF).expect("model");
     model.dof_frictionloss_mut().fill(0.0);
     let mut plant = MujocoPlant::new(std::sync::Arc::new(model)).expect("plant");
     plant
         .set_state(&[0.1, -0.3, 0.1, -2.3, 0.1, 2.1, 0.7], &[0.0; 7])
         .expect("state");
-    let zero = NullSpaceInput::zero(n);
     let h = 1e-6;
     let mut checked = 0;
     for tick in 0..3000 {
@@ -133,13 +135,13 @@ fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
         let (q, qd) = (plant.positions().to_vec(), plant.velocities().to_vec());
         let desired = scenario.trajectory.sample(t);
         let out = controller
-            .tick(t, &q, &qd, &desired, &zero, 1e-3)
+            .tick(t, &q, &qd, &desired, 1e-3)
             .expect("regular");
         if tick % 250 == 100 {
             let shifted = |s: f64| {
                 let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, v)| a + s * v).collect();
                 controller
-                    .desired_joint_velocity(t + s, &qs, &scenario.trajectory.sample(t + s), &zero.h)
+                    .desired_joint_velocity(t + s, &qs, &scenario.trajectory.sample(t + s))
                     .expect("regular")
             };
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
@@ -159,4 +161,22 @@ fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
     assert_eq!(checked, 12);
     // The motion really excited the trajectory derivatives.
     assert!(Vector3::from_row_slice(&plant.velocities()[..3]).norm() > 1e-3);
+}
+
+#[test]
+fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
+    check_ud_dot(None);
+}
+
+/// With a sub-task, u̇_d contains ḣ (second derivatives of β, from hyper-dual numbers).
+#[test]
+fn exact_ud_dot_with_a_sub_task_matches_a_central_difference() {
+    check_ud_dot(Some(SubTask {
+        objective: Objective::Manipulability,
+        alpha: 10.0,
+        gain: 20.0,
+        delta_bar: 1e-4,
+        delta_2: 1e3,
+        active: true,
+    }));
 }

@@ -160,3 +160,31 @@ fn ctrl_c_stops_the_run_and_the_recording_is_complete() {
             .is_some_and(|&n| n > 100)
     );
 }
+
+#[test]
+fn a_sub_task_run_records_beta_and_ya_beside_the_tracking_errors() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/subtask-manipulability.toml");
+    let out = mjharness(&["run", path_str(&scenario), "--out", path_str(dir.path())]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(stdout.contains("sub-task manipulability: β"), "{stdout}");
+    let contents = read_rrd(&dir.path().join("subtask-manipulability.rrd")).expect("readable");
+    for series in [
+        "/subtask/beta",
+        "/subtask/y_a",
+        "/subtask/condition_46",
+        "/errors/position",
+        "/jacobian/self_motion",
+    ] {
+        assert_eq!(contents.rows.get(series), Some(&10_001), "{series}");
+    }
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let st = &summary["report"]["metrics"]["sub_task"];
+    assert_eq!(st["objective"], "manipulability");
+    assert!(st["beta_final"].as_f64().expect("β") > st["beta_initial"].as_f64().expect("β"));
+}

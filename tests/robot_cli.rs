@@ -144,6 +144,19 @@ fn bad_urdf_or_state_is_an_error_with_exit_code_2() {
     ]);
     assert_eq!(bad_file.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad_file.stderr).contains("nonsense.urdf"));
+    // A state starting with a negative angle is a value, not a flag.
+    let negative = mjharness(&[
+        "inspect",
+        "--q",
+        "-0.5,0.2,0,-2,0,1.7,0.8",
+        "--qd",
+        "-0.1,0,0,0,0,0,0",
+    ]);
+    assert!(
+        negative.status.success(),
+        "{}",
+        String::from_utf8_lossy(&negative.stderr)
+    );
     let short_state = mjharness(&["inspect", "--q", "0.1,0.2"]);
     assert_eq!(short_state.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&short_state.stderr).contains("7 joints"));

@@ -21,16 +21,22 @@ pub(super) struct Args {
     #[arg(long)]
     tip: Option<String>,
     /// Joint angles θ, rad (comma-separated, one per joint).
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true, required = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 1,
+        allow_hyphen_values = true,
+        required = true
+    )]
     q: Vec<f64>,
     /// Joint velocities θ̇, rad/s (default zero).
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     qd: Option<Vec<f64>>,
     /// Reference velocity v of Y(θ, θ̇, v, a) (default θ̇).
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     v: Option<Vec<f64>>,
     /// Reference acceleration a of Y(θ, θ̇, v, a) (default zero).
-    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
     a: Option<Vec<f64>>,
     /// Print one JSON object instead of text.
     #[arg(long)]

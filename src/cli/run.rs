@@ -131,6 +131,36 @@ fn print_report(report: &RunReport) {
         m.lyapunov_initial,
         m.lyapunov_final
     );
+    if let Some(st) = &m.sub_task {
+        println!(
+            "sub-task {}{}: β {:.5} → {:.5} (min {:.5}, max {:.5}); y_a {:.5} → {:.5}; self-motion RMS {:.3e} rad/s",
+            st.objective,
+            if st.active { "" } else { " (monitored only)" },
+            st.beta_initial,
+            st.beta_final,
+            st.beta_min,
+            st.beta_max,
+            st.y_a_initial,
+            st.y_a_final,
+            m.self_motion.rms
+        );
+        if st.redundancy == 0 {
+            println!("  the arm has no redundancy (n = 6): the sub-task cannot act");
+        }
+        println!(
+            "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂): {}; ultimate bound on |y_a| ≈ {}",
+            st.delta_bar,
+            st.condition_46_failed_ticks,
+            st.min_js_n_norm_sq,
+            if st.condition_47 { "holds" } else { "FAILS" },
+            st.ultimate_bound
+                .map_or_else(|| "n/a (γ ≤ 0)".into(), |b| format!("{b:.3e}"))
+        );
+    }
+    println!(
+        "joint-limit margin: min {:.3}, final {:.3} (fraction of range)",
+        m.min_joint_limit_margin, m.final_joint_limit_margin
+    );
     for c in &report.criteria {
         println!(
             "  [{}] {}: {:.4e} (limit {:.4e})",

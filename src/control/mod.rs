@@ -3,7 +3,11 @@
 //! model ([`crate::robot::Chain`]).
 
 mod gains;
+mod geometry;
+pub mod subtask;
 mod tracking;
 
 pub use gains::{Gains, LambdaConvention, UdDotMethod};
-pub use tracking::{ControlError, NullSpaceInput, TickOutput, TrackingController, TrackingErrors};
+pub use geometry::Geometry;
+pub use subtask::{Objective, SubTask, SubTaskEvaluation};
+pub use tracking::{ControlError, TickOutput, TrackingController, TrackingErrors};

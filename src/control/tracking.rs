@@ -3,11 +3,10 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use super::gains::{Gains, LambdaConvention, UdDotMethod};
+use super::geometry::Geometry;
+use super::subtask::{SubTask, SubTaskEvaluation};
 use crate::robot::quaternion::{Quaternion, QuaternionTracker, quaternion_from_rotation, skew};
-use crate::robot::{
-    Chain, Kinematics, PseudoInverse, SingularJacobian, null_space_projector, pseudo_inverse,
-    smallest_singular_value,
-};
+use crate::robot::{Chain, Kinematics, SingularJacobian, smallest_singular_value};
 use crate::trajectory::DesiredState;
 
 /// Why a control tick could not produce a torque.
@@ -19,23 +18,6 @@ pub enum ControlError {
         sigma_min: f64,
         source: SingularJacobian,
     },
-}
-
-/// The null-space input h of (32) and its time derivative ḣ (u̇_d contains it).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NullSpaceInput {
-    pub h: DVector<f64>,
-    pub h_dot: DVector<f64>,
-}
-
-impl NullSpaceInput {
-    /// h = 0: no sub-task.
-    pub fn zero(n: usize) -> Self {
-        Self {
-            h: DVector::zeros(n),
-            h_dot: DVector::zeros(n),
-        }
-    }
 }
 
 /// The tracking errors (19) and (23).
@@ -68,6 +50,8 @@ pub struct TickOutput {
     pub sigma_min: f64,
     /// Joint velocity projected on the null space, (I − J⁺J)θ̇: the self-motion.
     pub self_motion: DVector<f64>,
+    /// The sub-task's β, y_a, h and condition (46), when there is one.
+    pub sub_task: Option<SubTaskEvaluation>,
 }
 
 /// The adaptive controller: gains, its URDF model and the estimate φ̂.
@@ -82,13 +66,7 @@ pub struct TrackingController {
     qd_branch: QuaternionTracker,
     previous_ud: Option<(f64, DVector<f64>)>,
     regressor: DMatrix<f64>,
-}
-
-/// Kinematic quantities at θ shared by u_d and u̇_d.
-struct Geometry {
-    kin: Kinematics<f64>,
-    pinv: PseudoInverse<f64>,
-    projector: DMatrix<f64>,
+    sub_task: Option<SubTask>,
 }
 
 impl TrackingController {
@@ -125,7 +103,18 @@ impl TrackingController {
             qd_branch: QuaternionTracker::default(),
             previous_ud: None,
             regressor,
+            sub_task: None,
         }
+    }
+
+    /// Adds the null-space sub-task controller (39)–(47): h of (32) then comes from it.
+    pub fn with_sub_task(mut self, sub_task: SubTask) -> Self {
+        self.sub_task = Some(sub_task);
+        self
+    }
+
+    pub fn sub_task(&self) -> Option<&SubTask> {
+        self.sub_task.as_ref()
     }
 
     pub fn chain(&self) -> &Chain {
@@ -148,10 +137,18 @@ impl TrackingController {
         q: &[f64],
         qd: &[f64],
         desired: &DesiredState,
-        null_space: &NullSpaceInput,
         dt: f64,
     ) -> Result<TickOutput, ControlError> {
-        let geometry = self.geometry(t, q)?;
+        let geometry = self.geometry(t, q, qd)?;
+        let sub_task = self
+            .sub_task
+            .as_ref()
+            .map(|s| s.evaluate(&self.chain, &geometry, q, qd));
+        let n = q.len();
+        let (h, h_dot) = match &sub_task {
+            Some(s) => (s.h.clone(), s.h_dot.clone()),
+            None => (DVector::zeros(n), DVector::zeros(n)),
+        };
         let desired_quaternion = self
             .qd_branch
             .track(quaternion_from_rotation(&desired.rotation));
@@ -164,10 +161,10 @@ impl TrackingController {
         let errors = tracking_errors(&geometry.kin, &quaternion, desired, &desired_quaternion);
 
         let x = self.task_velocity(desired, &errors);
-        let u_d = &geometry.pinv * x + &geometry.projector * &null_space.h;
+        let u_d = &geometry.pinv * x + &geometry.projector * &h;
         let u_d_dot = match self.ud_dot {
             UdDotMethod::Exact => {
-                self.exact_ud_dot(&geometry, qd, desired, &errors, &x, null_space)
+                self.exact_ud_dot(&geometry, qd, desired, &errors, &x, &h, &h_dot)
             }
             UdDotMethod::BackwardDifference => match &self.previous_ud {
                 Some((t_prev, prev)) if t > *t_prev => (&u_d - prev) / (t - t_prev),
@@ -204,19 +201,24 @@ impl TrackingController {
             r,
             sigma_min,
             self_motion,
+            sub_task,
         })
     }
 
-    /// u_d (32) at (t, θ) on the current quaternion branches, without changing any state: for
-    /// checking u̇_d against differences of u_d.
+    /// u_d (32) at (t, θ) on the current quaternion branches, with the sub-task's h(θ), without
+    /// changing any state: for checking u̇_d against differences of u_d.
     pub fn desired_joint_velocity(
         &self,
         t: f64,
         q: &[f64],
         desired: &DesiredState,
-        null_space_h: &DVector<f64>,
     ) -> Result<DVector<f64>, ControlError> {
-        let geometry = self.geometry(t, q)?;
+        let zero = vec![0.0; q.len()];
+        let geometry = self.geometry(t, q, &zero)?;
+        let h = match &self.sub_task {
+            Some(s) => s.evaluate(&self.chain, &geometry, q, &zero).h,
+            None => DVector::zeros(q.len()),
+        };
         let qd_q = self
             .qd_branch
             .peek(quaternion_from_rotation(&desired.rotation));
@@ -225,21 +227,14 @@ impl TrackingController {
             .peek(quaternion_from_rotation(&geometry.kin.tip_rotation));
         let errors = tracking_errors(&geometry.kin, &q_q, desired, &qd_q);
         let x = self.task_velocity(desired, &errors);
-        Ok(&geometry.pinv * x + &geometry.projector * null_space_h)
+        Ok(&geometry.pinv * x + &geometry.projector * h)
     }
 
-    fn geometry(&self, t: f64, q: &[f64]) -> Result<Geometry, ControlError> {
-        let kin = self.chain.kinematics(q);
-        let pinv = pseudo_inverse(&kin.jacobian).map_err(|source| ControlError::Singular {
+    fn geometry(&self, t: f64, q: &[f64], qd: &[f64]) -> Result<Geometry, ControlError> {
+        Geometry::at(&self.chain, q, qd).map_err(|source| ControlError::Singular {
             time: t,
-            sigma_min: smallest_singular_value(&kin.jacobian),
+            sigma_min: smallest_singular_value(&self.chain.kinematics(q).jacobian),
             source,
-        })?;
-        let projector = null_space_projector(&kin.jacobian, &pinv);
-        Ok(Geometry {
-            kin,
-            pinv,
-            projector,
         })
     }
 
@@ -268,9 +263,9 @@ impl TrackingController {
         (jp.tr_mul(&errors.e_p) - jw.tr_mul(&(desired.rotation * errors.e_v))) * self.lambda.sign()
     }
 
-    /// u̇_d exactly: d/dt(J⁺x + Nh) = J̇⁺x + J⁺ẋ + Ṅh + Nḣ, with
-    /// J̇⁺ = −J⁺J̇J⁺ + NJ̇ᵀ(JJᵀ)⁻¹ (J of full row rank), (JJᵀ)⁻¹ = J⁺ᵀJ⁺, Ṅ = −(J̇⁺J + J⁺J̇), and
-    /// ẋ from ė_p = ṗ_d − J_pθ̇, ė_v = ½(e₀I − e_v^×)R_dᵀ(ω − ω_d), Ṙ_d = ω_d^×R_d.
+    /// u̇_d exactly: d/dt(J⁺x + Nh) = J̇⁺x + J⁺ẋ + Ṅh + Nḣ (`Geometry` gives J̇⁺ and Ṅ applied to
+    /// vectors), with ẋ from ė_p = ṗ_d − J_pθ̇, ė_v = ½(e₀I − e_v^×)R_dᵀ(ω − ω_d), Ṙ_d = ω_d^×R_d.
+    #[allow(clippy::too_many_arguments)]
     fn exact_ud_dot(
         &self,
         geometry: &Geometry,
@@ -278,11 +273,10 @@ impl TrackingController {
         desired: &DesiredState,
         errors: &TrackingErrors,
         x: &Vector6<f64>,
-        null_space: &NullSpaceInput,
+        h: &DVector<f64>,
+        h_dot: &DVector<f64>,
     ) -> DVector<f64> {
         let kin = &geometry.kin;
-        let (pinv, projector) = (&geometry.pinv, &geometry.projector);
-        let j_dot = kin.jacobian_derivative(qd);
         let qd_vec = DVector::from_column_slice(qd);
         let twist = &kin.jacobian * &qd_vec;
         let p_dot = twist.fixed_rows::<3>(0).into_owned();
@@ -301,16 +295,10 @@ impl TrackingController {
         x_dot.fixed_rows_mut::<3>(3).copy_from(&angular);
         x_dot *= self.lambda.sign();
 
-        // J̇⁺ applied to a task vector w: −J⁺(J̇(J⁺w)) + N J̇ᵀ(J⁺ᵀ(J⁺w)).
-        let pinv_dot_times = |w: &Vector6<f64>| {
-            let y = pinv * w;
-            -(pinv * (&j_dot * &y)) + projector * j_dot.tr_mul(&pinv.tr_mul(&y))
-        };
-        let mut out = pinv_dot_times(x) + pinv * x_dot + projector * &null_space.h_dot;
-        if null_space.h.iter().any(|&v| v != 0.0) {
-            // Ṅh = −J̇⁺(Jh) − J⁺(J̇h).
-            let jh: Vector6<f64> = &kin.jacobian * &null_space.h;
-            out -= pinv_dot_times(&jh) + pinv * (&j_dot * &null_space.h);
+        let mut out =
+            geometry.pinv_dot_times(x) + &geometry.pinv * x_dot + &geometry.projector * h_dot;
+        if h.iter().any(|&v| v != 0.0) {
+            out += geometry.projector_dot_times(h);
         }
         out
     }

@@ -35,6 +35,11 @@ pub fn blueprint() -> Blueprint {
         series("adaptation ‖φ̂‖ and link masses (kg)", &["/adaptation/**"]),
         series("Lyapunov V and its increase", &["/lyapunov/**"]),
         series("σ_min(J) and self-motion", &["/jacobian/**"]),
+        series("sub-task β and y_a", &["/subtask/beta", "/subtask/y_a"]),
+        series(
+            "condition (46): ‖J_s(I − J⁺J)‖² vs δ̄",
+            &["/subtask/condition_46"],
+        ),
     ])
     .with_grid_columns(2);
     Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([2.0, 3.0]))

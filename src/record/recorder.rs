@@ -41,6 +41,8 @@ struct Handles {
     lyapunov_increase: usize,
     sigma_min: usize,
     self_motion: usize,
+    /// β, y_a and (‖J_sN‖², δ̄), when the run has a sub-task.
+    sub_task: Option<(usize, usize, usize)>,
 }
 
 pub struct RerunRecorder {
@@ -54,6 +56,8 @@ pub struct RerunRecorder {
     trail_length: usize,
     last_tick: Option<LastTick>,
     error: Option<String>,
+    /// δ̄ of the sub-task, logged beside ‖J_sN‖².
+    delta_bar: f64,
 }
 
 /// What the scene needs from the most recent tick.
@@ -108,6 +112,7 @@ impl RerunRecorder {
             trail_length: 1,
             last_tick: None,
             error: None,
+            delta_bar: 0.0,
         })
     }
 
@@ -186,6 +191,17 @@ impl RerunRecorder {
         names("lyapunov/increase", vec!["ΔV".into()])?;
         names("jacobian/sigma_min", vec!["σ_min(J)".into()])?;
         names("jacobian/self_motion", vec!["‖(I − J⁺J)θ̇‖".into()])?;
+        if let Some(task) = run.controller.sub_task() {
+            names(
+                "subtask/beta",
+                vec![format!("β ({})", task.objective.name())],
+            )?;
+            names("subtask/y_a", vec!["y_a = exp(−αβ)".into()])?;
+            names(
+                "subtask/condition_46",
+                vec!["‖J_s(I − J⁺J)‖²".into(), "δ̄".into()],
+            )?;
+        }
 
         // Limits as flat lines from t = 0 to the end, beside the signals they bound.
         let duration = run.scenario.duration;
@@ -227,7 +243,15 @@ impl RerunRecorder {
             lyapunov_increase: s.add("lyapunov/increase", 1),
             sigma_min: s.add("jacobian/sigma_min", 1),
             self_motion: s.add("jacobian/self_motion", 1),
+            sub_task: run.controller.sub_task().map(|_| {
+                (
+                    s.add("subtask/beta", 1),
+                    s.add("subtask/y_a", 1),
+                    s.add("subtask/condition_46", 2),
+                )
+            }),
         });
+        self.delta_bar = run.controller.sub_task().map_or(0.0, |t| t.delta_bar);
         let dt = run.control_period();
         self.series_every = run
             .scenario
@@ -275,6 +299,11 @@ impl RerunRecorder {
         b.push(h.lyapunov_increase, &[s.lyapunov_increase]);
         b.push(h.sigma_min, &[s.output.sigma_min]);
         b.push(h.self_motion, &[s.output.self_motion.norm()]);
+        if let (Some((beta, y_a, condition)), Some(st)) = (h.sub_task, &s.output.sub_task) {
+            b.push(beta, &[st.beta]);
+            b.push(y_a, &[st.y_a]);
+            b.push(condition, &[st.js_n_norm_sq, self.delta_bar]);
+        }
         b.maybe_flush(&self.rec).map_err(|e| e.to_string())
     }
 
@@ -361,6 +390,24 @@ impl Observer for RerunRecorder {
             Event::LowManipulability { sigma_min } => (
                 "WARN",
                 format!("σ_min(J) = {sigma_min:.4}: near a singular configuration (Remark 1)"),
+            ),
+            Event::NoRedundancy => (
+                "WARN",
+                "the arm has no redundancy (n = 6): I − J⁺J = 0 and the sub-task cannot act"
+                    .to_string(),
+            ),
+            Event::Condition46Failed {
+                js_n_norm_sq,
+                delta_bar,
+            } => (
+                "WARN",
+                format!(
+                    "‖J_s(I − J⁺J)‖² = {js_n_norm_sq:.3e} ≤ δ̄ = {delta_bar:.3e}: condition (46) fails"
+                ),
+            ),
+            Event::Condition46Restored { js_n_norm_sq } => (
+                "INFO",
+                format!("‖J_s(I − J⁺J)‖² = {js_n_norm_sq:.3e}: condition (46) holds again"),
             ),
         };
         self.attempt(|s| s.log_text(time, level, text));

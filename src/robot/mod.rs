@@ -10,7 +10,7 @@ pub mod parameters;
 mod pseudo_inverse;
 pub mod quaternion;
 mod regressor;
-mod spatial;
+pub(crate) mod spatial;
 mod urdf;
 
 pub use chain::{Chain, ChainJoint};

@@ -11,6 +11,7 @@ use toml::Spanned;
 use super::raw::*;
 use super::*;
 use crate::models::BUILTIN_PANDA;
+use crate::scenario::{SubTaskKind, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 /// `scenarios/default.toml`, embedded: the main job.
@@ -137,6 +138,19 @@ impl Checker<'_> {
         }
     }
 
+    fn finite(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        let v = *value.get_ref();
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.error(
+                value.span(),
+                key,
+                format!("must be a finite number, got {v}"),
+            ))
+        }
+    }
+
     fn non_negative(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
         let v = *value.get_ref();
         if v.is_finite() && v >= 0.0 {
@@ -164,7 +178,22 @@ impl Checker<'_> {
         let controller = self.controller(&raw.controller)?;
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
+        let sub_task = raw
+            .sub_task
+            .as_ref()
+            .map(|s| self.sub_task(s))
+            .transpose()?;
         let criteria = self.criteria(&raw.criteria)?;
+        if sub_task.is_none() {
+            for (key, value) in [
+                ("criteria.min_final_beta", &raw.criteria.min_final_beta),
+                ("criteria.min_beta_gain", &raw.criteria.min_beta_gain),
+            ] {
+                if let Some(v) = value {
+                    return Err(self.error(v.span(), key, "needs a [sub_task]"));
+                }
+            }
+        }
         let record = self.record(&raw.record)?;
         Ok(Scenario {
             name: raw.name.unwrap_or_else(|| {
@@ -180,6 +209,7 @@ impl Checker<'_> {
             controller,
             initial,
             trajectory,
+            sub_task,
             criteria,
             record,
             lines: self.lines,
@@ -382,7 +412,7 @@ impl Checker<'_> {
             }
             (None, Some(q)) if q.len() == 4 && q.iter().all(|x| x.is_finite()) => {
                 let quat = nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]);
-                if (quat.norm() - 1.0).abs() > 1e-6 {
+                if (quat.norm() - 1.0).abs() > 1e-3 {
                     return Err(self.error(
                         span,
                         &format!("{key}.quat_wxyz"),
@@ -584,6 +614,90 @@ impl Checker<'_> {
         Ok(Trajectory::new(segments))
     }
 
+    fn sub_task(&mut self, raw: &RawSubTask) -> Result<SubTaskSpec, ScenarioError> {
+        let kind_span = raw.kind.span();
+        let needs = |what: &str| {
+            self.error(
+                kind_span.clone(),
+                &format!("sub_task.{what}"),
+                format!("is required for kind = {:?}", raw.kind.get_ref()),
+            )
+        };
+        let kind = match raw.kind.get_ref() {
+            RawSubTaskKind::Manipulability => SubTaskKind::Manipulability,
+            RawSubTaskKind::JointLimits => SubTaskKind::JointLimits,
+            RawSubTaskKind::ImpactForce => {
+                let d = raw.direction.as_ref().ok_or_else(|| needs("direction"))?;
+                let v = self.vector3("sub_task.direction", d)?;
+                if v.norm() < 1e-9 {
+                    return Err(self.error(d.span(), "sub_task.direction", "must be non-zero"));
+                }
+                SubTaskKind::ImpactForce {
+                    direction: v.normalize(),
+                }
+            }
+            RawSubTaskKind::PotentialEnergy => {
+                let p = raw.p_max.as_ref().ok_or_else(|| needs("p_max"))?;
+                let value = *p.get_ref();
+                if !value.is_finite() {
+                    return Err(self.error(p.span(), "sub_task.p_max", "must be finite"));
+                }
+                SubTaskKind::PotentialEnergy { p_max: value }
+            }
+            RawSubTaskKind::Posture => {
+                let t = raw.target.as_ref().ok_or_else(|| needs("target"))?;
+                self.remember("sub_task.target", t);
+                if t.get_ref().iter().any(|x| !x.is_finite()) {
+                    return Err(self.error(
+                        t.span(),
+                        "sub_task.target",
+                        "needs finite joint angles",
+                    ));
+                }
+                SubTaskKind::Posture {
+                    target: t.get_ref().clone(),
+                }
+            }
+        };
+        for (key, value, applies) in [
+            (
+                "sub_task.direction",
+                raw.direction.as_ref().map(Spanned::span),
+                matches!(kind, SubTaskKind::ImpactForce { .. }),
+            ),
+            (
+                "sub_task.p_max",
+                raw.p_max.as_ref().map(Spanned::span),
+                matches!(kind, SubTaskKind::PotentialEnergy { .. }),
+            ),
+            (
+                "sub_task.target",
+                raw.target.as_ref().map(Spanned::span),
+                matches!(kind, SubTaskKind::Posture { .. }),
+            ),
+        ] {
+            if let (Some(span), false) = (value, applies) {
+                return Err(self.error(
+                    span,
+                    key,
+                    format!("does not apply to kind = {:?}", raw.kind.get_ref()),
+                ));
+            }
+        }
+        Ok(SubTaskSpec {
+            kind,
+            active: raw.active,
+            alpha: self.positive("sub_task.alpha", &raw.alpha)?,
+            gain: self.positive("sub_task.gain", &raw.gain)?,
+            delta_bar: self
+                .optional_positive("sub_task.delta_bar", &raw.delta_bar)?
+                .unwrap_or(1e-6),
+            delta_2: self
+                .optional_positive("sub_task.delta_2", &raw.delta_2)?
+                .unwrap_or(1.0),
+        })
+    }
+
     fn optional_positive(
         &self,
         key: &str,
@@ -622,6 +736,16 @@ impl Checker<'_> {
             max_saturation,
             max_lyapunov_increase: self
                 .optional_positive("criteria.max_lyapunov_increase", &raw.max_lyapunov_increase)?,
+            min_final_beta: raw
+                .min_final_beta
+                .as_ref()
+                .map(|v| self.finite("criteria.min_final_beta", v))
+                .transpose()?,
+            min_beta_gain: raw
+                .min_beta_gain
+                .as_ref()
+                .map(|v| self.finite("criteria.min_beta_gain", v))
+                .transpose()?,
         })
     }
 

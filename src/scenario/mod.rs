@@ -88,6 +88,35 @@ pub struct PoseOffset {
     pub rotation: Matrix3<f64>,
 }
 
+/// Which β a sub-task raises, with its own parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SubTaskKind {
+    Manipulability,
+    JointLimits,
+    /// Unit direction u of the impact.
+    ImpactForce {
+        direction: Vector3<f64>,
+    },
+    PotentialEnergy {
+        p_max: f64,
+    },
+    /// The preferred configuration (its length is checked against the URDF).
+    Posture {
+        target: Vec<f64>,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubTaskSpec {
+    pub kind: SubTaskKind,
+    /// false: monitor β only (h = 0).
+    pub active: bool,
+    pub alpha: f64,
+    pub gain: f64,
+    pub delta_bar: f64,
+    pub delta_2: f64,
+}
+
 /// Pass/fail thresholds; a `None` is not checked.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Criteria {
@@ -96,6 +125,8 @@ pub struct Criteria {
     pub max_final_orientation_error: Option<f64>,
     pub max_saturation: Option<f64>,
     pub max_lyapunov_increase: Option<f64>,
+    pub min_final_beta: Option<f64>,
+    pub min_beta_gain: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -120,6 +151,7 @@ pub struct Scenario {
     pub controller: ControllerSpec,
     pub initial: InitialState,
     pub trajectory: Trajectory,
+    pub sub_task: Option<SubTaskSpec>,
     pub criteria: Criteria,
     pub record: RecordSpec,
     /// Lines of the size-dependent keys, for errors found when the models are loaded.

@@ -24,6 +24,7 @@ pub struct RawScenario {
     pub controller: RawController,
     pub initial: RawInitial,
     pub trajectory: Spanned<Vec<RawSegment>>,
+    pub sub_task: Option<RawSubTask>,
     #[serde(default)]
     pub criteria: RawCriteria,
     #[serde(default)]
@@ -189,6 +190,39 @@ pub enum RawOrientation {
     },
 }
 
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawSubTaskKind {
+    Manipulability,
+    JointLimits,
+    ImpactForce,
+    PotentialEnergy,
+    Posture,
+}
+
+/// The null-space sub-task (39)–(47).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSubTask {
+    pub kind: Spanned<RawSubTaskKind>,
+    /// false: β is monitored but h = 0 (the comparison run).
+    #[serde(default = "yes")]
+    pub active: bool,
+    pub alpha: Spanned<f64>,
+    /// k_s1 of (43).
+    pub gain: Spanned<f64>,
+    /// δ̄ of (46).
+    pub delta_bar: Option<Spanned<f64>>,
+    /// δ₂ of (47).
+    pub delta_2: Option<Spanned<f64>>,
+    /// impact-force: the unit direction u (base frame).
+    pub direction: Option<Spanned<Vec<f64>>>,
+    /// potential-energy: P_max, J.
+    pub p_max: Option<Spanned<f64>>,
+    /// posture: the preferred configuration, rad.
+    pub target: Option<Spanned<Vec<f64>>>,
+}
+
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawCriteria {
@@ -202,6 +236,10 @@ pub struct RawCriteria {
     pub max_saturation: Option<Spanned<f64>>,
     /// Largest increase of the Lyapunov function V between two ticks.
     pub max_lyapunov_increase: Option<Spanned<f64>>,
+    /// Smallest final β of the sub-task.
+    pub min_final_beta: Option<Spanned<f64>>,
+    /// Smallest gain of β over the run (final − initial).
+    pub min_beta_gain: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

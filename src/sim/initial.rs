@@ -14,7 +14,8 @@ pub fn solve_pose(
     rotation: &Matrix3<f64>,
 ) -> (Vec<f64>, f64, f64) {
     const DAMPING: f64 = 1e-3;
-    const ITERATIONS: usize = 500;
+    const ITERATIONS: usize = 2000;
+    const MAX_STEP: f64 = 0.1;
     let limits = chain.position_limits();
     let mut q = seed.to_vec();
     let mut errors = (f64::INFINITY, f64::INFINITY);
@@ -32,9 +33,14 @@ pub fn solve_pose(
         e.fixed_rows_mut::<3>(3).copy_from(&e_r);
         let j = &kin.jacobian;
         let jjt: Matrix6<f64> = j * j.transpose() + Matrix6::identity() * (DAMPING * DAMPING);
-        let Some(step) = jjt.cholesky().map(|c| j.transpose() * c.solve(&e)) else {
+        let Some(mut step) = jjt.cholesky().map(|c| j.transpose() * c.solve(&e)) else {
             break;
         };
+        // Short steps keep the iteration on the seed's branch and out of overshoot.
+        let length = step.norm();
+        if length > MAX_STEP {
+            step *= MAX_STEP / length;
+        }
         for (i, qi) in q.iter_mut().enumerate() {
             let (lo, hi) = limits[i];
             *qi = (*qi + step[i]).clamp(lo, hi);

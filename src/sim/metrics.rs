@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::control::{SubTask, SubTaskEvaluation};
+
 /// RMS, maximum and final value of a non-negative signal, overall and over a final window.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct SignalStats {
@@ -76,6 +78,78 @@ pub struct Metrics {
     pub lyapunov_final: f64,
     /// Mean |τ| over ticks, per joint, N·m.
     pub mean_abs_torque: Vec<f64>,
+    /// Self-motion speed ‖(I − J⁺J)θ̇‖, rad/s.
+    pub self_motion: SignalStats,
+    /// Smallest distance of any joint from its nearer limit (fraction of its range): over the
+    /// run, and at the end.
+    pub min_joint_limit_margin: f64,
+    pub final_joint_limit_margin: f64,
+    /// The sub-task's monitoring, when the scenario has one.
+    pub sub_task: Option<SubTaskMetrics>,
+}
+
+/// What the sub-task did, and whether Theorem 2's conditions held.
+#[derive(Debug, Clone, Serialize)]
+pub struct SubTaskMetrics {
+    pub objective: String,
+    /// false: monitored only (h = 0).
+    pub active: bool,
+    /// n − 6: the dimension of the self-motion the sub-task can use.
+    pub redundancy: usize,
+    pub beta_initial: f64,
+    pub beta_final: f64,
+    pub beta_min: f64,
+    pub beta_max: f64,
+    pub y_a_initial: f64,
+    pub y_a_final: f64,
+    pub y_a_max: f64,
+    /// Ticks where ‖J_s(I − J⁺J)‖² ≤ δ̄: condition (46) failed.
+    pub condition_46_failed_ticks: usize,
+    pub min_js_n_norm_sq: f64,
+    pub delta_bar: f64,
+    /// k_s1 > 1/(δ̄δ₂), condition (47).
+    pub condition_47: bool,
+    /// Largest |J_s(θ̇ − Nh)| seen, and Theorem 2's ultimate bound on |y_a| it gives.
+    pub max_disturbance: f64,
+    pub ultimate_bound: Option<f64>,
+}
+
+impl SubTaskMetrics {
+    fn new(task: &SubTask, redundancy: usize) -> Self {
+        Self {
+            objective: task.objective.name().to_string(),
+            active: task.active,
+            redundancy,
+            beta_initial: f64::NAN,
+            beta_final: f64::NAN,
+            beta_min: f64::INFINITY,
+            beta_max: f64::NEG_INFINITY,
+            y_a_initial: f64::NAN,
+            y_a_final: f64::NAN,
+            y_a_max: 0.0,
+            condition_46_failed_ticks: 0,
+            min_js_n_norm_sq: f64::INFINITY,
+            delta_bar: task.delta_bar,
+            condition_47: task.condition_47(),
+            max_disturbance: 0.0,
+            ultimate_bound: None,
+        }
+    }
+
+    fn add(&mut self, e: &SubTaskEvaluation) {
+        if self.beta_initial.is_nan() {
+            self.beta_initial = e.beta;
+            self.y_a_initial = e.y_a;
+        }
+        self.beta_final = e.beta;
+        self.y_a_final = e.y_a;
+        self.beta_min = self.beta_min.min(e.beta);
+        self.beta_max = self.beta_max.max(e.beta);
+        self.y_a_max = self.y_a_max.max(e.y_a);
+        self.condition_46_failed_ticks += usize::from(!e.condition_46);
+        self.min_js_n_norm_sq = self.min_js_n_norm_sq.min(e.js_n_norm_sq);
+        self.max_disturbance = self.max_disturbance.max(e.disturbance.abs());
+    }
 }
 
 /// Builds [`Metrics`] from per-tick samples.
@@ -100,6 +174,10 @@ pub struct MetricsBuilder {
     max_lyapunov_increase: f64,
     lyapunov_increases: usize,
     torque_sum: Vec<f64>,
+    self_motion: Accumulator,
+    min_margin: f64,
+    last_margin: f64,
+    sub_task: Option<(SubTask, SubTaskMetrics)>,
 }
 
 /// One tick, as the metrics see it.
@@ -116,10 +194,20 @@ pub struct MetricSample<'a> {
     pub phi_norm: f64,
     pub lyapunov: f64,
     pub torque: &'a [f64],
+    pub self_motion: f64,
+    pub joint_limit_margin: f64,
+    pub sub_task: Option<&'a SubTaskEvaluation>,
 }
 
 impl MetricsBuilder {
-    pub fn new(n: usize, duration: f64, final_window: f64, lyapunov_tolerance: f64) -> Self {
+    /// `sub_task` with the arm's redundancy n − 6, when the run has one.
+    pub fn new(
+        n: usize,
+        duration: f64,
+        final_window: f64,
+        lyapunov_tolerance: f64,
+        sub_task: Option<(&SubTask, usize)>,
+    ) -> Self {
         Self {
             window_start: duration - final_window,
             final_window,
@@ -141,6 +229,10 @@ impl MetricsBuilder {
             max_lyapunov_increase: f64::NEG_INFINITY,
             lyapunov_increases: 0,
             torque_sum: vec![0.0; n],
+            self_motion: Accumulator::default(),
+            min_margin: f64::INFINITY,
+            last_margin: f64::NAN,
+            sub_task: sub_task.map(|(t, r)| (t.clone(), SubTaskMetrics::new(t, r))),
         }
     }
 
@@ -167,6 +259,12 @@ impl MetricsBuilder {
         }
         for (sum, &t) in self.torque_sum.iter_mut().zip(s.torque) {
             *sum += t.abs();
+        }
+        self.self_motion.add(s.self_motion, in_window);
+        self.min_margin = self.min_margin.min(s.joint_limit_margin);
+        self.last_margin = s.joint_limit_margin;
+        if let (Some((_, m)), Some(e)) = (self.sub_task.as_mut(), s.sub_task) {
+            m.add(e);
         }
         self.min_sigma = self.min_sigma.min(s.sigma_min);
         self.negative_e0 += usize::from(s.e0 < 0.0);
@@ -222,6 +320,13 @@ impl MetricsBuilder {
                     }
                 })
                 .collect(),
+            self_motion: self.self_motion.stats(),
+            min_joint_limit_margin: self.min_margin,
+            final_joint_limit_margin: self.last_margin,
+            sub_task: self.sub_task.as_ref().map(|(task, m)| SubTaskMetrics {
+                ultimate_bound: task.ultimate_bound(m.max_disturbance),
+                ..m.clone()
+            }),
         }
     }
 }

@@ -13,13 +13,14 @@ use super::initial::solve_pose;
 use super::metrics::{MetricSample, Metrics, MetricsBuilder};
 use super::truth::true_parameters;
 use super::{Plant, PlantError};
-use crate::control::{Gains, NullSpaceInput, TickOutput, TrackingController};
+use crate::control::subtask::joint_limit_margin;
+use crate::control::{Gains, Objective, SubTask, TickOutput, TrackingController};
 use crate::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use crate::mujoco::{Model, MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
 use crate::scenario::{
-    Criteria, GammaByKind, InitialParameters, ModelSource, Scenario, ScenarioError,
+    Criteria, GammaByKind, InitialParameters, ModelSource, Scenario, ScenarioError, SubTaskKind,
 };
 use crate::trajectory::DesiredState;
 
@@ -49,6 +50,12 @@ pub enum Event {
     NegativeE0 { e0: f64 },
     /// σ_min(J) fell below the warning level of Remark 1.
     LowManipulability { sigma_min: f64 },
+    /// The arm has no redundancy (n = 6): N = 0 and the sub-task cannot act.
+    NoRedundancy,
+    /// ‖J_s(I − J⁺J)‖² fell to δ̄ or below: condition (46) of Theorem 2 fails.
+    Condition46Failed { js_n_norm_sq: f64, delta_bar: f64 },
+    /// Condition (46) holds again.
+    Condition46Restored { js_n_norm_sq: f64 },
 }
 
 /// How a run ended.
@@ -98,6 +105,9 @@ pub struct RunReport {
     /// φ̂ at the end, and the plant's true φ (for the summary; the controller never saw it).
     pub final_phi_hat: Vec<f64>,
     pub true_phi: Vec<f64>,
+    /// Joint angles at the start and at the end.
+    pub initial_q: Vec<f64>,
+    pub final_q: Vec<f64>,
 }
 
 /// One control tick, as observers see it.
@@ -318,7 +328,41 @@ impl Run {
         let true_phi = true_parameters(plant.data_mut(), &chain)?;
         plant.set_state(&q0, &initial.qd)?;
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
-        let controller = TrackingController::new(
+        let sub_task = match &scenario.sub_task {
+            None => None,
+            Some(spec) => Some(SubTask {
+                objective: match &spec.kind {
+                    SubTaskKind::Manipulability => Objective::Manipulability,
+                    SubTaskKind::JointLimits => Objective::JointLimits,
+                    SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
+                        direction: *direction,
+                        nominal: chain.nominal_parameters(),
+                    },
+                    SubTaskKind::PotentialEnergy { p_max } => {
+                        Objective::PotentialEnergy { p_max: *p_max }
+                    }
+                    SubTaskKind::Posture { target } => {
+                        if target.len() != n {
+                            return Err(scenario
+                                .error_at(
+                                    "sub_task.target",
+                                    format!("has {} angles; the arm has {n} joints", target.len()),
+                                )
+                                .into());
+                        }
+                        Objective::Posture {
+                            target: target.clone(),
+                        }
+                    }
+                },
+                alpha: spec.alpha,
+                gain: spec.gain,
+                delta_bar: spec.delta_bar,
+                delta_2: spec.delta_2,
+                active: spec.active,
+            }),
+        };
+        let mut controller = TrackingController::new(
             chain,
             gains,
             scenario.controller.lambda,
@@ -326,6 +370,9 @@ impl Run {
             scenario.controller.adapt,
             phi0,
         );
+        if let Some(sub_task) = sub_task {
+            controller = controller.with_sub_task(sub_task);
+        }
         Ok(Self {
             scenario,
             plant,
@@ -374,10 +421,22 @@ impl Run {
         let ticks = (self.scenario.duration / dt).round() as usize;
         let criteria = self.scenario.criteria;
         let tolerance = criteria.max_lyapunov_increase.unwrap_or(1e-6);
-        let mut metrics =
-            MetricsBuilder::new(n, self.scenario.duration, criteria.final_window, tolerance);
+        let redundancy = n.saturating_sub(6);
+        let mut metrics = MetricsBuilder::new(
+            n,
+            self.scenario.duration,
+            criteria.final_window,
+            tolerance,
+            self.controller.sub_task().map(|t| (t, redundancy)),
+        );
+        if self.controller.sub_task().is_some() && redundancy == 0 {
+            for o in observers.iter_mut() {
+                o.event(0.0, &Event::NoRedundancy);
+            }
+        }
+        let initial_q = self.plant.positions().to_vec();
+        let mut condition_46 = true;
         let scene_every = ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1);
-        let no_sub_task = NullSpaceInput::zero(n);
         let limits = self.plant.torque_limits().to_vec();
         let mut was_saturated = vec![false; n];
         let mut was_fast = vec![false; n];
@@ -396,7 +455,7 @@ impl Run {
             let qd = self.plant.velocities().to_vec();
             let desired = self.scenario.trajectory.sample(t);
             let phi_hat = self.controller.phi_hat().clone();
-            let out = match self.controller.tick(t, &q, &qd, &desired, &no_sub_task, dt) {
+            let out = match self.controller.tick(t, &q, &qd, &desired, dt) {
                 Ok(out) => out,
                 Err(err) => {
                     end = RunEnd::Singular {
@@ -434,6 +493,9 @@ impl Run {
                 phi_norm: self.controller.phi_hat().norm(),
                 lyapunov,
                 torque: &applied,
+                self_motion: out.self_motion.norm(),
+                joint_limit_margin: joint_limit_margin(self.controller.chain(), &q),
+                sub_task: out.sub_task.as_ref(),
             });
 
             let mut events = Vec::new();
@@ -462,6 +524,22 @@ impl Run {
                 });
             }
             low_sigma = out.sigma_min < LOW_SIGMA;
+            if let Some(st) = &out.sub_task
+                && redundancy > 0
+                && st.condition_46 != condition_46
+            {
+                events.push(if st.condition_46 {
+                    Event::Condition46Restored {
+                        js_n_norm_sq: st.js_n_norm_sq,
+                    }
+                } else {
+                    Event::Condition46Failed {
+                        js_n_norm_sq: st.js_n_norm_sq,
+                        delta_bar: self.controller.sub_task().map_or(0.0, |t| t.delta_bar),
+                    }
+                });
+                condition_46 = st.condition_46;
+            }
 
             let sample = TickSample {
                 time: t,
@@ -512,6 +590,8 @@ impl Run {
             metrics,
             final_phi_hat: self.controller.phi_hat().as_slice().to_vec(),
             true_phi: self.true_phi.as_slice().to_vec(),
+            initial_q,
+            final_q: self.plant.positions().to_vec(),
         };
         for o in observers.iter_mut() {
             o.finish(&report);

@@ -1,0 +1,502 @@
+//! The null-space sub-task controller (39)–(47): exact derivatives, the null-space property,
+//! non-interference with the tracking, and the monitoring of Theorem 2's conditions.
+
+mod common;
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use common::{Lcg, panda_chain, panda_model, random_configuration};
+use mjharness::control::{Geometry, Objective, SubTask};
+use mjharness::robot::Chain;
+use mjharness::scenario::load_scenario_str;
+use mjharness::sim::{Event, Observer, Run, RunReport, TickSample};
+use nalgebra::{DVector, Vector3};
+use num_dual::{Dual64, DualNum};
+
+fn objectives(chain: &Chain) -> Vec<Objective> {
+    vec![
+        Objective::Manipulability,
+        Objective::JointLimits,
+        Objective::ImpactForce {
+            direction: Vector3::new(1.0, 0.5, -0.3).normalize(),
+            nominal: chain.nominal_parameters(),
+        },
+        Objective::PotentialEnergy { p_max: 100.0 },
+        Objective::Posture {
+            target: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        },
+    ]
+}
+
+fn task(objective: Objective) -> SubTask {
+    SubTask {
+        objective,
+        alpha: 2.0,
+        gain: 5.0,
+        delta_bar: 1e-4,
+        delta_2: 1e3,
+        active: true,
+    }
+}
+
+fn random_state(rng: &mut Lcg) -> (Vec<f64>, Vec<f64>) {
+    let q = random_configuration(&panda_model(), rng);
+    let qd = (0..7).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    (q, qd)
+}
+
+#[test]
+fn gradients_and_hessian_products_match_central_differences() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(21);
+    for objective in objectives(&chain) {
+        let t = task(objective.clone());
+        for _ in 0..20 {
+            let (q, qd) = random_state(&mut rng);
+            let d = t.derivatives(&chain, &q, &qd);
+            let beta = |q: &[f64]| objective.beta(&chain, q);
+            assert!((d.beta - beta(&q)).abs() < 1e-14 * d.beta.abs().max(1.0));
+            let h = 1e-6;
+            for i in 0..7 {
+                let (mut up, mut down) = (q.clone(), q.clone());
+                up[i] += h;
+                down[i] -= h;
+                let fd = (beta(&up) - beta(&down)) / (2.0 * h);
+                assert!(
+                    (fd - d.gradient[i]).abs() < 1e-6 * d.gradient.amax().max(1e-3),
+                    "{}: ∂β/∂θ{i} {} vs {fd}",
+                    objective.name(),
+                    d.gradient[i]
+                );
+            }
+            let shifted = |s: f64| {
+                let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, v)| a + s * v).collect();
+                t.derivatives(&chain, &qs, &qd).gradient
+            };
+            let fd = (shifted(1e-6) - shifted(-1e-6)) / 2e-6;
+            let scale = d.hessian_times_velocity.amax().max(1e-3);
+            assert!(
+                (&fd - &d.hessian_times_velocity).amax() < 1e-5 * scale,
+                "{}: ∇²βθ̇ {} vs {fd}",
+                objective.name(),
+                d.hessian_times_velocity
+            );
+        }
+    }
+}
+
+#[test]
+fn the_potential_energy_gradient_is_the_gravity_torque() {
+    let chain = panda_chain();
+    let phi = chain.nominal_parameters();
+    let t = task(Objective::PotentialEnergy { p_max: 100.0 });
+    let mut rng = Lcg::new(22);
+    for _ in 0..50 {
+        let (q, qd) = random_state(&mut rng);
+        let grad_p = -t.derivatives(&chain, &q, &qd).gradient;
+        let g = chain.gravity_torque(&q, &phi);
+        assert!(
+            (&grad_p - &g).amax() < 1e-10 * g.amax(),
+            "∇P {grad_p} vs G {g}"
+        );
+    }
+}
+
+#[test]
+fn h_lies_in_the_null_space_and_equals_k_alpha_ya_squared_n_grad_beta() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(23);
+    for objective in objectives(&chain) {
+        let t = task(objective.clone());
+        for _ in 0..20 {
+            let (q, qd) = random_state(&mut rng);
+            let geometry = Geometry::at(&chain, &q, &qd).expect("regular");
+            let e = t.evaluate(&chain, &geometry, &q, &qd);
+            let jh = &geometry.kin.jacobian * &e.h;
+            assert!(
+                jh.amax() <= 1e-12 * e.h.amax().max(1e-12),
+                "{}: J h = {jh}",
+                objective.name()
+            );
+            // (43) from its definition: h = −k_s1 [J_s N]ᵀ y_a with J_s = ∂y_a/∂θ, here by dual
+            // numbers along each joint (independent of the hyper-dual path).
+            let js = DVector::from_fn(7, |i, _| {
+                let point: Vec<Dual64> = q
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &x)| Dual64::new(x, f64::from(u8::from(k == i))))
+                    .collect();
+                (-objective.beta(&chain, &point) * t.alpha).exp().eps
+            });
+            let y_a = (-t.alpha * objective.beta(&chain, &q)).exp();
+            let definition = -(geometry.projector.transpose() * &js) * (t.gain * y_a);
+            let scale = definition.amax().max(1e-300);
+            assert!(
+                (&definition - &e.h).amax() <= 1e-12 * scale.max(1e-9),
+                "{}: h {} vs (43) {definition}",
+                objective.name(),
+                e.h
+            );
+        }
+    }
+}
+
+#[test]
+fn h_dot_matches_a_central_difference_of_h() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(24);
+    for objective in objectives(&chain) {
+        let t = task(objective.clone());
+        for _ in 0..10 {
+            let (q, qd) = random_state(&mut rng);
+            let geometry = Geometry::at(&chain, &q, &qd).expect("regular");
+            let h_dot = t.evaluate(&chain, &geometry, &q, &qd).h_dot;
+            let h_at = |s: f64| {
+                let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, v)| a + s * v).collect();
+                let g = Geometry::at(&chain, &qs, &qd).expect("regular");
+                t.evaluate(&chain, &g, &qs, &qd).h
+            };
+            let fd = (h_at(1e-6) - h_at(-1e-6)) / 2e-6;
+            // Central differences of h lose ~1e-10·|h|/1e-6 to rounding.
+            let scale = h_dot.amax().max(h_at(0.0).amax()).max(1e-6);
+            assert!(
+                (&fd - &h_dot).amax() < 1e-5 * scale,
+                "{}: ḣ {h_dot} vs {fd}",
+                objective.name()
+            );
+        }
+    }
+}
+
+/// Collects per-tick signals.
+#[derive(Default)]
+struct Collect {
+    e_p: Vec<Vector3<f64>>,
+    e_v: Vec<Vector3<f64>>,
+    y_a: Vec<f64>,
+    condition_46: Vec<bool>,
+    events: Vec<Event>,
+}
+
+impl Observer for Collect {
+    fn tick(&mut self, s: &TickSample<'_>) {
+        self.e_p.push(s.output.errors.e_p);
+        self.e_v.push(s.output.errors.e_v);
+        if let Some(st) = &s.output.sub_task {
+            self.y_a.push(st.y_a);
+            self.condition_46.push(st.condition_46);
+        }
+    }
+    fn event(&mut self, _time: f64, event: &Event) {
+        self.events.push(event.clone());
+    }
+}
+
+fn run(text: &str, base: &Path) -> (RunReport, Collect) {
+    let scenario = load_scenario_str("subtask-test.toml", text, base).expect("scenario");
+    let mut collect = Collect::default();
+    let report = Run::prepare(scenario)
+        .expect("setup")
+        .execute(&mut [&mut collect], &AtomicBool::new(false));
+    (report, collect)
+}
+
+/// A circle through the tip pose of `q0` (so the run starts exactly on the trajectory), on the
+/// frictionless Panda, with the controller's parameters frozen at the URDF's nominal values plus
+/// the plant's armature (the true ones, to ~1e-7), starting with velocity `qd0`.
+fn scenario(q0: &[f64], qd0: &[f64], sub_task: &str) -> String {
+    scenario_on_circle(q0, qd0, sub_task, 0.05, 6.0)
+}
+
+/// As [`scenario`], with the circle's radius (m) and the run's duration (s).
+fn scenario_on_circle(
+    q0: &[f64],
+    qd0: &[f64],
+    sub_task: &str,
+    radius: f64,
+    duration: f64,
+) -> String {
+    let chain = panda_chain();
+    let kin = chain.kinematics(q0);
+    let quat = mjharness::robot::quaternion::quaternion_from_rotation(&kin.tip_rotation);
+    let p = kin.tip_position;
+    let list = |v: &[f64]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|x| format!("{x:.17e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    format!(
+        r#"name = "subtask-test"
+duration = {duration}
+[plant]
+model = "builtin:panda"
+site = "flange"
+frictionloss = 0.0
+[controller]
+urdf = "builtin:panda"
+rate = 1000.0
+adapt = false
+initial_parameters = "nominal"
+nominal_armature = 0.1
+[controller.gains]
+k1 = 10.0
+k2 = 10.0
+kr = [40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 8.0]
+[controller.gains.gamma]
+mass = 1.0
+first_moment = 1.0
+inertia = 1.0
+viscous = 1.0
+armature = 1.0
+[initial]
+q = {q}
+qd = {qd}
+[[trajectory]]
+duration = {duration}
+position = {{ type = "circle", center = [{cx:.17e}, {cy:.17e}, {cz:.17e}], radius = {radius}, axis_a = [1.0, 0.0, 0.0], axis_b = [0.0, 1.0, 0.0], period = 6.0 }}
+orientation = {{ type = "hold", rotation = {{ quat_wxyz = {quat} }} }}
+[sub_task]
+{sub_task}
+"#,
+        q = list(q0),
+        qd = list(qd0),
+        cx = p.x - radius,
+        cy = p.y,
+        cz = p.z,
+        quat = list(quat.as_slice()),
+    )
+}
+
+/// u_d(0) of the controller a scenario builds, so the run can start with r(0) = 0.
+fn initial_ud(text: &str) -> Vec<f64> {
+    let scenario = load_scenario_str("probe.toml", text, Path::new("")).expect("scenario");
+    let desired = scenario.trajectory.sample(0.0);
+    let q0 = scenario.initial.q.clone();
+    let run = Run::prepare(scenario).expect("setup");
+    run.controller
+        .desired_joint_velocity(0.0, &q0, &desired)
+        .expect("regular")
+        .as_slice()
+        .to_vec()
+}
+
+const ELBOW_OUT: [f64; 7] = [-1.0, -0.5, 1.5, -2.5, 1.0, 1.5, 0.0];
+
+/// Non-interference, (32) and Theorem 1: J N = 0, so h never enters J u_d, and with the model
+/// exact and e(0) = 0, r(0) = 0 the closed loop keeps e ≡ 0 and r ≡ 0 whatever h does. What is
+/// left is the 1 kHz zero-order hold and MuJoCo's Euler step: the errors of the monitored run stay
+/// at ~4 µm, and a sub-task adds at most a few µm — up to ~35 µm for the fast self-motion of the
+/// manipulability gains — while the joints move apart by up to a radian. The histories must
+/// agree to 50 µm (5 % of the usual 1 mm criterion), while β ends clearly higher.
+#[test]
+fn the_sub_task_does_not_disturb_the_tracking_and_improves_beta() {
+    let sub_tasks = [
+        // (name, sub-task, smallest β gain over the monitored run that counts as an improvement)
+        (
+            "manipulability",
+            "kind = \"manipulability\"\nalpha = 10.0\ngain = 20.0",
+            0.02,
+        ),
+        (
+            "joint-limits",
+            "kind = \"joint-limits\"\nalpha = 1.0\ngain = 50.0",
+            0.03,
+        ),
+        (
+            "impact-force",
+            "kind = \"impact-force\"\ndirection = [1.0, 0.0, 0.0]\nalpha = 5.0\ngain = 50.0",
+            0.01,
+        ),
+        (
+            "potential-energy",
+            "kind = \"potential-energy\"\np_max = 100.0\nalpha = 0.01\ngain = 5.0",
+            5.0,
+        ),
+        // β ≤ 1: the distance 1 − β falls from 0.022 to 0.013.
+        (
+            "posture",
+            "kind = \"posture\"\ntarget = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\nalpha = 0.5\ngain = 200.0",
+            0.005,
+        ),
+    ];
+    let zero = [0.0; 7];
+    for (name, spec, min_gain) in sub_tasks {
+        let monitored = format!("{spec}\nactive = false");
+        let with_text = scenario(
+            &ELBOW_OUT,
+            &initial_ud(&scenario(&ELBOW_OUT, &zero, spec)),
+            spec,
+        );
+        let without_text = scenario(
+            &ELBOW_OUT,
+            &initial_ud(&scenario(&ELBOW_OUT, &zero, &monitored)),
+            &monitored,
+        );
+        let (with, w) = run(&with_text, Path::new(""));
+        let (without, wo) = run(&without_text, Path::new(""));
+        let diff = w
+            .e_p
+            .iter()
+            .zip(&wo.e_p)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let diff_v = w
+            .e_v
+            .iter()
+            .zip(&wo.e_v)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        let st_w = with.metrics.sub_task.as_ref().expect("monitored");
+        let st_wo = without.metrics.sub_task.as_ref().expect("monitored");
+        let joint_motion = with
+            .final_q
+            .iter()
+            .zip(&without.final_q)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let peak = |c: &Collect| c.e_p.iter().map(|e| e.norm()).fold(0.0, f64::max);
+        println!(
+            "{name}: peak ‖e_p‖ {:.2e} with, {:.2e} without",
+            peak(&w),
+            peak(&wo)
+        );
+        println!(
+            "{name}: max |Δe_p| {diff:.2e} m, max |Δe_v| {diff_v:.2e}; β {:.5} with, {:.5} without; joints apart by up to {joint_motion:.3} rad",
+            st_w.beta_final, st_wo.beta_final
+        );
+        assert_eq!(with.metrics.saturation_any, 0.0, "{name}: no saturation");
+        assert!(
+            joint_motion > 0.05,
+            "{name}: the self-motion is real ({joint_motion} rad)"
+        );
+        assert!(
+            diff < 5e-5 && diff_v < 1e-4,
+            "{name}: error histories differ by {diff:.3e} m, {diff_v:.3e}"
+        );
+        let gain = st_w.beta_final - st_wo.beta_final;
+        assert!(
+            gain > min_gain,
+            "{name}: β {} vs {}",
+            st_w.beta_final,
+            st_wo.beta_final
+        );
+    }
+}
+
+/// The same monitored run setup at a hold pose: `q0`'s own tip pose, held.
+fn hold_scenario(q0: &[f64], sub_task: &str, duration: f64) -> String {
+    scenario_on_circle(q0, &[0.0; 7], sub_task, 1e-9, duration)
+}
+
+#[test]
+fn y_a_decreases_while_conditions_46_and_47_hold() {
+    let spec =
+        "kind = \"manipulability\"\nalpha = 10.0\ngain = 20.0\ndelta_bar = 1e-6\ndelta_2 = 1e6";
+    let (report, c) = run(&hold_scenario(&ELBOW_OUT, spec, 4.0), Path::new(""));
+    let st = report.metrics.sub_task.as_ref().expect("monitored");
+    assert!(st.condition_47, "k_s1 δ̄ δ₂ = 20 > 1");
+    // While (46) holds, y_a falls; near β's self-motion maximum N∇β → 0 and (46) must fail.
+    let held: Vec<usize> = (1..c.y_a.len())
+        .filter(|&k| c.condition_46[k - 1])
+        .collect();
+    let increases = held
+        .iter()
+        .filter(|&&k| c.y_a[k] > c.y_a[k - 1] + 1e-12)
+        .count();
+    assert!(held.len() > 500, "(46) held on {} ticks", held.len());
+    assert!(
+        increases <= held.len() / 100,
+        "y_a increased on {increases} of {} ticks where (46) held",
+        held.len()
+    );
+    assert!(
+        st.y_a_final < 0.85 * st.y_a_initial,
+        "y_a {} → {}",
+        st.y_a_initial,
+        st.y_a_final
+    );
+    assert!(st.ultimate_bound.is_some());
+}
+
+#[test]
+fn a_symmetric_posture_where_condition_46_fails_is_reported() {
+    // θ1 = θ3 = θ5 = 0: the home posture is already a self-motion maximum of the manipulability,
+    // so N∇β = 0, ‖J_sN‖² ≈ 0 ≤ δ̄ and the sub-task cannot act.
+    let home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let spec = "kind = \"manipulability\"\nalpha = 10.0\ngain = 20.0\ndelta_bar = 1e-6";
+    let (report, c) = run(&hold_scenario(&home, spec, 1.0), Path::new(""));
+    let st = report.metrics.sub_task.as_ref().expect("monitored");
+    assert_eq!(
+        st.condition_46_failed_ticks, report.metrics.ticks,
+        "(46) fails throughout"
+    );
+    assert!(st.min_js_n_norm_sq < 1e-20);
+    assert!(
+        (st.beta_max - st.beta_min).abs() < 1e-6 * st.beta_initial,
+        "β cannot move: {} .. {}",
+        st.beta_min,
+        st.beta_max
+    );
+    assert!(
+        c.events
+            .iter()
+            .any(|e| matches!(e, Event::Condition46Failed { .. })),
+        "the failure is an event: {:?}",
+        c.events
+    );
+}
+
+#[test]
+fn on_a_six_joint_arm_the_sub_task_has_no_effect_and_the_run_says_so() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let urdf = std::fs::read_to_string(common::crate_path("models/panda.urdf")).expect("urdf");
+    std::fs::write(
+        dir.path().join("panda6.urdf"),
+        urdf.replace(
+            r#"<joint name="joint7" type="revolute">"#,
+            r#"<joint name="joint7" type="fixed">"#,
+        ),
+    )
+    .expect("write");
+    let mjcf = mjharness::models::PANDA_MJCF
+        .replace(
+            r#"<joint name="joint7" range="-2.8973 2.8973" frictionloss="0.2824"/>"#,
+            "",
+        )
+        .replace(
+            r#"<motor name="motor7" joint="joint7" ctrlrange="-12 12"/>"#,
+            "",
+        );
+    std::fs::write(dir.path().join("panda6.xml"), mjcf).expect("write");
+    let six = |spec: &str| {
+        scenario(&ELBOW_OUT, &[0.0; 7], spec)
+            .replace(r#"model = "builtin:panda""#, r#"model = "panda6.xml""#)
+            .replace(r#"urdf = "builtin:panda""#, r#"urdf = "panda6.urdf""#)
+            .replace("kr = [40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 8.0]", "kr = [40.0, 40.0, 40.0, 40.0, 8.0, 8.0]")
+            .replace("q = [-1.00000000000000000e0, -5.00000000000000000e-1, 1.50000000000000000e0, -2.50000000000000000e0, 1.00000000000000000e0, 1.50000000000000000e0, 0.00000000000000000e0]", "q = [-1.0, -0.5, 1.5, -2.5, 1.0, 1.5]")
+            .replace("qd = [0.00000000000000000e0, 0.00000000000000000e0, 0.00000000000000000e0, 0.00000000000000000e0, 0.00000000000000000e0, 0.00000000000000000e0, 0.00000000000000000e0]", "qd = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]")
+            .replace("nominal_armature = 0.1", "nominal_armature = 0.1\n")
+    };
+    let spec = "kind = \"manipulability\"\nalpha = 10.0\ngain = 20.0";
+    let (with, w) = run(&six(spec), dir.path());
+    let (_, wo) = run(&six(&format!("{spec}\nactive = false")), dir.path());
+    let st = with.metrics.sub_task.as_ref().expect("monitored");
+    assert_eq!(st.redundancy, 0);
+    assert!(w.events.contains(&Event::NoRedundancy), "{:?}", w.events);
+    let diff = w
+        .e_p
+        .iter()
+        .zip(&wo.e_p)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        diff < 1e-12,
+        "N = 0: the sub-task changes nothing ({diff:.3e} m)"
+    );
+    assert!(with.metrics.self_motion.max < 1e-9);
+}
