@@ -6,11 +6,20 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion};
+use mjharness::control::{
+    Gains, LambdaConvention, Objective, SubTask, TrackingController, UdDotMethod,
+};
 use mjharness::mujoco::{Data, Model};
+use mjharness::record::RerunRecorder;
 use mjharness::robot::{Chain, chain_from_urdf_file, null_space_projector, pseudo_inverse};
-use nalgebra::DMatrix;
+use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::sim::{Observer, Run};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 const GROUP: &str = "stages";
 const BASELINE: &str = "mj_step";
@@ -64,6 +73,9 @@ fn bench_robot_model(group: &mut BenchmarkGroup<'_, WallTime>) {
             null_space_projector(&jacobian, &pinv)
         })
     });
+    group.bench_function("sigma_min", |b| {
+        b.iter(|| mjharness::robot::smallest_singular_value(black_box(&jacobian)))
+    });
     let mut y = DMatrix::zeros(7, chain.parameter_count());
     group.bench_function("regressor", |b| {
         b.iter(|| chain.regressor_into(black_box(&Q), &QD, &QD, &A, &mut y))
@@ -71,6 +83,118 @@ fn bench_robot_model(group: &mut BenchmarkGroup<'_, WallTime>) {
     group.bench_function("mass_matrix", |b| {
         b.iter(|| chain.mass_matrix(black_box(&Q), &phi))
     });
+}
+
+/// One controller tick (errors, u_d, exact u̇_d, Y, τ, the φ̂ update) on the default scenario's
+/// gains, without and with each sub-task.
+fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
+    let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
+    let desired = scenario.trajectory.sample(1.3);
+    let base = chain();
+    let nominal = base.nominal_parameters();
+    let sub_tasks: [(&str, Option<Objective>); 6] = [
+        ("tick", None),
+        ("tick_manipulability", Some(Objective::Manipulability)),
+        ("tick_joint_limits", Some(Objective::JointLimits)),
+        (
+            "tick_impact_force",
+            Some(Objective::ImpactForce {
+                direction: Vector3::x(),
+                nominal: nominal.clone(),
+            }),
+        ),
+        (
+            "tick_potential_energy",
+            Some(Objective::PotentialEnergy {
+                p_max: 100.0,
+                nominal: nominal.clone(),
+            }),
+        ),
+        (
+            "tick_posture",
+            Some(Objective::Posture {
+                target: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+            }),
+        ),
+    ];
+    for (name, objective) in sub_tasks {
+        let chain = chain();
+        let gains = Gains {
+            k1: scenario.controller.k1,
+            k2: scenario.controller.k2,
+            kr: DVector::from_vec(scenario.controller.kr.clone()),
+            gamma: DVector::from_element(chain.parameter_count(), 1.0),
+        };
+        let phi0 = nominal.clone();
+        let mut controller = TrackingController::new(
+            chain,
+            gains,
+            LambdaConvention::Corrected,
+            UdDotMethod::Exact,
+            true,
+            phi0,
+        );
+        if let Some(objective) = objective {
+            controller = controller.with_sub_task(SubTask {
+                objective,
+                alpha: 1.0,
+                gain: 1.0,
+                delta_bar: 1e-6,
+                delta_2: 1e6,
+                active: true,
+            });
+        }
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                controller
+                    .tick(1.3, black_box(&Q), &QD, &desired, 1e-3)
+                    .expect("regular")
+            })
+        });
+    }
+}
+
+/// The whole default scenario (10 s simulated at 1 kHz): without recording, and with the full
+/// `.rrd` recording. Divided by 10 000 ticks it is one closed-loop step (physics + controller).
+fn bench_scenario(group: &mut BenchmarkGroup<'_, WallTime>) {
+    let dir = std::env::temp_dir().join("mjharness-bench");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let prepare = || {
+        let scenario =
+            load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
+        Run::prepare(scenario).expect("setup")
+    };
+    let cancel = AtomicBool::new(false);
+    group.bench_function("scenario_default", |b| {
+        b.iter_batched(
+            prepare,
+            |run| run.execute(&mut [], &cancel),
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    let rrd = dir.join("bench.rrd");
+    group.bench_function("scenario_default_recorded", |b| {
+        b.iter_batched(
+            prepare,
+            |run| {
+                let mut recorder = RerunRecorder::create(&rrd, false, None).expect("recorder");
+                let report = {
+                    let mut observers: [&mut dyn Observer; 1] = [&mut recorder];
+                    run.execute(&mut observers, &cancel)
+                };
+                recorder.close().expect("flushed");
+                report
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    if let Ok(meta) = std::fs::metadata(&rrd) {
+        println!(
+            "recording of the 10 s default scenario: {:.2} MB ({:.2} MB per simulated second)",
+            meta.len() as f64 / 1e6,
+            meta.len() as f64 / 1e7
+        );
+    }
 }
 
 /// Median of one bench from criterion's saved estimates, ns.
@@ -110,6 +234,15 @@ fn main() {
         let mut group = criterion.benchmark_group(GROUP);
         bench_mj_step(&mut group);
         bench_robot_model(&mut group);
+        bench_controller_tick(&mut group);
+        group.finish();
+    }
+    {
+        let mut group = criterion.benchmark_group(GROUP);
+        group
+            .sample_size(10)
+            .measurement_time(Duration::from_secs(8));
+        bench_scenario(&mut group);
         group.finish();
     }
     criterion.final_summary();
@@ -117,7 +250,36 @@ fn main() {
         BASELINE,
         "fk_jacobian",
         "pinv_projector",
+        "sigma_min",
         "regressor",
         "mass_matrix",
+        "tick",
+        "tick_manipulability",
+        "tick_joint_limits",
+        "tick_impact_force",
+        "tick_potential_energy",
+        "tick_posture",
     ]);
+    print_real_time(&["scenario_default", "scenario_default_recorded"]);
+}
+
+/// The whole-scenario benches as per-step cost and real-time factor (10 s simulated, 10 000 steps).
+fn print_real_time(names: &[&str]) {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| crate_file("target"));
+    println!(
+        "\n{:<28} {:>12} {:>14} {:>12}",
+        "scenario (10 s at 1 kHz)", "median", "per step", "real time"
+    );
+    for name in names {
+        if let Some(ns) = median_ns(&target, name) {
+            println!(
+                "{name:<28} {:>9.1} ms {:>11.2} µs {:>11.0}x",
+                ns / 1e6,
+                ns / 1e4 / 1e3,
+                10.0 / (ns / 1e9)
+            );
+        }
+    }
 }

@@ -22,7 +22,10 @@ fn objectives(chain: &Chain) -> Vec<Objective> {
             direction: Vector3::new(1.0, 0.5, -0.3).normalize(),
             nominal: chain.nominal_parameters(),
         },
-        Objective::PotentialEnergy { p_max: 100.0 },
+        Objective::PotentialEnergy {
+            p_max: 100.0,
+            nominal: chain.nominal_parameters(),
+        },
         Objective::Posture {
             target: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
         },
@@ -86,20 +89,47 @@ fn gradients_and_hessian_products_match_central_differences() {
     }
 }
 
+/// The shortcuts agree with hyper-dual differentiation of β itself: ∇P = G(θ) for the potential
+/// energy (P from the link frames), and the analytic gradients of the manipulability and of the
+/// impact-force measure.
 #[test]
-fn the_potential_energy_gradient_is_the_gravity_torque() {
+fn the_derivative_shortcuts_match_hyper_dual_differentiation() {
     let chain = panda_chain();
-    let phi = chain.nominal_parameters();
-    let t = task(Objective::PotentialEnergy { p_max: 100.0 });
+    let objectives = [
+        Objective::PotentialEnergy {
+            p_max: 100.0,
+            nominal: chain.nominal_parameters(),
+        },
+        Objective::Manipulability,
+        Objective::ImpactForce {
+            direction: Vector3::new(0.3, -0.5, 0.8).normalize(),
+            nominal: chain.nominal_parameters(),
+        },
+    ];
     let mut rng = Lcg::new(22);
-    for _ in 0..50 {
+    for (objective, _) in objectives
+        .iter()
+        .flat_map(|o| std::iter::repeat_n(o, 50))
+        .zip(0..)
+    {
+        let t = task(objective.clone());
         let (q, qd) = random_state(&mut rng);
-        let grad_p = -t.derivatives(&chain, &q, &qd).gradient;
-        let g = chain.gravity_torque(&q, &phi);
+        let shortcut = t.derivatives(&chain, &q, &qd);
+        let generic = objective.hyper_dual_derivatives(&chain, &q, &qd);
+        let scale = generic.gradient.amax();
         assert!(
-            (&grad_p - &g).amax() < 1e-10 * g.amax(),
-            "∇P {grad_p} vs G {g}"
+            (&shortcut.gradient - &generic.gradient).amax() < 1e-10 * scale,
+            "{}: ∇β",
+            objective.name()
         );
+        let scale = generic.hessian_times_velocity.amax().max(1e-6);
+        assert!(
+            (&shortcut.hessian_times_velocity - &generic.hessian_times_velocity).amax()
+                < 1e-10 * scale,
+            "{}: ∇²βθ̇",
+            objective.name()
+        );
+        assert!((shortcut.beta - generic.beta).abs() < 1e-12 * generic.beta.abs());
     }
 }
 

@@ -6,7 +6,7 @@ use super::gains::{Gains, LambdaConvention, UdDotMethod};
 use super::geometry::Geometry;
 use super::subtask::{SubTask, SubTaskEvaluation};
 use crate::robot::quaternion::{Quaternion, QuaternionTracker, quaternion_from_rotation, skew};
-use crate::robot::{Chain, Kinematics, SingularJacobian, smallest_singular_value};
+use crate::robot::{Chain, Jacobian, Kinematics, SingularJacobian, smallest_singular_value};
 use crate::trajectory::DesiredState;
 
 /// Why a control tick could not produce a torque.
@@ -46,8 +46,8 @@ pub struct TickOutput {
     pub u_d: DVector<f64>,
     pub u_d_dot: DVector<f64>,
     pub r: DVector<f64>,
-    /// σ_min(J) at θ.
-    pub sigma_min: f64,
+    /// J(θ), for the harness's monitoring (σ_min, Remark 1); the law itself needs only J⁺.
+    pub jacobian: Jacobian<f64>,
     /// Joint velocity projected on the null space, (I − J⁺J)θ̇: the self-motion.
     pub self_motion: DVector<f64>,
     /// The sub-task's β, y_a, h and condition (46), when there is one.
@@ -188,7 +188,6 @@ impl TrackingController {
             let update = (self.regressor.tr_mul(&r)).component_mul(&self.gains.gamma) * dt;
             self.phi_hat += update;
         }
-        let sigma_min = smallest_singular_value(&geometry.kin.jacobian);
         let self_motion = &geometry.projector * &qd_vec;
         Ok(TickOutput {
             torque,
@@ -199,7 +198,7 @@ impl TrackingController {
             u_d,
             u_d_dot,
             r,
-            sigma_min,
+            jacobian: geometry.kin.jacobian.clone(),
             self_motion,
             sub_task,
         })

@@ -297,7 +297,7 @@ impl RerunRecorder {
         b.push(h.link_mass, &masses);
         b.push(h.lyapunov, &[s.lyapunov]);
         b.push(h.lyapunov_increase, &[s.lyapunov_increase]);
-        b.push(h.sigma_min, &[s.output.sigma_min]);
+        b.push(h.sigma_min, &[s.sigma_min]);
         b.push(h.self_motion, &[s.output.self_motion.norm()]);
         if let (Some((beta, y_a, condition)), Some(st)) = (h.sub_task, &s.output.sub_task) {
             b.push(beta, &[st.beta]);

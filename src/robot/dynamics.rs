@@ -132,22 +132,6 @@ impl Chain {
         tau
     }
 
-    /// The joint-space inertia matrix M(θ) (2), armature included: column k is the torque of a
-    /// unit acceleration of joint k at rest without gravity.
-    pub fn mass_matrix<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DMatrix<T> {
-        let n = self.dof();
-        let zero = vec![T::zero(); n];
-        let mut m = DMatrix::zeros(n, n);
-        let mut unit = zero.clone();
-        for k in 0..n {
-            unit[k] = T::one();
-            let column = self.slotine_li_torque(q, &zero, &zero, &unit, phi, Terms::INERTIAL);
-            m.set_column(k, &column);
-            unit[k] = T::zero();
-        }
-        m
-    }
-
     /// M(θ)a in one Newton–Euler pass (armature included), without forming M.
     pub fn mass_times<T: RealField + Copy>(
         &self,

@@ -3,6 +3,7 @@
 //! Slotine–Li regressor. Nothing here knows of MuJoCo.
 
 mod chain;
+mod crba;
 mod dynamics;
 mod error;
 mod kinematics;

@@ -18,7 +18,9 @@ use crate::control::{Gains, Objective, SubTask, TickOutput, TrackingController};
 use crate::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use crate::mujoco::{Model, MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
-use crate::robot::{Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
+use crate::robot::{
+    Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str, smallest_singular_value,
+};
 use crate::scenario::{
     Criteria, GammaByKind, InitialParameters, ModelSource, Scenario, ScenarioError, SubTaskKind,
 };
@@ -121,6 +123,8 @@ pub struct TickSample<'a> {
     pub applied_torque: &'a [f64],
     pub saturated: &'a [bool],
     pub phi_hat: &'a DVector<f64>,
+    /// σ_min(J) at θ (Remark 1).
+    pub sigma_min: f64,
     pub lyapunov: f64,
     pub lyapunov_increase: f64,
 }
@@ -338,9 +342,10 @@ impl Run {
                         direction: *direction,
                         nominal: chain.nominal_parameters(),
                     },
-                    SubTaskKind::PotentialEnergy { p_max } => {
-                        Objective::PotentialEnergy { p_max: *p_max }
-                    }
+                    SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
+                        p_max: *p_max,
+                        nominal: chain.nominal_parameters(),
+                    },
                     SubTaskKind::Posture { target } => {
                         if target.len() != n {
                             return Err(scenario
@@ -466,6 +471,7 @@ impl Run {
                 }
             };
             let lyapunov = self.lyapunov(&q, &out, &phi_hat);
+            let sigma_min = smallest_singular_value(&out.jacobian);
             let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
                 Ok(s) => s,
                 Err(err) => {
@@ -489,7 +495,7 @@ impl Run {
                 saturated: &saturated,
                 velocities: &qd,
                 velocity_limits: &self.velocity_limits,
-                sigma_min: out.sigma_min,
+                sigma_min,
                 phi_norm: self.controller.phi_hat().norm(),
                 lyapunov,
                 torque: &applied,
@@ -518,12 +524,10 @@ impl Run {
                 events.push(Event::NegativeE0 { e0: out.errors.e0 });
             }
             negative_e0 = out.errors.e0 < 0.0;
-            if out.sigma_min < LOW_SIGMA && !low_sigma {
-                events.push(Event::LowManipulability {
-                    sigma_min: out.sigma_min,
-                });
+            if sigma_min < LOW_SIGMA && !low_sigma {
+                events.push(Event::LowManipulability { sigma_min });
             }
-            low_sigma = out.sigma_min < LOW_SIGMA;
+            low_sigma = sigma_min < LOW_SIGMA;
             if let Some(st) = &out.sub_task
                 && redundancy > 0
                 && st.condition_46 != condition_46
@@ -550,6 +554,7 @@ impl Run {
                 applied_torque: &applied,
                 saturated: &saturated,
                 phi_hat: self.controller.phi_hat(),
+                sigma_min,
                 lyapunov,
                 lyapunov_increase: increase,
             };

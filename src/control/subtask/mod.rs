@@ -13,7 +13,7 @@ mod posture;
 mod potential_energy;
 
 use nalgebra::{DVector, RealField, Vector3};
-use num_dual::HyperDual64;
+use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
 use crate::robot::Chain;
@@ -33,8 +33,8 @@ pub enum Objective {
         direction: Vector3<f64>,
         nominal: DVector<f64>,
     },
-    /// Potential-energy bounding: P_max − P(θ) with the nominal masses.
-    PotentialEnergy { p_max: f64 },
+    /// Potential-energy bounding: P_max − P(θ) with the nominal masses (`nominal`, the URDF's φ).
+    PotentialEnergy { p_max: f64, nominal: DVector<f64> },
     /// Posture preference: closeness to a preferred configuration.
     Posture { target: Vec<f64> },
 }
@@ -58,8 +58,37 @@ impl Objective {
             Self::ImpactForce { direction, nominal } => {
                 impact_force::beta(chain, nominal, direction, q)
             }
-            Self::PotentialEnergy { p_max } => potential_energy::beta(chain, *p_max, q),
+            Self::PotentialEnergy { p_max, .. } => potential_energy::beta(chain, *p_max, q),
             Self::Posture { target } => posture::beta(chain, target, q),
+        }
+    }
+}
+
+impl Objective {
+    /// β, ∇β and ∇²βθ̇ for any measure: β at θ + ε₁eᵢ + ε₂θ̇ with hyper-dual numbers, one
+    /// evaluation per joint; ε₁ gives ∂ᵢβ and ε₁ε₂ gives (∇²βθ̇)ᵢ.
+    pub fn hyper_dual_derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
+        let n = q.len();
+        let mut gradient = DVector::zeros(n);
+        let mut hessian_times_velocity = DVector::zeros(n);
+        let mut beta = 0.0;
+        let mut point: Vec<HyperDual64> = q
+            .iter()
+            .zip(qd)
+            .map(|(&x, &v)| HyperDual64::new(x, 0.0, v, 0.0))
+            .collect();
+        for i in 0..n {
+            point[i].eps1 = 1.0;
+            let b = self.beta(chain, &point);
+            point[i].eps1 = 0.0;
+            beta = b.re;
+            gradient[i] = b.eps1;
+            hessian_times_velocity[i] = b.eps1eps2;
+        }
+        BetaDerivatives {
+            beta,
+            gradient,
+            hessian_times_velocity,
         }
     }
 }
@@ -123,31 +152,30 @@ impl SubTask {
         (gamma > 0.0).then(|| (0.5 * self.delta_2 * disturbance * disturbance / gamma).sqrt())
     }
 
-    /// β, ∇β and ∇²βθ̇ exactly: β is evaluated at θ + ε₁eᵢ + ε₂θ̇ for each joint i, so ε₁ gives
-    /// ∂ᵢβ and ε₁ε₂ gives (∇²βθ̇)ᵢ.
+    /// β, ∇β and ∇²βθ̇ exactly, by [`Objective::hyper_dual_derivatives`]. The potential energy
+    /// has a cheaper exact form: ∇P = G(θ), the
+    /// gravity torque (one Newton–Euler pass), and ∇²Pθ̇ = Ġ (one dual-number pass along θ̇).
     pub fn derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
-        let n = q.len();
-        let mut gradient = DVector::zeros(n);
-        let mut hessian_times_velocity = DVector::zeros(n);
-        let mut beta = 0.0;
-        let mut point: Vec<HyperDual64> = q
-            .iter()
-            .zip(qd)
-            .map(|(&x, &v)| HyperDual64::new(x, 0.0, v, 0.0))
-            .collect();
-        for i in 0..n {
-            point[i].eps1 = 1.0;
-            let b = self.objective.beta(chain, &point);
-            point[i].eps1 = 0.0;
-            beta = b.re;
-            gradient[i] = b.eps1;
-            hessian_times_velocity[i] = b.eps1eps2;
+        if let Objective::Manipulability = self.objective
+            && let Some(d) = manipulability::derivatives(chain, q, qd)
+        {
+            return d;
         }
-        BetaDerivatives {
-            beta,
-            gradient,
-            hessian_times_velocity,
+        if let Objective::ImpactForce { direction, nominal } = &self.objective
+            && let Some(d) = impact_force::derivatives(chain, nominal, direction, q, qd)
+        {
+            return d;
         }
+        if let Objective::PotentialEnergy { p_max, nominal } = &self.objective {
+            let along: Vec<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
+            let g = chain.gravity_torque(&along, nominal);
+            return BetaDerivatives {
+                beta: potential_energy::beta(chain, *p_max, q),
+                gradient: -g.map(|x| x.re),
+                hessian_times_velocity: -g.map(|x| x.eps),
+            };
+        }
+        self.objective.hyper_dual_derivatives(chain, q, qd)
     }
 
     /// y_a, h = k_s1 α y_a² N∇β (43) (zero when inactive) and ḣ = k_s1 α [2y_aẏ_a N∇β + y_a²(Ṅ∇β + N∇²βθ̇)], with
