@@ -8,14 +8,14 @@ mod rrd_info;
 mod run;
 mod simulate;
 
-use std::path::PathBuf;
+use std::path::Path;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
+use crate::models::ModelSource;
 use crate::mujoco::{Model, MujocoError};
-use crate::robot::{Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
+use crate::robot::{Chain, RobotModelError};
 
 #[derive(Parser)]
 #[command(
@@ -81,20 +81,12 @@ pub fn main() -> ExitCode {
 /// What a subcommand returns: its exit code, or an error printed as `error: ...` with exit code 2.
 type CommandResult = Result<ExitCode, Box<dyn std::error::Error>>;
 
-/// An MJCF path or [`BUILTIN_PANDA`].
+/// An MJCF path or `builtin:panda`.
 fn load_model(spec: &str) -> Result<Model, MujocoError> {
-    if spec == BUILTIN_PANDA {
-        Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF)
-    } else {
-        Model::from_file(&PathBuf::from(spec))
-    }
+    ModelSource::from_spec(spec, Path::new("")).load_mjcf()
 }
 
-/// A URDF path or [`BUILTIN_PANDA`], with an optional tip link.
+/// A URDF path or `builtin:panda`, with an optional tip link.
 fn load_chain(spec: &str, tip: Option<&str>) -> Result<Chain, RobotModelError> {
-    if spec == BUILTIN_PANDA {
-        chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, tip)
-    } else {
-        chain_from_urdf_file(&PathBuf::from(spec), tip)
-    }
+    ModelSource::from_spec(spec, Path::new("")).load_urdf(tip)
 }

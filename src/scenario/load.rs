@@ -10,7 +10,6 @@ use toml::Spanned;
 
 use super::raw::*;
 use super::*;
-use crate::models::BUILTIN_PANDA;
 use crate::scenario::{SubTaskKind, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
@@ -165,11 +164,7 @@ impl Checker<'_> {
     }
 
     fn model_source(&self, spec: &str) -> ModelSource {
-        if spec == BUILTIN_PANDA {
-            ModelSource::Builtin
-        } else {
-            ModelSource::File(self.base.join(spec))
-        }
+        ModelSource::from_spec(spec, self.base)
     }
 
     fn scenario(mut self, raw: RawScenario) -> Result<Scenario, ScenarioError> {

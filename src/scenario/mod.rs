@@ -4,21 +4,13 @@
 mod load;
 mod raw;
 
-use std::path::PathBuf;
-
 use nalgebra::{Matrix3, Vector3};
 
 use crate::control::{LambdaConvention, UdDotMethod};
 use crate::trajectory::Trajectory;
 
+pub use crate::models::ModelSource;
 pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
-
-/// Where a model comes from: a file, or the model embedded in the binary.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
-pub enum ModelSource {
-    Builtin,
-    File(PathBuf),
-}
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]

@@ -15,14 +15,11 @@ use super::truth::true_parameters;
 use super::{Plant, PlantError};
 use crate::control::subtask::joint_limit_margin;
 use crate::control::{Gains, Objective, SubTask, TickOutput, TrackingController};
-use crate::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
-use crate::mujoco::{Model, MujocoError, MujocoPlant, ObjectKind};
+use crate::mujoco::{MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
-use crate::robot::{
-    Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str, smallest_singular_value,
-};
+use crate::robot::{RobotModelError, smallest_singular_value};
 use crate::scenario::{
-    Criteria, GammaByKind, InitialParameters, ModelSource, Scenario, ScenarioError, SubTaskKind,
+    Criteria, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
 };
 use crate::trajectory::DesiredState;
 
@@ -160,21 +157,6 @@ pub struct Run {
     initial_orientation_error: f64,
 }
 
-fn load_chain(scenario: &Scenario) -> Result<Chain, RobotModelError> {
-    let tip = scenario.controller.tip.as_deref();
-    match &scenario.controller.urdf {
-        ModelSource::Builtin => chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, tip),
-        ModelSource::File(path) => chain_from_urdf_file(path, tip),
-    }
-}
-
-fn load_model(scenario: &Scenario) -> Result<Model, MujocoError> {
-    match &scenario.plant.model {
-        ModelSource::Builtin => Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF),
-        ModelSource::File(path) => Model::from_file(path),
-    }
-}
-
 /// Γ laid out like φ.
 fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
     let block = [
@@ -197,7 +179,10 @@ fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
     pub fn prepare(scenario: Scenario) -> Result<Self, SetupError> {
-        let mut chain = load_chain(&scenario)?;
+        let mut chain = scenario
+            .controller
+            .urdf
+            .load_urdf(scenario.controller.tip.as_deref())?;
         let n = chain.dof();
         let per_joint =
             |key: &str, values: &[f64]| -> Result<Vec<f64>, ScenarioError> {
@@ -209,7 +194,7 @@ impl Run {
                 }
             };
 
-        let mut model = load_model(&scenario)?;
+        let mut model = scenario.plant.model.load_mjcf()?;
         if model.njnt() != n {
             return Err(scenario
                 .error_at(
