@@ -124,43 +124,32 @@ impl Checker<'_> {
         self.lines.0.insert(key.to_string(), line);
     }
 
-    fn positive(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+    /// The number, if `accept` holds for it; else an error saying it `must be …`.
+    fn number(
+        &self,
+        key: &str,
+        value: &Spanned<f64>,
+        accept: fn(f64) -> bool,
+        must_be: &str,
+    ) -> Result<f64, ScenarioError> {
         let v = *value.get_ref();
-        if v.is_finite() && v > 0.0 {
+        if v.is_finite() && accept(v) {
             Ok(v)
         } else {
-            Err(self.error(
-                value.span(),
-                key,
-                format!("must be a positive number, got {v}"),
-            ))
+            Err(self.error(value.span(), key, format!("must be {must_be}, got {v}")))
         }
+    }
+
+    fn positive(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        self.number(key, value, |v| v > 0.0, "a positive number")
     }
 
     fn finite(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
-        let v = *value.get_ref();
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.error(
-                value.span(),
-                key,
-                format!("must be a finite number, got {v}"),
-            ))
-        }
+        self.number(key, value, |_| true, "a finite number")
     }
 
     fn non_negative(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
-        let v = *value.get_ref();
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(self.error(
-                value.span(),
-                key,
-                format!("must be zero or positive, got {v}"),
-            ))
-        }
+        self.number(key, value, |v| v >= 0.0, "zero or positive")
     }
 
     fn model_source(&self, spec: &str) -> ModelSource {
