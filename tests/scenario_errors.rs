@@ -79,6 +79,35 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
             "",
         ),
     ];
+    let friction = |body: &str| {
+        DEFAULT_SCENARIO.replace(
+            "[controller]",
+            &format!("[plant.friction]\n{body}\n\n[controller]"),
+        )
+    };
+    let cases: Vec<(String, &str, &str, &str)> = cases
+        .into_iter()
+        .chain([
+            (
+                friction("law = \"stribeck\""),
+                "law = \"stribeck\"",
+                "required",
+                "plant.friction.coulomb",
+            ),
+            (
+                friction("law = \"gaz\"\ncoulomb = 0.3"),
+                "coulomb = 0.3",
+                "does not apply",
+                "plant.friction.coulomb",
+            ),
+            (
+                friction("law = \"gaz\"\nscale = -1.0"),
+                "scale = -1.0",
+                "zero or positive",
+                "plant.friction.scale",
+            ),
+        ])
+        .collect();
     for (text, needle, message, key) in cases {
         let err = load_error(&text);
         assert_eq!(err.file, "bad.toml");

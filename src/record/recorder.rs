@@ -43,6 +43,8 @@ struct Handles {
     self_motion: usize,
     /// β, y_a and (‖J_sN‖², δ̄), when the run has a sub-task.
     sub_task: Option<(usize, usize, usize)>,
+    /// The plant-side friction torque, when the scenario applies one.
+    friction: Option<usize>,
 }
 
 pub struct RerunRecorder {
@@ -153,7 +155,7 @@ impl RerunRecorder {
         let chain = run.controller.chain();
         let n = chain.dof();
         let joint_names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
-        blueprint()
+        blueprint(run.controller.sub_task().is_some(), run.friction.is_some())
             .send(rec, rerun::blueprint::BlueprintActivation::default())
             .map_err(err)?;
         scene::log_geometry(rec, run.plant.model()).map_err(err)?;
@@ -191,6 +193,15 @@ impl RerunRecorder {
         names("lyapunov/increase", vec!["ΔV".into()])?;
         names("jacobian/sigma_min", vec!["σ_min(J)".into()])?;
         names("jacobian/self_motion", vec!["‖(I − J⁺J)θ̇‖".into()])?;
+        if run.friction.is_some() {
+            names(
+                "friction/torque",
+                joint_names
+                    .iter()
+                    .map(|j| format!("friction {j}"))
+                    .collect(),
+            )?;
+        }
         if let Some(task) = run.controller.sub_task() {
             names(
                 "subtask/beta",
@@ -243,6 +254,7 @@ impl RerunRecorder {
             lyapunov_increase: s.add("lyapunov/increase", 1),
             sigma_min: s.add("jacobian/sigma_min", 1),
             self_motion: s.add("jacobian/self_motion", 1),
+            friction: run.friction.as_ref().map(|_| s.add("friction/torque", n)),
             sub_task: run.controller.sub_task().map(|_| {
                 (
                     s.add("subtask/beta", 1),
@@ -299,6 +311,9 @@ impl RerunRecorder {
         b.push(h.lyapunov_increase, &[s.lyapunov_increase]);
         b.push(h.sigma_min, &[s.sigma_min]);
         b.push(h.self_motion, &[s.output.self_motion.norm()]);
+        if let Some(friction) = h.friction {
+            b.push(friction, s.friction_torque);
+        }
         if let (Some((beta, y_a, condition)), Some(st)) = (h.sub_task, &s.output.sub_task) {
             b.push(beta, &[st.beta]);
             b.push(y_a, &[st.y_a]);

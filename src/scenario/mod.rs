@@ -20,11 +20,30 @@ pub struct PlantOverrides {
     pub armature: Option<Vec<f64>>,
 }
 
+/// Friction applied to the plant as joint torques (sizes are checked against the model later).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FrictionSpec {
+    /// Gaz et al.'s law; `None`: the identified Panda coefficients.
+    Gaz {
+        coefficients: Option<Vec<[f64; 3]>>,
+        scale: f64,
+    },
+    Stribeck {
+        coulomb: Vec<f64>,
+        stiction: Vec<f64>,
+        stribeck_velocity: f64,
+        viscous: Vec<f64>,
+        regularisation: f64,
+        scale: f64,
+    },
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSpec {
     pub model: ModelSource,
     pub site: String,
     pub overrides: PlantOverrides,
+    pub friction: Option<FrictionSpec>,
 }
 
 /// φ̂(0).

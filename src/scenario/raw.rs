@@ -39,6 +39,33 @@ pub struct RawPlant {
     pub damping: Option<Spanned<ScalarOrList>>,
     pub frictionloss: Option<Spanned<ScalarOrList>>,
     pub armature: Option<Spanned<ScalarOrList>>,
+    /// Friction applied as joint torques from the plant's velocity (unmodelled by the controller).
+    pub friction: Option<RawFriction>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawFrictionLaw {
+    Gaz,
+    Stribeck,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFriction {
+    pub law: Spanned<RawFrictionLaw>,
+    pub scale: Option<Spanned<f64>>,
+    /// gaz: per-joint φ1, φ2, φ3 (default: Gaz et al.'s identified Panda values).
+    pub phi1: Option<Spanned<Vec<f64>>>,
+    pub phi2: Option<Spanned<Vec<f64>>>,
+    pub phi3: Option<Spanned<Vec<f64>>>,
+    /// stribeck: Coulomb level F_c, static level F_s (N·m), Stribeck velocity v_s (rad/s),
+    /// viscous F_v (N·m·s/rad), regularisation ε (rad/s).
+    pub coulomb: Option<Spanned<ScalarOrList>>,
+    pub stiction: Option<Spanned<ScalarOrList>>,
+    pub stribeck_velocity: Option<Spanned<f64>>,
+    pub viscous: Option<Spanned<ScalarOrList>>,
+    pub regularisation: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -1,6 +1,7 @@
 //! The closed loop: plant and controller meet only here, through the [`Plant`] trait, plus what
 //! only the harness may know (the plant's true parameters, for the Lyapunov probe).
 
+pub mod friction;
 mod initial;
 pub mod metrics;
 pub mod model_check;

@@ -9,6 +9,7 @@ use std::time::Instant;
 use nalgebra::DVector;
 use serde::Serialize;
 
+use super::friction::{FrictionLaw, PANDA_GAZ};
 use super::initial::solve_pose;
 use super::metrics::{MetricSample, Metrics, MetricsBuilder};
 use super::truth::true_parameters;
@@ -19,7 +20,7 @@ use crate::mujoco::{MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{RobotModelError, smallest_singular_value};
 use crate::scenario::{
-    Criteria, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
+    Criteria, FrictionSpec, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
 };
 use crate::trajectory::DesiredState;
 
@@ -120,6 +121,8 @@ pub struct TickSample<'a> {
     pub applied_torque: &'a [f64],
     pub saturated: &'a [bool],
     pub phi_hat: &'a DVector<f64>,
+    /// The friction torque the plant felt over the last physics step (zero without friction).
+    pub friction_torque: &'a [f64],
     /// σ_min(J) at θ (Remark 1).
     pub sigma_min: f64,
     pub lyapunov: f64,
@@ -150,6 +153,8 @@ pub struct Run {
     pub true_phi: DVector<f64>,
     /// The plant's end-effector site (the true end-effector frame, for display).
     pub site: usize,
+    /// Friction applied to the plant as joint torques, if the scenario has any.
+    pub friction: Option<FrictionLaw>,
     gamma_inverse: DVector<f64>,
     steps_per_tick: usize,
     velocity_limits: Vec<f64>,
@@ -223,6 +228,42 @@ impl Run {
                 .dof_armature_mut()
                 .copy_from_slice(&per_joint("plant.armature", v)?);
         }
+        let friction = match &scenario.plant.friction {
+            None => None,
+            Some(FrictionSpec::Gaz {
+                coefficients,
+                scale,
+            }) => {
+                let coefficients = match coefficients {
+                    Some(c) => c.clone(),
+                    None => PANDA_GAZ.to_vec(),
+                };
+                if coefficients.len() != n {
+                    return Err(scenario
+                        .error_at("plant.friction.phi1", format!("has {} joints' coefficients (the identified Panda values when omitted); the arm has {n} joints", coefficients.len()))
+                        .into());
+                }
+                Some(FrictionLaw::Gaz {
+                    coefficients,
+                    scale: *scale,
+                })
+            }
+            Some(FrictionSpec::Stribeck {
+                coulomb,
+                stiction,
+                stribeck_velocity,
+                viscous,
+                regularisation,
+                scale,
+            }) => Some(FrictionLaw::Stribeck {
+                coulomb: per_joint("plant.friction.coulomb", coulomb)?,
+                stiction: per_joint("plant.friction.stiction", stiction)?,
+                stribeck_velocity: *stribeck_velocity,
+                viscous: per_joint("plant.friction.viscous", viscous)?,
+                regularisation: *regularisation,
+                scale: *scale,
+            }),
+        };
         let timestep = model.timestep();
         let site = model
             .id(ObjectKind::Site, &scenario.plant.site)
@@ -369,6 +410,7 @@ impl Run {
             controller,
             true_phi,
             site,
+            friction,
             gamma_inverse,
             steps_per_tick,
             velocity_limits,
@@ -539,6 +581,7 @@ impl Run {
                 applied_torque: &applied,
                 saturated: &saturated,
                 phi_hat: self.controller.phi_hat(),
+                friction_torque: self.plant.data().qfrc_applied(),
                 sigma_min,
                 lyapunov,
                 lyapunov_increase: increase,
@@ -553,6 +596,11 @@ impl Run {
                 }
             }
             for _ in 0..self.steps_per_tick {
+                if let Some(law) = &self.friction {
+                    let data = self.plant.data_mut();
+                    let velocities = data.qvel().to_vec();
+                    law.applied(&velocities, data.qfrc_applied_mut());
+                }
                 if let Err(err) = self.plant.step() {
                     end = plant_end(t, err);
                     break 'ticks;

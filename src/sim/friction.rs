@@ -1,0 +1,84 @@
+//! Joint friction applied to the plant only, as generalised forces (`qfrc_applied`) from the
+//! plant's true joint velocity. The controller keeps its viscous-only model, so everything here
+//! beyond viscous friction is *unmodelled*. (MuJoCo's own `damping` and `frictionloss` are set
+//! through the plant overrides instead.)
+
+use serde::Serialize;
+
+/// Gaz et al. (2019)'s identified Panda friction, per joint: φ1, φ2, φ3 of
+/// τ_f = φ1/(1 + e^{−φ2(θ̇ + φ3)}) − φ1/(1 + e^{−φ2φ3}).
+pub const PANDA_GAZ: [[f64; 3]; 7] = [
+    [0.54615, 5.1181, 0.039533],
+    [0.87224, 9.0657, 0.025882],
+    [0.64068, 10.136, -0.04607],
+    [1.2794, 5.5903, 0.036194],
+    [0.83904, 8.3469, 0.026226],
+    [0.30301, 17.133, -0.021047],
+    [0.56489, 10.336, 0.0035526],
+];
+
+/// A friction law τ_f(θ̇) per joint, opposing the motion: the plant feels −τ_f(θ̇).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "law", rename_all = "kebab-case")]
+pub enum FrictionLaw {
+    /// Gaz et al.'s smooth identified law, coefficients per joint, times `scale`.
+    Gaz {
+        coefficients: Vec<[f64; 3]>,
+        scale: f64,
+    },
+    /// Coulomb + viscous + Stribeck with regularised stiction, per joint, times `scale`:
+    /// τ_f = (F_c + (F_s − F_c)e^{−(θ̇/v_s)²}) tanh(θ̇/ε) + F_v θ̇.
+    Stribeck {
+        coulomb: Vec<f64>,
+        stiction: Vec<f64>,
+        stribeck_velocity: f64,
+        viscous: Vec<f64>,
+        /// ε: the velocity over which friction builds up from zero (explicit integration needs
+        /// it well above F_s·Δt / inertia).
+        regularisation: f64,
+        scale: f64,
+    },
+}
+
+impl FrictionLaw {
+    /// τ_f of joint `j` at velocity `v`.
+    pub fn torque(&self, j: usize, v: f64) -> f64 {
+        match self {
+            Self::Gaz {
+                coefficients,
+                scale,
+            } => {
+                let [p1, p2, p3] = coefficients[j];
+                let logistic = |x: f64| 1.0 / (1.0 + (-x).exp());
+                scale * p1 * (logistic(p2 * (v + p3)) - logistic(p2 * p3))
+            }
+            Self::Stribeck {
+                coulomb,
+                stiction,
+                stribeck_velocity,
+                viscous,
+                regularisation,
+                scale,
+            } => {
+                let (fc, fs) = (coulomb[j], stiction[j]);
+                let level = fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
+                scale * (level * (v / regularisation).tanh() + viscous[j] * v)
+            }
+        }
+    }
+
+    /// Joints the law has coefficients for.
+    pub fn joints(&self) -> usize {
+        match self {
+            Self::Gaz { coefficients, .. } => coefficients.len(),
+            Self::Stribeck { coulomb, .. } => coulomb.len(),
+        }
+    }
+
+    /// The generalised forces −τ_f(θ̇) for all joints, into `out`.
+    pub fn applied(&self, velocities: &[f64], out: &mut [f64]) {
+        for (j, (o, &v)) in out.iter_mut().zip(velocities).enumerate() {
+            *o = -self.torque(j, v);
+        }
+    }
+}
