@@ -46,8 +46,8 @@ fn each_law_applies_its_formula_and_mujoco_feels_it() {
     };
     let velocities = [0.8, -0.3, 0.05, -1.2, 0.02, 0.6, -0.01];
     for v in velocities {
-        for j in 0..7 {
-            assert!((gaz_law.torque(j, v) - 2.0 * gaz(PANDA_GAZ[j], v)).abs() < 1e-15);
+        for (j, &phi) in PANDA_GAZ.iter().enumerate() {
+            assert!((gaz_law.torque(j, v) - 2.0 * gaz(phi, v)).abs() < 1e-15);
             let expected =
                 1.5 * ((0.3 + 0.2 * (-(v / 0.1_f64).powi(2)).exp()) * (v / 0.01).tanh() + 0.2 * v);
             assert!((stribeck.torque(j, v) - expected).abs() < 1e-15);
