@@ -7,6 +7,7 @@ mod logging;
 mod rrd_info;
 mod run;
 mod simulate;
+mod suite;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ struct Cli {
 enum Command {
     /// Run a scenario: the adaptive controller on the plant, with a recording, summary and verdict.
     Run(run::Args),
+    /// Run many scenarios in parallel, with a JUnit XML and an overall summary.
+    Suite(suite::Args),
     /// Print the joints, bodies, actuators, timestep and integrator of an MJCF model.
     Info(info::Args),
     /// Simulate the plant passively (zero joint torques) and report its motion and energy.
@@ -63,6 +66,7 @@ pub fn main() -> ExitCode {
     logging::init(cli.verbose);
     let outcome = match cli.command {
         Command::Run(args) => run::run(&args),
+        Command::Suite(args) => suite::run(&args),
         Command::Info(args) => info::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::CheckModel(args) => check_model::run(&args),

@@ -37,55 +37,74 @@ pub(super) fn run(args: &Args) -> CommandResult {
         Some(path) => load_scenario_file(path)?,
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };
-    let record = scenario.record.enabled && !args.no_record;
-    let name = scenario.name.clone();
     let run = Run::prepare(scenario)?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create output folder {}: {e}", args.out.display()))?;
-
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = cancel.clone();
-        // A second Ctrl-C while the first is being handled falls through to the default.
+        // Ctrl-C stops the run at the next tick; the recording so far is flushed and complete.
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
     }
-    let rrd_path = args.out.join(format!("{name}.rrd"));
-    let mut recorder = if record {
-        Some(RerunRecorder::create(
-            &rrd_path,
-            args.spawn,
-            args.connect.as_deref(),
-        )?)
-    } else {
-        None
-    };
+    let sink = (!args.no_record).then(|| Viewer {
+        spawn: args.spawn,
+        connect: args.connect.clone(),
+    });
     let mut progress = Progress::new(run.scenario.duration);
-    let report = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut progress];
-        if let Some(r) = recorder.as_mut() {
-            observers.push(r);
-        }
-        run.execute(&mut observers, &cancel)
-    };
-    if let Some(r) = recorder.take() {
-        r.close()?;
-    }
-    let summary_path = args.out.join("summary.json");
-    write_summary(
-        &summary_path,
-        &run_summary_scenario(&args.scenario),
-        &report,
-    )?;
+    let label = run_summary_scenario(&args.scenario);
+    let (report, rrd) = execute(run, &label, &args.out, sink, Some(&mut progress), &cancel)?;
     print_report(&report);
-    if record {
-        println!("recording: {}", rrd_path.display());
+    if let Some(rrd) = rrd {
+        println!("recording: {}", rrd.display());
     }
-    println!("summary:   {}", summary_path.display());
+    println!("summary:   {}", args.out.join("summary.json").display());
     Ok(if report.passed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
+}
+
+/// Where a recording also goes, beside its `.rrd` file.
+pub(super) struct Viewer {
+    pub spawn: bool,
+    pub connect: Option<String>,
+}
+
+/// Runs a prepared scenario into `out`: `<name>.rrd` (unless `record` is `None` or the scenario
+/// disables recording) and `summary.json`. Returns the report and the recording's path.
+pub(super) fn execute(
+    run: Run,
+    label: &str,
+    out: &Path,
+    record: Option<Viewer>,
+    progress: Option<&mut dyn Observer>,
+    cancel: &AtomicBool,
+) -> Result<(RunReport, Option<PathBuf>), String> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| format!("cannot create output folder {}: {e}", out.display()))?;
+    let record = record.filter(|_| run.scenario.record.enabled);
+    let rrd_path = out.join(format!("{}.rrd", run.scenario.name));
+    let mut recorder = match &record {
+        Some(viewer) => Some(
+            RerunRecorder::create(&rrd_path, viewer.spawn, viewer.connect.as_deref())
+                .map_err(|e| e.to_string())?,
+        ),
+        None => None,
+    };
+    let report = {
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(p) = progress {
+            observers.push(p);
+        }
+        if let Some(r) = recorder.as_mut() {
+            observers.push(r);
+        }
+        run.execute(&mut observers, cancel)
+    };
+    if let Some(r) = recorder.take() {
+        r.close().map_err(|e| e.to_string())?;
+    }
+    write_summary(&out.join("summary.json"), label, &report)?;
+    Ok((report, record.map(|_| rrd_path)))
 }
 
 fn run_summary_scenario(path: &Option<PathBuf>) -> String {

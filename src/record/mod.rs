@@ -2,12 +2,14 @@
 //! recordings back.
 
 mod blueprint;
+mod junit;
 mod recorder;
 mod scene;
 mod series;
 mod summary;
 mod verify;
 
+pub use junit::{CaseOutcome, JunitCase, junit_xml};
 pub use recorder::{RecordError, RerunRecorder};
 pub use summary::write_summary;
 pub use verify::{RrdContents, read_rrd};

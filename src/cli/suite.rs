@@ -1,0 +1,225 @@
+//! `mjharness suite [DIR|FILES...] [--out DIR] [--junit FILE] [--jobs N]`: many scenarios in
+//! parallel, each with its recording and summary, then a JUnit XML and an overall summary.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use serde_json::json;
+
+use super::CommandResult;
+use super::run::{Viewer, execute};
+use crate::record::{CaseOutcome, JunitCase, junit_xml};
+use crate::scenario::load_scenario_file;
+use crate::sim::{Run, RunEnd, RunReport};
+
+#[derive(clap::Args)]
+pub(super) struct Args {
+    /// Scenario files, or folders whose `*.toml` files are all run (default: `scenarios`).
+    inputs: Vec<PathBuf>,
+    /// Output folder: one subfolder per scenario, plus `summary.json`.
+    #[arg(long, default_value = "out/suite")]
+    out: PathBuf,
+    /// Also write a JUnit XML report here.
+    #[arg(long)]
+    junit: Option<PathBuf>,
+    /// Scenarios run at once (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Do not write Rerun recordings.
+    #[arg(long)]
+    no_record: bool,
+}
+
+/// One scenario's result.
+struct Case {
+    file: PathBuf,
+    name: String,
+    seconds: f64,
+    result: Result<RunReport, String>,
+}
+
+fn scenario_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let inputs = if inputs.is_empty() {
+        vec![PathBuf::from("scenarios")]
+    } else {
+        inputs.to_vec()
+    };
+    let mut files = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            let entries = std::fs::read_dir(&input)
+                .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
+            let mut found: Vec<PathBuf> = entries
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(input);
+        }
+    }
+    if files.is_empty() {
+        return Err("no scenario files to run".into());
+    }
+    Ok(files)
+}
+
+/// Loads, prepares and runs one scenario into `out/<file stem>/`.
+fn run_case(file: &Path, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
+    let started = Instant::now();
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+    let outcome = load_scenario_file(file)
+        .map_err(|e| e.to_string())
+        .and_then(|scenario| {
+            let name = scenario.name.clone();
+            let run = Run::prepare(scenario).map_err(|e| e.to_string())?;
+            let viewer = record.then_some(Viewer {
+                spawn: false,
+                connect: None,
+            });
+            execute(
+                run,
+                &file.display().to_string(),
+                &out.join(&stem),
+                viewer,
+                None,
+                cancel,
+            )
+            .map(|(report, _)| (name, report))
+        });
+    let (name, result) = match outcome {
+        Ok((name, report)) => (name, Ok(report)),
+        Err(e) => (stem, Err(e)),
+    };
+    Case {
+        file: file.to_path_buf(),
+        name,
+        seconds: started.elapsed().as_secs_f64(),
+        result,
+    }
+}
+
+fn outcome(case: &Case) -> CaseOutcome {
+    match &case.result {
+        Err(message) => CaseOutcome::Error {
+            message: message.clone(),
+        },
+        Ok(report) if report.passed => CaseOutcome::Passed,
+        Ok(report) => {
+            let mut details: Vec<String> = report
+                .criteria
+                .iter()
+                .filter(|c| !c.passed)
+                .map(|c| format!("{}: {:.4e} (limit {:.4e})", c.name, c.value, c.threshold))
+                .collect();
+            if report.end != RunEnd::Completed {
+                details.insert(0, report.end.describe());
+            }
+            CaseOutcome::Failed {
+                message: details
+                    .first()
+                    .cloned()
+                    .unwrap_or_else(|| "criteria failed".into()),
+                details,
+            }
+        }
+    }
+}
+
+/// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
+pub(super) fn run(args: &Args) -> CommandResult {
+    let files = scenario_files(&args.inputs)?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, files.len());
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = cancel.clone();
+        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
+    }
+    println!("suite: {} scenarios, {jobs} at a time", files.len());
+    let started = Instant::now();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Case>>> = Mutex::new((0..files.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(file) = files.get(i) else { break };
+                    let case = run_case(file, &args.out, !args.no_record, &cancel);
+                    let verdict = match outcome(&case) {
+                        CaseOutcome::Passed => "pass".to_string(),
+                        CaseOutcome::Failed { message, .. } => format!("FAIL ({message})"),
+                        CaseOutcome::Error { message } => format!("ERROR ({message})"),
+                    };
+                    println!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                    if let Ok(mut all) = results.lock() {
+                        all[i] = Some(case);
+                    }
+                }
+            });
+        }
+    });
+    let cases: Vec<Case> = results
+        .into_inner()
+        .map_err(|_| "a scenario worker panicked")?
+        .into_iter()
+        .flatten()
+        .collect();
+    let junit: Vec<JunitCase> = cases
+        .iter()
+        .map(|c| JunitCase {
+            file: c.file.display().to_string(),
+            name: c.name.clone(),
+            seconds: c.seconds,
+            outcome: outcome(c),
+        })
+        .collect();
+    if let Some(path) = &args.junit {
+        std::fs::write(path, junit_xml("mjharness", &junit))
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    let passed = junit
+        .iter()
+        .filter(|c| c.outcome == CaseOutcome::Passed)
+        .count();
+    let summary = json!({
+        "scenarios": cases.iter().zip(&junit).map(|(c, j)| json!({
+            "file": c.file.display().to_string(),
+            "name": c.name,
+            "passed": j.outcome == CaseOutcome::Passed,
+            "error": match &c.result { Err(e) => Some(e.clone()), Ok(_) => None },
+            "wall_time": c.seconds,
+            "report": c.result.as_ref().ok(),
+        })).collect::<Vec<_>>(),
+        "passed": passed,
+        "total": cases.len(),
+        "jobs": jobs,
+        "wall_time": started.elapsed().as_secs_f64(),
+    });
+    let summary_path = args.out.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
+        .map_err(|e| format!("cannot write {}: {e}", summary_path.display()))?;
+    println!(
+        "suite: {passed} of {} passed in {:.1} s; summary {}",
+        cases.len(),
+        started.elapsed().as_secs_f64(),
+        summary_path.display()
+    );
+    Ok(if passed == cases.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,148 @@
+//! `mjharness suite`: parallel runs, JUnit XML for CI, error cases, determinism across --jobs.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use mjharness::scenario::DEFAULT_SCENARIO;
+
+fn suite(dir: &Path, out: &str, jobs: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "suite",
+            dir.to_str().expect("utf-8"),
+            "--out",
+            out,
+            "--jobs",
+            jobs,
+            "--no-record",
+        ])
+        .arg("--junit")
+        .arg(format!("{out}/junit.xml"))
+        .output()
+        .expect("run mjharness suite")
+}
+
+/// Three scenarios: one that passes, one that fails its criteria, one that cannot be parsed.
+fn scenario_set(dir: &Path) {
+    let short = DEFAULT_SCENARIO
+        .replace("duration = 10.0\n\n[plant]", "duration = 3.0\n\n[plant]")
+        .replace("duration = 10.0\nposition", "duration = 3.0\nposition");
+    std::fs::write(
+        dir.join("a-passes.toml"),
+        short
+            .replace("final_window = 2.0", "final_window = 1.0")
+            .replace(
+                "max_final_position_error = 1e-3",
+                "max_final_position_error = 5e-2",
+            )
+            .replace(
+                "max_final_orientation_error = 1e-3",
+                "max_final_orientation_error = 5e-2",
+            )
+            .replace(r#"name = "default""#, r#"name = "passes""#),
+    )
+    .expect("write");
+    std::fs::write(
+        dir.join("b-fails.toml"),
+        short
+            .replace(
+                "max_final_position_error = 1e-3",
+                "max_final_position_error = 1e-9",
+            )
+            .replace(r#"name = "default""#, r#"name = "fails""#),
+    )
+    .expect("write");
+    std::fs::write(dir.join("c-broken.toml"), "duration = [").expect("write");
+}
+
+#[test]
+fn the_junit_report_lists_every_case_and_a_failure_fails_the_suite() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    scenario_set(dir.path());
+    let out = dir.path().join("out");
+    let result = suite(dir.path(), out.to_str().expect("utf-8"), "2");
+    let stdout = String::from_utf8_lossy(&result.stdout);
+    assert_eq!(result.status.code(), Some(1), "{stdout}");
+    let xml = std::fs::read_to_string(out.join("junit.xml")).expect("junit.xml");
+    let doc = roxmltree::Document::parse(&xml).expect("valid XML");
+    let cases: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .collect();
+    assert_eq!(cases.len(), 3);
+    let case = |name: &str| {
+        cases
+            .iter()
+            .find(|c| c.attribute("name") == Some(name))
+            .copied()
+            .unwrap_or_else(|| panic!("no case {name}: {xml}"))
+    };
+    assert!(case("passes").children().all(|c| !c.is_element()));
+    let failure = case("fails")
+        .children()
+        .find(|c| c.has_tag_name("failure"))
+        .expect("a failure element");
+    assert!(
+        failure
+            .text()
+            .unwrap_or_default()
+            .contains("final-window max ‖e_p‖"),
+        "{xml}"
+    );
+    let error = case("c-broken")
+        .children()
+        .find(|c| c.has_tag_name("error"))
+        .expect("an error element");
+    assert!(
+        error
+            .attribute("message")
+            .unwrap_or_default()
+            .contains("c-broken.toml"),
+        "{xml}"
+    );
+    let suite = doc
+        .descendants()
+        .find(|n| n.has_tag_name("testsuite"))
+        .expect("testsuite");
+    assert_eq!(
+        (
+            suite.attribute("tests"),
+            suite.attribute("failures"),
+            suite.attribute("errors")
+        ),
+        (Some("3"), Some("1"), Some("1"))
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert_eq!(summary["total"], 3);
+    assert_eq!(summary["passed"], 1);
+    assert!(
+        out.join("a-passes/summary.json").is_file(),
+        "each scenario has its own folder"
+    );
+}
+
+#[test]
+fn runs_are_deterministic_whatever_the_number_of_jobs() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    scenario_set(dir.path());
+    std::fs::remove_file(dir.path().join("c-broken.toml")).expect("remove");
+    let metrics = |jobs: &str| {
+        let out = dir.path().join(format!("out{jobs}"));
+        suite(dir.path(), out.to_str().expect("utf-8"), jobs);
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("summary.json")).expect("summary"),
+        )
+        .expect("json");
+        summary["scenarios"]
+            .as_array()
+            .expect("list")
+            .iter()
+            .map(|s| s["report"]["metrics"].clone())
+            .collect::<Vec<_>>()
+    };
+    let (one, two) = (metrics("1"), metrics("2"));
+    assert_eq!(one.len(), 2);
+    assert_eq!(one, two, "--jobs 2 gives the same numbers as --jobs 1");
+}
