@@ -95,6 +95,84 @@ impl Data {
         self.poisoned = false;
     }
 
+    /// Welds a rigid payload to `body` (mass kg, centre of mass and principal moments about it in
+    /// the body frame, principal axes along the body's): the body's inertia becomes the combined
+    /// one and MuJoCo's derived constants are recomputed (`mj_setConst`, which leaves the state at
+    /// the reference configuration: callers restore theirs). Needs sole ownership of the model
+    /// (the plant's own).
+    pub fn attach_payload(
+        &mut self,
+        body: usize,
+        mass: f64,
+        com: [f64; 3],
+        inertia: [f64; 3],
+    ) -> Result<(), MujocoError> {
+        use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+        self.check_usable()?;
+        let nb = self.model.nbody();
+        let model = Arc::get_mut(&mut self.model).ok_or_else(|| {
+            MujocoError::InvalidArgument(
+                "the model is shared; a payload needs the plant's own model".into(),
+            )
+        })?;
+        if body == 0 || body >= nb {
+            return Err(MujocoError::InvalidArgument(format!(
+                "body {body} cannot carry a payload"
+            )));
+        }
+        let m0 = model.body_mass()[body];
+        let c0 = Vector3::from_row_slice(&model.body_ipos()[3 * body..3 * body + 3]);
+        let q0 = &model.body_iquat()[4 * body..4 * body + 4];
+        let r0 = UnitQuaternion::from_quaternion(Quaternion::new(q0[0], q0[1], q0[2], q0[3]))
+            .to_rotation_matrix();
+        let i0 = r0.matrix()
+            * Matrix3::from_diagonal(&Vector3::from_row_slice(
+                &model.body_inertia()[3 * body..3 * body + 3],
+            ))
+            * r0.matrix().transpose();
+        let (c1, i1) = (
+            Vector3::from(com),
+            Matrix3::from_diagonal(&Vector3::from(inertia)),
+        );
+        let total = m0 + mass;
+        let c = (c0 * m0 + c1 * mass) / total;
+        let shift = |i: Matrix3<f64>, m: f64, p: Vector3<f64>| {
+            let d = p - c;
+            i + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * m
+        };
+        let combined = shift(i0, m0, c0) + shift(i1, mass, c1);
+        let eigen = combined.symmetric_eigen();
+        let mut axes = eigen.eigenvectors;
+        if axes.determinant() < 0.0 {
+            axes.column_mut(2).neg_mut();
+        }
+        let quat = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
+        let raw = model.raw_mut();
+        // SAFETY: `body` < nbody, and each array has the per-body width documented in mjmodel.h.
+        unsafe {
+            *raw.body_mass.add(body) = total;
+            for k in 0..3 {
+                *raw.body_ipos.add(3 * body + k) = c[k];
+                *raw.body_inertia.add(3 * body + k) = eigen.eigenvalues[k];
+            }
+            let q = [quat.w, quat.i, quat.j, quat.k];
+            for (k, value) in q.iter().enumerate() {
+                *raw.body_iquat.add(4 * body + k) = *value;
+            }
+        }
+        let mut err = [0 as c_char; ERROR_BUFFER_LEN];
+        // SAFETY: valid, exclusively borrowed model and data; buffer of the given size.
+        let status = unsafe {
+            ffi::mjh_guard_set_const(
+                raw,
+                self.raw.as_ptr(),
+                err.as_mut_ptr(),
+                ERROR_BUFFER_LEN as c_int,
+            )
+        };
+        self.finish_call("mj_setConst", status, &err)
+    }
+
     /// One physics step (`mj_step`), checked for engine errors and divergence.
     pub fn step(&mut self) -> Result<(), MujocoError> {
         let before = self.time();
@@ -294,6 +372,13 @@ impl Data {
         let (ptr, n) = (self.raw().ctrl, self.model.nu());
         self.array_mut(ptr, n)
     }
+    /// Cartesian force and torque (world frame, at the body's centre of mass) applied to each body,
+    /// 6 per body.
+    pub fn xfrc_applied_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().xfrc_applied, 6 * self.model.nbody());
+        self.array_mut(ptr, n)
+    }
+
     pub fn qfrc_applied_mut(&mut self) -> &mut [f64] {
         let (ptr, n) = (self.raw().qfrc_applied, self.model.nv());
         self.array_mut(ptr, n)

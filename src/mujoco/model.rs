@@ -161,7 +161,7 @@ impl Model {
         self.raw.as_ptr()
     }
 
-    fn raw_mut(&mut self) -> &mut ffi::mjModel {
+    pub(crate) fn raw_mut(&mut self) -> &mut ffi::mjModel {
         // SAFETY: `&mut self` gives exclusive access.
         unsafe { self.raw.as_mut() }
     }
@@ -385,6 +385,14 @@ impl Model {
     /// Geom colour (r, g, b, a), 4 per geom.
     pub fn geom_rgba(&self) -> &[f32] {
         self.array(self.raw().geom_rgba, 4 * self.ngeom())
+    }
+    /// Site position in its body frame, 3 per site.
+    pub fn site_pos(&self) -> &[f64] {
+        self.array(self.raw().site_pos, 3 * self.nsite())
+    }
+    /// Site orientation in its body frame (w, x, y, z), 4 per site.
+    pub fn site_quat(&self) -> &[f64] {
+        self.array(self.raw().site_quat, 4 * self.nsite())
     }
     pub fn site_bodyid(&self) -> &[i32] {
         self.array(self.raw().site_bodyid, self.nsite())

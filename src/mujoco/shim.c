@@ -64,6 +64,10 @@ int mjh_guard_rne(const mjModel* m, mjData* d, int flg_acc, mjtNum* result, char
   MJH_GUARDED(mj_rne(m, d, flg_acc, result));
 }
 
+int mjh_guard_set_const(mjModel* m, mjData* d, char* err, int errsz) {
+  MJH_GUARDED(mj_setConst(m, d));
+}
+
 int mjh_guard_make_data(const mjModel* m, mjData** out, char* err, int errsz) {
   *out = NULL;
   MJH_GUARDED(*out = mj_makeData(m));

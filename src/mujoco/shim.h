@@ -17,6 +17,9 @@ int mjh_guard(mjh_model_data_fn fn, const mjModel* m, mjData* d, char* err, int 
 // mj_rne(m, d, flg_acc, result) under the same guard.
 int mjh_guard_rne(const mjModel* m, mjData* d, int flg_acc, mjtNum* result, char* err, int errsz);
 
+// mj_setConst(m, d) under the same guard (recomputes the model's derived constants).
+int mjh_guard_set_const(mjModel* m, mjData* d, char* err, int errsz);
+
 // mj_makeData(m) under the same guard; `*out` is NULL on error.
 int mjh_guard_make_data(const mjModel* m, mjData** out, char* err, int errsz);
 

@@ -406,6 +406,17 @@ impl Observer for RerunRecorder {
                 "WARN",
                 format!("σ_min(J) = {sigma_min:.4}: near a singular configuration (Remark 1)"),
             ),
+            Event::PayloadAttached { mass } => (
+                "WARN",
+                format!("a {mass} kg payload was attached to the end effector"),
+            ),
+            Event::ForcePulseStarted { force, duration } => (
+                "WARN",
+                format!(
+                    "external force ({:.1}, {:.1}, {:.1}) N at the end effector for {duration} s",
+                    force[0], force[1], force[2]
+                ),
+            ),
             Event::NoRedundancy => (
                 "WARN",
                 "the arm has no redundancy (n = 6): I − J⁺J = 0 and the sub-task cannot act"

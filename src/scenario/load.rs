@@ -10,7 +10,7 @@ use toml::Spanned;
 
 use super::raw::*;
 use super::*;
-use crate::scenario::{FrictionSpec, SubTaskKind, SubTaskSpec};
+use crate::scenario::{Disturbance, FrictionSpec, SubTaskKind, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 /// `scenarios/default.toml`, embedded: the main job.
@@ -167,6 +167,24 @@ impl Checker<'_> {
             .as_ref()
             .map(|s| self.sub_task(s))
             .transpose()?;
+        let disturbances = raw
+            .disturbance
+            .iter()
+            .enumerate()
+            .map(|(i, d)| self.disturbance(i, d))
+            .collect::<Result<Vec<_>, _>>()?;
+        if disturbances
+            .iter()
+            .filter(|d| matches!(d, Disturbance::Measurement { .. }))
+            .count()
+            > 1
+        {
+            return Err(self.error(
+                raw.disturbance[0].span(),
+                "disturbance",
+                "at most one kind = \"measurement\"",
+            ));
+        }
         let criteria = self.criteria(&raw.criteria)?;
         if sub_task.is_none() {
             for (key, value) in [
@@ -194,6 +212,7 @@ impl Checker<'_> {
             initial,
             trajectory,
             sub_task,
+            disturbances,
             criteria,
             record,
             lines: self.lines,
@@ -711,6 +730,104 @@ impl Checker<'_> {
             });
         }
         Ok(Trajectory::new(segments))
+    }
+
+    fn disturbance(
+        &mut self,
+        i: usize,
+        raw: &Spanned<RawDisturbance>,
+    ) -> Result<Disturbance, ScenarioError> {
+        let key = format!("disturbance[{i}]");
+        let span = raw.span();
+        self.lines
+            .0
+            .insert(key.clone(), line_at(self.text, span.start));
+        let check = |ok: bool, what: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(self.error(span.clone(), &key, what.to_string()))
+            }
+        };
+        Ok(match raw.get_ref() {
+            RawDisturbance::Payload {
+                time,
+                mass,
+                com,
+                inertia,
+            } => {
+                check(
+                    time.is_finite() && *time >= 0.0,
+                    "time must be zero or positive",
+                )?;
+                check(mass.is_finite() && *mass > 0.0, "mass must be positive")?;
+                let com = self.vector3_at(&format!("{key}.com"), com, span.clone())?;
+                let inertia = self.vector3_at(&format!("{key}.inertia"), inertia, span.clone())?;
+                check(
+                    inertia.iter().all(|&x| x > 0.0),
+                    "inertia needs three positive principal moments",
+                )?;
+                Disturbance::Payload {
+                    time: *time,
+                    mass: *mass,
+                    com,
+                    inertia,
+                }
+            }
+            RawDisturbance::ForcePulse {
+                time,
+                duration,
+                force,
+            } => {
+                check(
+                    time.is_finite() && *time >= 0.0,
+                    "time must be zero or positive",
+                )?;
+                check(
+                    duration.is_finite() && *duration > 0.0,
+                    "duration must be positive",
+                )?;
+                let force = self.vector3_at(&format!("{key}.force"), force, span.clone())?;
+                Disturbance::ForcePulse {
+                    time: *time,
+                    duration: *duration,
+                    force,
+                }
+            }
+            RawDisturbance::Measurement {
+                noise_q,
+                noise_qd,
+                bias_q,
+                delay_ticks,
+                seed,
+            } => {
+                check(
+                    noise_q.is_finite()
+                        && *noise_q >= 0.0
+                        && noise_qd.is_finite()
+                        && *noise_qd >= 0.0,
+                    "noise levels must be zero or positive",
+                )?;
+                let bias_q = match bias_q {
+                    None => None,
+                    Some(ScalarOrList::Scalar(x)) => Some(vec![*x]),
+                    Some(ScalarOrList::List(v)) => Some(v.clone()),
+                };
+                check(
+                    bias_q
+                        .as_ref()
+                        .is_none_or(|b| !b.is_empty() && b.iter().all(|x| x.is_finite())),
+                    "bias_q needs finite numbers",
+                )?;
+                Disturbance::Measurement {
+                    noise_q: *noise_q,
+                    noise_qd: *noise_qd,
+                    bias_q,
+                    delay_ticks: *delay_ticks,
+                    seed: *seed,
+                }
+            }
+        })
     }
 
     fn sub_task(&mut self, raw: &RawSubTask) -> Result<SubTaskSpec, ScenarioError> {

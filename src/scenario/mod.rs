@@ -128,6 +128,29 @@ pub struct SubTaskSpec {
     pub delta_2: f64,
 }
 
+/// A timed disturbance of the plant or of the measurements (sizes checked against the model later).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Disturbance {
+    Payload {
+        time: f64,
+        mass: f64,
+        com: Vector3<f64>,
+        inertia: Vector3<f64>,
+    },
+    ForcePulse {
+        time: f64,
+        duration: f64,
+        force: Vector3<f64>,
+    },
+    Measurement {
+        noise_q: f64,
+        noise_qd: f64,
+        bias_q: Option<Vec<f64>>,
+        delay_ticks: usize,
+        seed: u64,
+    },
+}
+
 /// Pass/fail thresholds; a `None` is not checked.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Criteria {
@@ -163,6 +186,7 @@ pub struct Scenario {
     pub initial: InitialState,
     pub trajectory: Trajectory,
     pub sub_task: Option<SubTaskSpec>,
+    pub disturbances: Vec<Disturbance>,
     pub criteria: Criteria,
     pub record: RecordSpec,
     /// Lines of the size-dependent keys, for errors found when the models are loaded.

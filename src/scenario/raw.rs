@@ -26,6 +26,8 @@ pub struct RawScenario {
     pub trajectory: Spanned<Vec<RawSegment>>,
     pub sub_task: Option<RawSubTask>,
     #[serde(default)]
+    pub disturbance: Vec<Spanned<RawDisturbance>>,
+    #[serde(default)]
     pub criteria: RawCriteria,
     #[serde(default)]
     pub record: RawRecord,
@@ -248,6 +250,41 @@ pub struct RawSubTask {
     pub p_max: Option<Spanned<f64>>,
     /// posture: the preferred configuration, rad.
     pub target: Option<Spanned<Vec<f64>>>,
+}
+
+/// Plant-side disturbances and measurement imperfections, each timed.
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum RawDisturbance {
+    /// A rigid payload welded to the body carrying the end-effector site at `time`.
+    Payload {
+        time: f64,
+        mass: f64,
+        /// Centre of mass in the site's frame, m.
+        com: Vec<f64>,
+        /// Principal moments about the centre of mass, along the axes of the body carrying the
+        /// site, kg·m².
+        inertia: Vec<f64>,
+    },
+    /// A force (N, base frame) at the end-effector site from `time` for `duration`.
+    ForcePulse {
+        time: f64,
+        duration: f64,
+        force: Vec<f64>,
+    },
+    /// What the controller measures: θ + bias + noise, θ̇ + noise, `delay_ticks` control ticks old.
+    Measurement {
+        #[serde(default)]
+        noise_q: f64,
+        #[serde(default)]
+        noise_qd: f64,
+        #[serde(default)]
+        bias_q: Option<ScalarOrList>,
+        #[serde(default)]
+        delay_ticks: usize,
+        #[serde(default)]
+        seed: u64,
+    },
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -3,6 +3,7 @@
 
 pub mod friction;
 mod initial;
+mod measurement;
 pub mod metrics;
 pub mod model_check;
 pub mod plant;

@@ -6,11 +6,12 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use nalgebra::DVector;
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use super::friction::{FrictionLaw, PANDA_GAZ};
 use super::initial::solve_pose;
+use super::measurement::Measurement;
 use super::metrics::{MetricSample, Metrics, MetricsBuilder};
 use super::truth::true_parameters;
 use super::{Plant, PlantError};
@@ -20,7 +21,8 @@ use crate::mujoco::{MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{RobotModelError, smallest_singular_value};
 use crate::scenario::{
-    Criteria, FrictionSpec, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
+    Criteria, Disturbance, FrictionSpec, GammaByKind, InitialParameters, Scenario, ScenarioError,
+    SubTaskKind,
 };
 use crate::trajectory::DesiredState;
 
@@ -56,6 +58,10 @@ pub enum Event {
     Condition46Failed { js_n_norm_sq: f64, delta_bar: f64 },
     /// Condition (46) holds again.
     Condition46Restored { js_n_norm_sq: f64 },
+    /// A payload was welded to the end-effector body.
+    PayloadAttached { mass: f64 },
+    /// An external force pulse at the end effector began.
+    ForcePulseStarted { force: [f64; 3], duration: f64 },
 }
 
 /// How a run ended.
@@ -155,6 +161,8 @@ pub struct Run {
     pub site: usize,
     /// Friction applied to the plant as joint torques, if the scenario has any.
     pub friction: Option<FrictionLaw>,
+    /// What the controller measures, when the scenario disturbs it.
+    measurement: Option<Measurement>,
     gamma_inverse: DVector<f64>,
     steps_per_tick: usize,
     velocity_limits: Vec<f64>,
@@ -263,6 +271,31 @@ impl Run {
                 regularisation: *regularisation,
                 scale: *scale,
             }),
+        };
+        let measurement = match scenario.disturbances.iter().find_map(|d| match d {
+            Disturbance::Measurement {
+                noise_q,
+                noise_qd,
+                bias_q,
+                delay_ticks,
+                seed,
+            } => Some((*noise_q, *noise_qd, bias_q.clone(), *delay_ticks, *seed)),
+            _ => None,
+        }) {
+            None => None,
+            Some((noise_q, noise_qd, bias, delay_ticks, seed)) => {
+                let key = scenario
+                    .disturbances
+                    .iter()
+                    .position(|d| matches!(d, Disturbance::Measurement { .. }))
+                    .map(|i| format!("disturbance[{i}]"))
+                    .unwrap_or_default();
+                let bias = match bias {
+                    Some(b) => per_joint(&key, &b)?,
+                    None => vec![0.0; n],
+                };
+                Some(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
+            }
         };
         let timestep = model.timestep();
         let site = model
@@ -411,12 +444,59 @@ impl Run {
             true_phi,
             site,
             friction,
+            measurement,
             gamma_inverse,
             steps_per_tick,
             velocity_limits,
             initial_position_error,
             initial_orientation_error,
         })
+    }
+
+    /// Welds a payload (centre of mass in the site frame, principal moments along the axes of the
+    /// body carrying the site) to that body, and updates the probe's true φ.
+    fn attach_payload(
+        &mut self,
+        mass: f64,
+        com: &Vector3<f64>,
+        inertia: &Vector3<f64>,
+    ) -> Result<(), MujocoError> {
+        let model = self.plant.model().clone();
+        let body = model.site_bodyid()[self.site] as usize;
+        let sp = Vector3::from_row_slice(&model.site_pos()[3 * self.site..3 * self.site + 3]);
+        let sq = &model.site_quat()[4 * self.site..4 * self.site + 4];
+        let rotation = UnitQuaternion::from_quaternion(Quaternion::new(sq[0], sq[1], sq[2], sq[3]));
+        let com_body = sp + rotation * com;
+        drop(model);
+        let data = self.plant.data_mut();
+        // mj_setConst and the truth computation both move the state: keep it.
+        let (q, qd) = (data.qpos().to_vec(), data.qvel().to_vec());
+        data.attach_payload(body, mass, com_body.into(), (*inertia).into())?;
+        self.true_phi = true_parameters(data, self.controller.chain())?;
+        self.plant.set_state(&q, &qd)
+    }
+
+    /// Sets (or clears) the external force at the end-effector site: force and the torque it makes
+    /// about the site body's centre of mass, where MuJoCo applies `xfrc_applied`.
+    fn apply_pulse(&mut self, force: Option<Vector3<f64>>) {
+        let body = self.plant.model().site_bodyid()[self.site] as usize;
+        let data = self.plant.data_mut();
+        let wrench = match force {
+            None => [0.0; 6],
+            Some(f) => {
+                let site = data
+                    .site_position(self.site)
+                    .map(Vector3::from)
+                    .unwrap_or_default();
+                let com = data
+                    .body_inertia_frame(body)
+                    .map(|(c, _)| Vector3::from(c))
+                    .unwrap_or_default();
+                let torque = (site - com).cross(&f);
+                [f.x, f.y, f.z, torque.x, torque.y, torque.z]
+            }
+        };
+        data.xfrc_applied_mut()[6 * body..6 * body + 6].copy_from_slice(&wrench);
     }
 
     /// Control period, s.
@@ -468,6 +548,9 @@ impl Run {
         }
         let initial_q = self.plant.positions().to_vec();
         let mut condition_46 = true;
+        let disturbances = self.scenario.disturbances.clone();
+        let mut payload_attached = vec![false; disturbances.len()];
+        let mut pulse_active = false;
         let scene_every = ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1);
         let limits = self.plant.torque_limits().to_vec();
         let mut was_saturated = vec![false; n];
@@ -483,11 +566,38 @@ impl Run {
                 end = RunEnd::Interrupted { time: t };
                 break;
             }
+            for (i, d) in disturbances.iter().enumerate() {
+                if let Disturbance::Payload {
+                    time,
+                    mass,
+                    com,
+                    inertia,
+                } = d
+                    && t >= *time
+                    && !payload_attached[i]
+                {
+                    payload_attached[i] = true;
+                    if let Err(err) = self.attach_payload(*mass, com, inertia) {
+                        end = RunEnd::Diverged {
+                            time: t,
+                            reason: format!("payload: {err}"),
+                        };
+                        break 'ticks;
+                    }
+                    for o in observers.iter_mut() {
+                        o.event(t, &Event::PayloadAttached { mass: *mass });
+                    }
+                }
+            }
             let q = self.plant.positions().to_vec();
             let qd = self.plant.velocities().to_vec();
+            let (q_seen, qd_seen) = match self.measurement.as_mut() {
+                Some(m) => m.observe(&q, &qd),
+                None => (q.clone(), qd.clone()),
+            };
             let desired = self.scenario.trajectory.sample(t);
             let phi_hat = self.controller.phi_hat().clone();
-            let out = match self.controller.tick(t, &q, &qd, &desired, dt) {
+            let out = match self.controller.tick(t, &q_seen, &qd_seen, &desired, dt) {
                 Ok(out) => out,
                 Err(err) => {
                     end = RunEnd::Singular {
@@ -596,6 +706,30 @@ impl Run {
                 }
             }
             for _ in 0..self.steps_per_tick {
+                let now = self.plant.time();
+                let pulse = disturbances.iter().find_map(|d| match d {
+                    Disturbance::ForcePulse {
+                        time,
+                        duration,
+                        force,
+                    } if now >= *time && now < time + duration => Some((*force, *duration)),
+                    _ => None,
+                });
+                if let Some((force, duration)) = pulse
+                    && !pulse_active
+                {
+                    for o in observers.iter_mut() {
+                        o.event(
+                            now,
+                            &Event::ForcePulseStarted {
+                                force: force.into(),
+                                duration,
+                            },
+                        );
+                    }
+                }
+                pulse_active = pulse.is_some();
+                self.apply_pulse(pulse.map(|(f, _)| f));
                 if let Some(law) = &self.friction {
                     let data = self.plant.data_mut();
                     let velocities = data.qvel().to_vec();
