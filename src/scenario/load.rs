@@ -10,7 +10,8 @@ use toml::Spanned;
 
 use super::raw::*;
 use super::*;
-use crate::scenario::{Disturbance, FrictionSpec, SubTaskKind, SubTaskSpec};
+use crate::scenario::{Disturbance, SubTaskKind, SubTaskSpec};
+use crate::sim::friction::{FrictionLaw, PANDA_GAZ};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 /// `scenarios/default.toml`, embedded: the main job.
@@ -258,7 +259,8 @@ impl Checker<'_> {
         })
     }
 
-    fn friction(&mut self, raw: &RawFriction) -> Result<FrictionSpec, ScenarioError> {
+    fn friction(&mut self, raw: &RawFriction) -> Result<FrictionLaw, ScenarioError> {
+        self.remember("plant.friction", &raw.law);
         let scale = match &raw.scale {
             Some(s) => self.non_negative("plant.friction.scale", s)?,
             None => 1.0,
@@ -297,7 +299,6 @@ impl Checker<'_> {
                 let coefficients = match (&raw.phi1, &raw.phi2, &raw.phi3) {
                     (None, None, None) => None,
                     (Some(a), Some(b), Some(c)) => {
-                        self.remember("plant.friction.phi1", a);
                         let (a, b, c) = (a.get_ref(), b.get_ref(), c.get_ref());
                         if a.len() != b.len()
                             || a.len() != c.len()
@@ -325,8 +326,8 @@ impl Checker<'_> {
                         ));
                     }
                 };
-                Ok(FrictionSpec::Gaz {
-                    coefficients,
+                Ok(FrictionLaw::Gaz {
+                    coefficients: coefficients.unwrap_or_else(|| PANDA_GAZ.to_vec()),
                     scale,
                 })
             }
@@ -355,7 +356,7 @@ impl Checker<'_> {
                     Some(v) => self.positive("plant.friction.regularisation", v)?,
                     None => 0.01,
                 };
-                Ok(FrictionSpec::Stribeck {
+                Ok(FrictionLaw::Stribeck {
                     coulomb,
                     stiction,
                     stribeck_velocity,

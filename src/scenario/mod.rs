@@ -7,6 +7,7 @@ mod raw;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::control::{LambdaConvention, UdDotMethod};
+use crate::sim::friction::FrictionLaw;
 use crate::trajectory::Trajectory;
 
 pub use crate::models::ModelSource;
@@ -20,30 +21,13 @@ pub struct PlantOverrides {
     pub armature: Option<Vec<f64>>,
 }
 
-/// Friction applied to the plant as joint torques (sizes are checked against the model later).
-#[derive(Debug, Clone, PartialEq)]
-pub enum FrictionSpec {
-    /// Gaz et al.'s law; `None`: the identified Panda coefficients.
-    Gaz {
-        coefficients: Option<Vec<[f64; 3]>>,
-        scale: f64,
-    },
-    Stribeck {
-        coulomb: Vec<f64>,
-        stiction: Vec<f64>,
-        stribeck_velocity: f64,
-        viscous: Vec<f64>,
-        regularisation: f64,
-        scale: f64,
-    },
-}
-
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSpec {
     pub model: ModelSource,
     pub site: String,
     pub overrides: PlantOverrides,
-    pub friction: Option<FrictionSpec>,
+    /// Friction applied to the plant as joint torques (sizes checked against the model later).
+    pub friction: Option<FrictionLaw>,
 }
 
 /// φ̂(0).

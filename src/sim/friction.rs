@@ -17,7 +17,17 @@ pub const PANDA_GAZ: [[f64; 3]; 7] = [
     [0.56489, 10.336, 0.0035526],
 ];
 
-/// A friction law τ_f(θ̇) per joint, opposing the motion: the plant feels −τ_f(θ̇).
+/// Entry `j` of a per-joint list, or its only entry (one value for every joint).
+fn per_joint(values: &[f64], j: usize) -> f64 {
+    if values.len() == 1 {
+        values[0]
+    } else {
+        values[j]
+    }
+}
+
+/// A friction law τ_f(θ̇) per joint, opposing the motion: the plant feels −τ_f(θ̇). Lists hold one
+/// value per joint, or one value for every joint.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "law", rename_all = "kebab-case")]
 pub enum FrictionLaw {
@@ -60,18 +70,30 @@ impl FrictionLaw {
                 regularisation,
                 scale,
             } => {
-                let (fc, fs) = (coulomb[j], stiction[j]);
+                let (fc, fs) = (per_joint(coulomb, j), per_joint(stiction, j));
                 let level = fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
-                scale * (level * (v / regularisation).tanh() + viscous[j] * v)
+                scale * (level * (v / regularisation).tanh() + per_joint(viscous, j) * v)
             }
         }
     }
 
-    /// Joints the law has coefficients for.
-    pub fn joints(&self) -> usize {
+    /// Whether the law's lists fit an arm of `n` joints; else which list does not.
+    pub fn check_size(&self, n: usize) -> Result<(), String> {
+        let fits = |len: usize| len == 1 || len == n;
         match self {
-            Self::Gaz { coefficients, .. } => coefficients.len(),
-            Self::Stribeck { coulomb, .. } => coulomb.len(),
+            Self::Gaz { coefficients, .. } if coefficients.len() != n => Err(format!(
+                "has {} joints' coefficients (the identified Panda values when omitted); the arm has {n} joints",
+                coefficients.len()
+            )),
+            Self::Stribeck {
+                coulomb,
+                stiction,
+                viscous,
+                ..
+            } if !(fits(coulomb.len()) && fits(stiction.len()) && fits(viscous.len())) => Err(
+                format!("coulomb, stiction and viscous need one value or one per joint ({n})"),
+            ),
+            _ => Ok(()),
         }
     }
 

@@ -9,7 +9,7 @@ use std::time::Instant;
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use super::friction::{FrictionLaw, PANDA_GAZ};
+use super::friction::FrictionLaw;
 use super::initial::solve_pose;
 use super::measurement::Measurement;
 use super::metrics::{MetricSample, Metrics, MetricsBuilder};
@@ -21,8 +21,7 @@ use crate::mujoco::{MujocoError, MujocoPlant, ObjectKind};
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{RobotModelError, smallest_singular_value};
 use crate::scenario::{
-    Criteria, Disturbance, FrictionSpec, GammaByKind, InitialParameters, Scenario, ScenarioError,
-    SubTaskKind,
+    Criteria, Disturbance, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
 };
 use crate::trajectory::DesiredState;
 
@@ -236,42 +235,11 @@ impl Run {
                 .dof_armature_mut()
                 .copy_from_slice(&per_joint("plant.armature", v)?);
         }
-        let friction = match &scenario.plant.friction {
-            None => None,
-            Some(FrictionSpec::Gaz {
-                coefficients,
-                scale,
-            }) => {
-                let coefficients = match coefficients {
-                    Some(c) => c.clone(),
-                    None => PANDA_GAZ.to_vec(),
-                };
-                if coefficients.len() != n {
-                    return Err(scenario
-                        .error_at("plant.friction.phi1", format!("has {} joints' coefficients (the identified Panda values when omitted); the arm has {n} joints", coefficients.len()))
-                        .into());
-                }
-                Some(FrictionLaw::Gaz {
-                    coefficients,
-                    scale: *scale,
-                })
-            }
-            Some(FrictionSpec::Stribeck {
-                coulomb,
-                stiction,
-                stribeck_velocity,
-                viscous,
-                regularisation,
-                scale,
-            }) => Some(FrictionLaw::Stribeck {
-                coulomb: per_joint("plant.friction.coulomb", coulomb)?,
-                stiction: per_joint("plant.friction.stiction", stiction)?,
-                stribeck_velocity: *stribeck_velocity,
-                viscous: per_joint("plant.friction.viscous", viscous)?,
-                regularisation: *regularisation,
-                scale: *scale,
-            }),
-        };
+        let friction = scenario.plant.friction.clone();
+        if let Some(law) = &friction {
+            law.check_size(n)
+                .map_err(|why| scenario.error_at("plant.friction", why))?;
+        }
         let measurement = match scenario.disturbances.iter().find_map(|d| match d {
             Disturbance::Measurement {
                 noise_q,
