@@ -171,6 +171,15 @@ fn size_errors_found_against_the_models_name_the_key_line() {
             "out of reach",
         ),
     ];
+    let cases = cases.into_iter().chain([(
+        DEFAULT_SCENARIO.replace(
+            "[controller]",
+            "[plant.friction]\nlaw = \"stribeck\"\ncoulomb = [0.1, 0.2]\n\n[controller]",
+        ),
+        "law = \"stribeck\"",
+        "plant.friction",
+        "one value or one per joint",
+    )]);
     for (text, needle, key, message) in cases {
         let scenario = load_scenario_str("bad.toml", &text, Path::new("")).expect("parses");
         match Run::prepare(scenario) {
