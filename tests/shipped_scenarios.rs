@@ -1,8 +1,9 @@
-//! Every scenario shipped in `scenarios/` loads, runs to the end and meets its own criteria.
+//! Every scenario shipped in `scenarios/` (matrices expanded) loads, runs to the end and meets
+//! its own criteria.
 
 use std::sync::atomic::AtomicBool;
 
-use mjharness::scenario::load_scenario_file;
+use mjharness::scenario::expand_scenario_file;
 use mjharness::sim::{Run, RunEnd};
 
 #[test]
@@ -16,11 +17,13 @@ fn every_shipped_scenario_passes_its_criteria() {
     files.sort();
     assert!(files.len() >= 4, "the default plus a few more: {files:?}");
     for file in files {
-        let scenario = load_scenario_file(&file).unwrap_or_else(|e| panic!("{e}"));
-        let report = Run::prepare(scenario)
-            .unwrap_or_else(|e| panic!("{}: {e}", file.display()))
-            .execute(&mut [], &AtomicBool::new(false));
-        assert_eq!(report.end, RunEnd::Completed, "{}", file.display());
-        assert!(report.passed, "{}: {:?}", file.display(), report.criteria);
+        for scenario in expand_scenario_file(&file).unwrap_or_else(|e| panic!("{e}")) {
+            let name = scenario.name.clone();
+            let report = Run::prepare(scenario)
+                .unwrap_or_else(|e| panic!("{name}: {e}"))
+                .execute(&mut [], &AtomicBool::new(false));
+            assert_eq!(report.end, RunEnd::Completed, "{name}");
+            assert!(report.passed, "{name}: {:?}", report.criteria);
+        }
     }
 }

@@ -118,8 +118,8 @@ fn the_junit_report_lists_every_case_and_a_failure_fails_the_suite() {
     assert_eq!(summary["total"], 3);
     assert_eq!(summary["passed"], 1);
     assert!(
-        out.join("a-passes/summary.json").is_file(),
-        "each scenario has its own folder"
+        out.join("passes/summary.json").is_file(),
+        "each scenario has its own folder, by name"
     );
 }
 
@@ -145,4 +145,94 @@ fn runs_are_deterministic_whatever_the_number_of_jobs() {
     let (one, two) = (metrics("1"), metrics("2"));
     assert_eq!(one.len(), 2);
     assert_eq!(one, two, "--jobs 2 gives the same numbers as --jobs 1");
+}
+
+#[test]
+fn a_matrix_expands_into_every_combination_of_its_variants() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let study = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/friction-study.toml");
+    let result = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "suite",
+            study.to_str().expect("utf-8"),
+            "--no-record",
+            "--out",
+            out.to_str().expect("utf-8"),
+            "--junit",
+        ])
+        .arg(out.join("junit.xml"))
+        .output()
+        .expect("run");
+    assert_eq!(
+        result.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&result.stdout)
+    );
+    let xml = std::fs::read_to_string(out.join("junit.xml")).expect("junit");
+    let doc = roxmltree::Document::parse(&xml).expect("valid XML");
+    let names: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .filter_map(|n| n.attribute("name"))
+        .collect();
+    assert_eq!(names.len(), 4 * 6, "friction × sub-task");
+    for friction in ["none", "viscous", "coulomb", "gaz"] {
+        for sub_task in [
+            "none",
+            "manipulability",
+            "joint-limits",
+            "impact-force",
+            "potential-energy",
+            "posture",
+        ] {
+            let name = format!("friction-study-{friction}-{sub_task}");
+            assert!(
+                names.contains(&name.as_str()),
+                "{name} missing from {names:?}"
+            );
+        }
+    }
+    // The variants really changed the plant and the controller.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    let report = |name: &str| {
+        summary["scenarios"]
+            .as_array()
+            .expect("list")
+            .iter()
+            .find(|s| s["name"] == name)
+            .map(|s| s["report"].clone())
+            .expect("run")
+    };
+    assert!(report("friction-study-none-none")["metrics"]["sub_task"].is_null());
+    assert_eq!(
+        report("friction-study-none-posture")["metrics"]["sub_task"]["objective"],
+        "posture"
+    );
+    let window = |name: &str| {
+        report(name)["metrics"]["position_error"]["window_max"]
+            .as_f64()
+            .expect("number")
+    };
+    assert!(
+        window("friction-study-coulomb-none") > 2.0 * window("friction-study-none-none"),
+        "unmodelled Coulomb friction costs accuracy"
+    );
+
+    // `run` refuses a matrix file with a pointer to `suite`.
+    let single = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "run",
+            study.to_str().expect("utf-8"),
+            "--no-record",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ])
+        .output()
+        .expect("run");
+    assert_eq!(single.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&single.stderr).contains("mjharness suite"));
 }

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use super::CommandResult;
 use crate::record::{RerunRecorder, write_summary};
-use crate::scenario::{DEFAULT_SCENARIO, load_scenario_file, load_scenario_str};
+use crate::scenario::{DEFAULT_SCENARIO, expand_scenario_file, load_scenario_str};
 use crate::sim::{Observer, Run, RunReport, TickSample};
 
 #[derive(clap::Args)]
@@ -34,7 +34,19 @@ pub(super) struct Args {
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
 pub(super) fn run(args: &Args) -> CommandResult {
     let scenario = match &args.scenario {
-        Some(path) => load_scenario_file(path)?,
+        Some(path) => {
+            let mut scenarios = expand_scenario_file(path)?;
+            if scenarios.len() > 1 {
+                return Err(format!(
+                    "{} declares a [matrix] of {} scenarios: run it with `mjharness suite {}`",
+                    path.display(),
+                    scenarios.len(),
+                    path.display()
+                )
+                .into());
+            }
+            scenarios.remove(0)
+        }
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };
     let run = Run::prepare(scenario)?;

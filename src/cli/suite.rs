@@ -12,12 +12,13 @@ use serde_json::json;
 use super::CommandResult;
 use super::run::{Viewer, execute};
 use crate::record::{CaseOutcome, JunitCase, junit_xml};
-use crate::scenario::load_scenario_file;
+use crate::scenario::{Scenario, expand_scenario_file};
 use crate::sim::{Run, RunEnd, RunReport};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
-    /// Scenario files, or folders whose `*.toml` files are all run (default: `scenarios`).
+    /// Scenario files, or folders whose `*.toml` files are all run (default: `scenarios`); a file
+    /// with a `[matrix]` runs every combination of its variants.
     inputs: Vec<PathBuf>,
     /// Output folder: one subfolder per scenario, plus `summary.json`.
     #[arg(long, default_value = "out/suite")]
@@ -69,37 +70,70 @@ fn scenario_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     Ok(files)
 }
 
-/// Loads, prepares and runs one scenario into `out/<file stem>/`.
-fn run_case(file: &Path, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
+/// A scenario to run, or a file that could not be read into scenarios.
+enum Job {
+    Run {
+        file: PathBuf,
+        scenario: Box<Scenario>,
+    },
+    Broken {
+        file: PathBuf,
+        error: String,
+    },
+}
+
+/// Every file's scenarios (a matrix expands into many), in order.
+fn jobs(files: &[PathBuf]) -> Vec<Job> {
+    let mut jobs = Vec::new();
+    for file in files {
+        match expand_scenario_file(file) {
+            Ok(scenarios) => jobs.extend(scenarios.into_iter().map(|s| Job::Run {
+                file: file.clone(),
+                scenario: Box::new(s),
+            })),
+            Err(e) => jobs.push(Job::Broken {
+                file: file.clone(),
+                error: e.to_string(),
+            }),
+        }
+    }
+    jobs
+}
+
+/// Prepares and runs one scenario into `out/<scenario name>/`.
+fn run_case(job: &Job, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
     let started = Instant::now();
-    let stem = file
-        .file_stem()
-        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
-    let outcome = load_scenario_file(file)
-        .map_err(|e| e.to_string())
-        .and_then(|scenario| {
+    let (file, name, result) = match job {
+        Job::Broken { file, error } => {
+            let stem = file
+                .file_stem()
+                .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+            (file.clone(), stem, Err(error.clone()))
+        }
+        Job::Run { file, scenario } => {
             let name = scenario.name.clone();
-            let run = Run::prepare(scenario).map_err(|e| e.to_string())?;
-            let viewer = record.then_some(Viewer {
-                spawn: false,
-                connect: None,
-            });
-            execute(
-                run,
-                &file.display().to_string(),
-                &out.join(&stem),
-                viewer,
-                None,
-                cancel,
-            )
-            .map(|(report, _)| (name, report))
-        });
-    let (name, result) = match outcome {
-        Ok((name, report)) => (name, Ok(report)),
-        Err(e) => (stem, Err(e)),
+            let result = Run::prepare((**scenario).clone())
+                .map_err(|e| e.to_string())
+                .and_then(|run| {
+                    let viewer = record.then_some(Viewer {
+                        spawn: false,
+                        connect: None,
+                    });
+                    execute(
+                        run,
+                        &scenario.source,
+                        &out.join(&name),
+                        viewer,
+                        None,
+                        cancel,
+                    )
+                    .map(|(report, _)| report)
+                });
+            (file.clone(), name, result)
+        }
     };
     Case {
-        file: file.to_path_buf(),
+        file,
         name,
         seconds: started.elapsed().as_secs_f64(),
         result,
@@ -136,10 +170,11 @@ fn outcome(case: &Case) -> CaseOutcome {
 /// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
 pub(super) fn run(args: &Args) -> CommandResult {
     let files = scenario_files(&args.inputs)?;
+    let work = jobs(&files);
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, files.len());
+        .clamp(1, work.len().max(1));
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let cancel = Arc::new(AtomicBool::new(false));
@@ -147,17 +182,21 @@ pub(super) fn run(args: &Args) -> CommandResult {
         let cancel = cancel.clone();
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
     }
-    println!("suite: {} scenarios, {jobs} at a time", files.len());
+    println!(
+        "suite: {} scenarios from {} files, {jobs} at a time",
+        work.len(),
+        files.len()
+    );
     let started = Instant::now();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Case>>> = Mutex::new((0..files.len()).map(|_| None).collect());
+    let results: Mutex<Vec<Option<Case>>> = Mutex::new((0..work.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(file) = files.get(i) else { break };
-                    let case = run_case(file, &args.out, !args.no_record, &cancel);
+                    let Some(job) = work.get(i) else { break };
+                    let case = run_case(job, &args.out, !args.no_record, &cancel);
                     let verdict = match outcome(&case) {
                         CaseOutcome::Passed => "pass".to_string(),
                         CaseOutcome::Failed { message, .. } => format!("FAIL ({message})"),

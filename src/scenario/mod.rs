@@ -2,6 +2,7 @@
 //! what counts as a pass. `load.rs` checks them; errors name the file, the line and the key.
 
 mod load;
+mod matrix;
 mod raw;
 
 use nalgebra::{Matrix3, Vector3};
@@ -12,6 +13,7 @@ use crate::trajectory::Trajectory;
 
 pub use crate::models::ModelSource;
 pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
+pub use matrix::{expand_scenario_file, expand_scenario_str};
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]

@@ -1,0 +1,108 @@
+//! Scenario matrices: one file declares variants along named axes and expands into the cartesian
+//! product of scenarios.
+//!
+//! ```toml
+//! [matrix.sub_task.none]                 # an empty variant changes nothing
+//! [matrix.sub_task.manipulability]
+//! sub_task = { kind = "manipulability", alpha = 10.0, gain = 20.0 }
+//! [matrix.friction.coulomb]
+//! plant = { frictionloss = 0.5 }
+//! ```
+//!
+//! Each variant is a TOML fragment deep-merged into the rest of the file (tables merge, other
+//! values replace). Axes and variants expand in alphabetical order; each expanded scenario is
+//! named `<name>-<variant>-<variant>…`.
+
+use std::path::Path;
+
+use toml::{Table, Value};
+
+use super::Scenario;
+use super::load::{ScenarioError, load_scenario_str};
+
+/// The scenarios a file stands for: itself, or the expansion of its `[matrix]`.
+pub fn expand_scenario_file(path: &Path) -> Result<Vec<Scenario>, ScenarioError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ScenarioError::new(&file, None, "", format!("cannot read: {e}")))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    expand_scenario_str(&file, &text, &base)
+}
+
+/// [`expand_scenario_file`] for text; `file` names it in messages, `base` resolves paths.
+pub fn expand_scenario_str(
+    file: &str,
+    text: &str,
+    base: &Path,
+) -> Result<Vec<Scenario>, ScenarioError> {
+    let mut document: Table = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|span| text[..span.start.min(text.len())].matches('\n').count() + 1);
+        ScenarioError::new(file, line, "", e.message().trim().to_string())
+    })?;
+    let Some(matrix) = document.remove("matrix") else {
+        return Ok(vec![load_scenario_str(file, text, base)?]);
+    };
+    let invalid = |message: String| ScenarioError::new(file, None, "matrix", message);
+    let Value::Table(axes) = matrix else {
+        return Err(invalid(
+            "must be a table of axes, each a table of variants".into(),
+        ));
+    };
+    let mut combinations: Vec<(Vec<String>, Table)> = vec![(Vec::new(), document)];
+    for (axis, variants) in axes {
+        let Value::Table(variants) = variants else {
+            return Err(invalid(format!(
+                "axis {axis:?} must be a table of variants"
+            )));
+        };
+        if variants.is_empty() {
+            return Err(invalid(format!("axis {axis:?} has no variants")));
+        }
+        let mut next = Vec::with_capacity(combinations.len() * variants.len());
+        for (names, table) in &combinations {
+            for (variant, fragment) in &variants {
+                let Value::Table(fragment) = fragment else {
+                    return Err(invalid(format!("variant {axis}.{variant} must be a table")));
+                };
+                let mut merged = table.clone();
+                merge(&mut merged, fragment);
+                let mut names = names.clone();
+                names.push(variant.clone());
+                next.push((names, merged));
+            }
+        }
+        combinations = next;
+    }
+    let stem = Path::new(file)
+        .file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+    combinations
+        .into_iter()
+        .map(|(names, mut table)| {
+            let base_name = table
+                .get("name")
+                .and_then(Value::as_str)
+                .map_or_else(|| stem.clone(), str::to_string);
+            let name = format!("{base_name}-{}", names.join("-"));
+            table.insert("name".into(), Value::String(name));
+            let label = format!("{file} [{}]", names.join(", "));
+            let merged = toml::to_string(&table).map_err(|e| invalid(e.to_string()))?;
+            // Lines of the merged document are not the file's: report the variant instead.
+            load_scenario_str(&label, &merged, base).map_err(|e| ScenarioError { line: None, ..e })
+        })
+        .collect()
+}
+
+/// Deep merge: tables merge key by key, anything else replaces.
+fn merge(into: &mut Table, from: &Table) {
+    for (key, value) in from {
+        match (into.get_mut(key), value) {
+            (Some(Value::Table(existing)), Value::Table(update)) => merge(existing, update),
+            _ => {
+                into.insert(key.clone(), value.clone());
+            }
+        }
+    }
+}
