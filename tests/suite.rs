@@ -222,6 +222,56 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         "unmodelled Coulomb friction costs accuracy"
     );
 
+    // The comparison recording overlays every run per metric; β only where there is a sub-task.
+    let compare =
+        mjharness::record::read_rrd(&out.join("compare.rrd")).expect("readable comparison");
+    assert!(compare.has_blueprint);
+    let count = |metric: &str| {
+        compare
+            .rows
+            .keys()
+            .filter(|k| k.starts_with(&format!("/compare/{metric}/")))
+            .count()
+    };
+    assert_eq!(count("ep_norm"), 24);
+    assert_eq!(
+        count("beta"),
+        20,
+        "the four runs without a sub-task have no β"
+    );
+    // The report: a table and a plot per sub-task, β gained against the run without one.
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    for sub_task in [
+        "none",
+        "manipulability",
+        "joint-limits",
+        "impact-force",
+        "potential-energy",
+        "posture",
+    ] {
+        assert!(
+            report.contains(&format!("## sub-task: {sub_task}")),
+            "{report}"
+        );
+        let plot = out.join(format!("plots/ep-{sub_task}.svg"));
+        roxmltree::Document::parse(&std::fs::read_to_string(&plot).expect("plot"))
+            .expect("valid SVG");
+    }
+    let manipulability_row = report
+        .lines()
+        .skip_while(|l| !l.contains("## sub-task: manipulability"))
+        .find(|l| l.starts_with("| none |"))
+        .expect("frictionless manipulability row");
+    let gained: f64 = manipulability_row
+        .split('|')
+        .nth(5)
+        .and_then(|c| c.trim().parse().ok())
+        .expect("β gained");
+    assert!(
+        gained > 0.03,
+        "manipulability gained {gained}: {manipulability_row}"
+    );
+
     // `run` refuses a matrix file with a pointer to `suite`.
     let single = Command::new(env!("CARGO_BIN_EXE_mjharness"))
         .args([

@@ -2,6 +2,7 @@
 //! recordings back.
 
 mod blueprint;
+mod compare;
 mod junit;
 mod recorder;
 mod scene;
@@ -9,6 +10,7 @@ mod series;
 mod summary;
 mod verify;
 
+pub use compare::{METRICS, RunSeries, SeriesCollector, svg_plot, write_comparison_rrd};
 pub use junit::{CaseOutcome, JunitCase, junit_xml};
 pub use recorder::{RecordError, RerunRecorder};
 pub use summary::write_summary;

@@ -216,6 +216,7 @@ impl Checker<'_> {
             disturbances,
             criteria,
             record,
+            variants: Vec::new(),
             lines: self.lines,
         })
     }

@@ -50,7 +50,7 @@ pub fn expand_scenario_str(
             "must be a table of axes, each a table of variants".into(),
         ));
     };
-    let mut combinations: Vec<(Vec<String>, Table)> = vec![(Vec::new(), document)];
+    let mut combinations: Vec<(Vec<(String, String)>, Table)> = vec![(Vec::new(), document)];
     for (axis, variants) in axes {
         let Value::Table(variants) = variants else {
             return Err(invalid(format!(
@@ -69,7 +69,7 @@ pub fn expand_scenario_str(
                 let mut merged = table.clone();
                 merge(&mut merged, fragment);
                 let mut names = names.clone();
-                names.push(variant.clone());
+                names.push((axis.clone(), variant.clone()));
                 next.push((names, merged));
             }
         }
@@ -80,17 +80,21 @@ pub fn expand_scenario_str(
         .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
     combinations
         .into_iter()
-        .map(|(names, mut table)| {
+        .map(|(variants, mut table)| {
             let base_name = table
                 .get("name")
                 .and_then(Value::as_str)
                 .map_or_else(|| stem.clone(), str::to_string);
+            let names: Vec<&str> = variants.iter().map(|(_, v)| v.as_str()).collect();
             let name = format!("{base_name}-{}", names.join("-"));
             table.insert("name".into(), Value::String(name));
             let label = format!("{file} [{}]", names.join(", "));
             let merged = toml::to_string(&table).map_err(|e| invalid(e.to_string()))?;
             // Lines of the merged document are not the file's: report the variant instead.
-            load_scenario_str(&label, &merged, base).map_err(|e| ScenarioError { line: None, ..e })
+            let mut scenario = load_scenario_str(&label, &merged, base)
+                .map_err(|e| ScenarioError { line: None, ..e })?;
+            scenario.variants = variants;
+            Ok(scenario)
         })
         .collect()
 }

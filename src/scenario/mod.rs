@@ -175,6 +175,8 @@ pub struct Scenario {
     pub disturbances: Vec<Disturbance>,
     pub criteria: Criteria,
     pub record: RecordSpec,
+    /// The matrix variants this scenario was expanded from, as (axis, variant); empty otherwise.
+    pub variants: Vec<(String, String)>,
     /// Lines of the size-dependent keys, for errors found when the models are loaded.
     pub(crate) lines: load::KeyLines,
 }
