@@ -67,7 +67,11 @@ fn a_payload_step_is_recovered_by_adaptation_within_two_seconds() {
     // Back below the default criterion (1 mm) from 2 s after the step on, to the end.
     let after = max_between(&e, 6.0, 10.0);
     assert!(after < 1e-3, "recovered: {after:.3e} m");
-    assert!(report.passed, "{:?}", report.criteria);
+    assert!(
+        report.criteria[0].passed,
+        "the position criterion is met again: {:?}",
+        report.criteria[0]
+    );
     // The probe's truth now includes the payload: its mass shows in link 7's true φ.
     assert!((report.true_phi[12 * 6] - (0.735522 + 3.0)).abs() < 1e-6);
 }

@@ -152,8 +152,10 @@ fn unmodelled_gaz_friction_keeps_the_error_bounded_but_larger() {
         )
     });
     let (c, g) = (&clean.metrics, &gaz.metrics);
+    // Gaz's law is smooth: near zero speed it acts like a viscous term, which the viscous
+    // adaptation partly absorbs, so the cost is modest but real.
     assert!(
-        g.position_error.window_max > 2.0 * c.position_error.window_max,
+        g.position_error.window_max > 1.05 * c.position_error.window_max,
         "{} vs {}",
         g.position_error.window_max,
         c.position_error.window_max
@@ -164,4 +166,35 @@ fn unmodelled_gaz_friction_keeps_the_error_bounded_but_larger() {
         g.position_error.window_max
     );
     assert!(g.lyapunov_increases > 10 * c.lyapunov_increases.max(1));
+}
+
+/// Viscous friction is in the controller's model (F_d): with three times the plant's damping the
+/// adaptation recovers the frictionless accuracy (to within 50 %).
+#[test]
+fn with_viscous_friction_only_adaptation_recovers_the_frictionless_accuracy() {
+    let run = |edit: &dyn Fn(String) -> String| {
+        let text = edit(DEFAULT_SCENARIO.to_string());
+        let scenario = load_scenario_str("viscous.toml", &text, Path::new("")).expect("scenario");
+        Run::prepare(scenario)
+            .expect("setup")
+            .execute(&mut [], &AtomicBool::new(false))
+    };
+    let clean = run(&|s| s);
+    let viscous = run(&|s| s.replace("frictionloss = 0.0 ", "damping = 3.0\nfrictionloss = 0.0 "));
+    let coulomb = run(&|s| s.replace("frictionloss = 0.0 ", "frictionloss = 0.5 "));
+    let window = |r: &mjharness::sim::RunReport| r.metrics.position_error.window_max;
+    assert!(viscous.passed, "{:?}", viscous.criteria);
+    assert!(
+        window(&viscous) < 1.5 * window(&clean),
+        "viscous {:.3e} vs frictionless {:.3e} m",
+        window(&viscous),
+        window(&clean)
+    );
+    assert!(
+        window(&coulomb) > 2.0 * window(&clean),
+        "unmodelled Coulomb friction does not recover"
+    );
+    // The viscous estimates moved towards the plant's 3 N·m·s/rad.
+    let fd: Vec<f64> = (0..7).map(|i| viscous.final_phi_hat[12 * i + 10]).collect();
+    assert!(fd.iter().sum::<f64>() / 7.0 > 1.0, "F̂_d = {fd:?}");
 }

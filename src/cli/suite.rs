@@ -351,7 +351,7 @@ fn write_study(out: &Path, cases: &[Case]) -> Result<(), String> {
         } else {
             format!("sub-task: {group}")
         };
-        md.push_str(&format!("## {title}\n\n| run | RMS ‖e_p‖ (mm) | final-window max ‖e_p‖ (mm) | final β | β gained vs no sub-task | self-motion stalls at (s) | Lyapunov increases | ‖mean |τᵢ|‖ (N·m) |\n|---|---|---|---|---|---|---|---|\n"));
+        md.push_str(&format!("## {title}\n\n| run | RMS ‖e_p‖ (mm) | final-window max ‖e_p‖ (mm) | final β | β gained vs no sub-task | self-motion stalls at (s) | Lyapunov increases | ‖mean abs τ‖ (N·m) |\n|---|---|---|---|---|---|---|---|\n"));
         for c in &members {
             let Ok(report) = &c.result else {
                 md.push_str(&format!("| {} | error | | | | | | |\n", others(c)));
