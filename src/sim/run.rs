@@ -240,31 +240,29 @@ impl Run {
             law.check_size(n)
                 .map_err(|why| scenario.error_at("plant.friction", why))?;
         }
-        let measurement = match scenario.disturbances.iter().find_map(|d| match d {
-            Disturbance::Measurement {
-                noise_q,
-                noise_qd,
-                bias_q,
-                delay_ticks,
-                seed,
-            } => Some((*noise_q, *noise_qd, bias_q.clone(), *delay_ticks, *seed)),
-            _ => None,
-        }) {
-            None => None,
-            Some((noise_q, noise_qd, bias, delay_ticks, seed)) => {
-                let key = scenario
-                    .disturbances
-                    .iter()
-                    .position(|d| matches!(d, Disturbance::Measurement { .. }))
-                    .map(|i| format!("disturbance[{i}]"))
-                    .unwrap_or_default();
+        // At most one measurement disturbance (the scenario loader checks); its bias per joint.
+        let measurement = scenario
+            .disturbances
+            .iter()
+            .enumerate()
+            .find_map(|(i, d)| match d {
+                Disturbance::Measurement {
+                    noise_q,
+                    noise_qd,
+                    bias_q,
+                    delay_ticks,
+                    seed,
+                } => Some((i, *noise_q, *noise_qd, bias_q, *delay_ticks, *seed)),
+                _ => None,
+            })
+            .map(|(i, noise_q, noise_qd, bias, delay_ticks, seed)| {
                 let bias = match bias {
-                    Some(b) => per_joint(&key, &b)?,
+                    Some(b) => per_joint(&format!("disturbance[{i}]"), b)?,
                     None => vec![0.0; n],
                 };
-                Some(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
-            }
-        };
+                Ok::<_, ScenarioError>(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
+            })
+            .transpose()?;
         let timestep = model.timestep();
         let site = model
             .id(ObjectKind::Site, &scenario.plant.site)
