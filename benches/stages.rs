@@ -17,7 +17,7 @@ use mjharness::control::{
 use mjharness::mujoco::{Data, Model};
 use mjharness::record::RerunRecorder;
 use mjharness::robot::{Chain, chain_from_urdf_file, null_space_projector, pseudo_inverse};
-use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::scenario::{ControlLaw, DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::{Observer, Run};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -117,12 +117,15 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
             }),
         ),
     ];
+    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
+        panic!("the default scenario runs the adaptive law");
+    };
     for (name, objective) in sub_tasks {
         let chain = chain();
         let gains = Gains {
-            k1: scenario.controller.k1,
-            k2: scenario.controller.k2,
-            kr: DVector::from_vec(scenario.controller.kr.clone()),
+            k1: spec.k1,
+            k2: spec.k2,
+            kr: DVector::from_vec(spec.kr.clone()),
             gamma: DVector::from_element(chain.parameter_count(), 1.0),
         };
         let phi0 = nominal.clone();
@@ -147,7 +150,7 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 controller
-                    .tick(1.3, black_box(&Q), &QD, &desired, 1e-3)
+                    .step(1.3, black_box(&Q), &QD, &desired, 1e-3)
                     .expect("regular")
             })
         });

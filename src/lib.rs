@@ -2,12 +2,14 @@
 //! high-fidelity MuJoCo plant.
 //!
 //! Layout: [`mujoco`] is the only module that touches the C API; [`robot`] is the controller's own
-//! URDF-based model of the arm; [`sim`] joins plant and controller through [`sim::Plant`].
+//! URDF-based model of the arm; [`plant`] says what a plant is, engine-free; [`sim`] joins plant
+//! and controller through [`plant::Plant`] and [`control::Controller`].
 
 pub mod cli;
 pub mod control;
 pub mod models;
 pub mod mujoco;
+pub mod plant;
 pub mod record;
 pub mod robot;
 pub mod scenario;

@@ -8,9 +8,10 @@ use mjharness::control::{
 };
 use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use mjharness::mujoco::{Model, MujocoPlant};
+use mjharness::plant::Plant;
 use mjharness::robot::chain_from_urdf_str;
-use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
-use mjharness::sim::{Plant, Run, RunEnd, RunReport};
+use mjharness::scenario::{ControlLaw, DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::sim::{Run, RunEnd, RunReport};
 use nalgebra::{DVector, Vector3};
 
 /// The default scenario with its text edited by `edit`, run to the end.
@@ -32,7 +33,12 @@ fn the_default_scenario_converges_from_zero_parameter_knowledge() {
         report.initial_orientation_error >= 10f64.to_radians(),
         "starts ≥ 10° off"
     );
-    assert!(report.final_phi_hat.len() == 84 && report.metrics.lyapunov_initial > 0.0);
+    let phi_hat = report
+        .final_phi_hat
+        .as_ref()
+        .expect("the adaptive law reports φ̂");
+    let lyapunov = report.metrics.lyapunov.expect("the adaptive law has a V");
+    assert!(phi_hat.len() == 84 && lyapunov.initial > 0.0);
     let m = &report.metrics;
     assert!(
         m.position_error.window_max < 1e-3,
@@ -77,24 +83,27 @@ fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
     // error right after the initial torque saturation.
     let clean = run_default(|s| s);
     let coulomb = run_default(|s| s.replace("frictionloss = 0.0 ", "frictionloss = 0.5 "));
-    let (c, f) = (&clean.metrics, &coulomb.metrics);
+    let (c, f) = (
+        clean.metrics.lyapunov.expect("probed"),
+        coulomb.metrics.lyapunov.expect("probed"),
+    );
     assert!(
-        c.lyapunov_increases <= 20,
+        c.increases <= 20,
         "frictionless: {} increasing ticks",
-        c.lyapunov_increases
+        c.increases
     );
     assert!(
-        c.max_lyapunov_increase < 1e-4 * c.lyapunov_initial,
+        c.max_increase < 1e-4 * c.initial,
         "frictionless max increase {}",
-        c.max_lyapunov_increase
+        c.max_increase
     );
     assert!(
-        f.lyapunov_increases >= 100 * c.lyapunov_increases.max(10),
+        f.increases >= 100 * c.increases.max(10),
         "Coulomb: {} increasing ticks",
-        f.lyapunov_increases
+        f.increases
     );
     assert!(
-        f.position_error.window_max > c.position_error.window_max,
+        coulomb.metrics.position_error.window_max > clean.metrics.position_error.window_max,
         "friction costs accuracy"
     );
 }
@@ -104,10 +113,13 @@ fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
 fn check_ud_dot(sub_task: Option<SubTask>) {
     let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
     let chain = chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, None).expect("chain");
+    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
+        panic!("the default scenario runs the adaptive law");
+    };
     let gains = Gains {
-        k1: scenario.controller.k1,
-        k2: scenario.controller.k2,
-        kr: DVector::from_vec(scenario.controller.kr.clone()),
+        k1: spec.k1,
+        k2: spec.k2,
+        kr: DVector::from_vec(spec.kr.clone()),
         gamma: DVector::from_element(chain.parameter_count(), 1.0),
     };
     let phi0 = DVector::zeros(chain.parameter_count());
@@ -135,7 +147,7 @@ fn check_ud_dot(sub_task: Option<SubTask>) {
         let (q, qd) = (plant.positions().to_vec(), plant.velocities().to_vec());
         let desired = scenario.trajectory.sample(t);
         let out = controller
-            .tick(t, &q, &qd, &desired, 1e-3)
+            .step(t, &q, &qd, &desired, 1e-3)
             .expect("regular");
         if tick % 250 == 100 {
             let shifted = |s: f64| {
@@ -155,7 +167,9 @@ fn check_ud_dot(sub_task: Option<SubTask>) {
             );
             checked += 1;
         }
-        plant.apply_torques(out.torque.as_slice()).expect("finite");
+        plant
+            .apply_torques(out.output.torque.as_slice())
+            .expect("finite");
         plant.step().expect("steps");
     }
     assert_eq!(checked, 12);

@@ -110,6 +110,7 @@ fn measurement_noise_and_delay_are_seeded_and_felt_by_the_controller() {
         "seeded: deterministic"
     );
     assert!(
-        noisy.metrics.filtered_error.window_rms > 2.0 * clean.metrics.filtered_error.window_rms
+        noisy.metrics.filtered_error.expect("‖r‖").window_rms
+            > 2.0 * clean.metrics.filtered_error.expect("‖r‖").window_rms
     );
 }

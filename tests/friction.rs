@@ -9,9 +9,10 @@ use std::sync::atomic::AtomicBool;
 
 use common::panda_model_edited;
 use mjharness::mujoco::MujocoPlant;
+use mjharness::plant::Plant;
+use mjharness::plant::friction::{FrictionLaw, PANDA_GAZ};
 use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
-use mjharness::sim::friction::{FrictionLaw, PANDA_GAZ};
-use mjharness::sim::{Plant, Run};
+use mjharness::sim::Run;
 
 /// Gaz et al.'s law as printed in panda-facts.md, written out independently.
 fn gaz(phi: [f64; 3], v: f64) -> f64 {
@@ -165,7 +166,8 @@ fn unmodelled_gaz_friction_keeps_the_error_bounded_but_larger() {
         "bounded: {}",
         g.position_error.window_max
     );
-    assert!(g.lyapunov_increases > 10 * c.lyapunov_increases.max(1));
+    let increases = |m: &mjharness::sim::metrics::Metrics| m.lyapunov.expect("probed").increases;
+    assert!(increases(g) > 10 * increases(c).max(1));
 }
 
 /// Viscous friction is in the controller's model (F_d): with three times the plant's damping the
@@ -195,6 +197,8 @@ fn with_viscous_friction_only_adaptation_recovers_the_frictionless_accuracy() {
         "unmodelled Coulomb friction does not recover"
     );
     // The viscous estimates moved towards the plant's 3 N·m·s/rad.
-    let fd: Vec<f64> = (0..7).map(|i| viscous.final_phi_hat[12 * i + 10]).collect();
+    let fd: Vec<f64> = (0..7)
+        .map(|i| viscous.final_phi_hat.as_ref().expect("φ̂")[12 * i + 10])
+        .collect();
     assert!(fd.iter().sum::<f64>() / 7.0 > 1.0, "F̂_d = {fd:?}");
 }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use common::{Lcg, panda_model, panda_model_edited, random_configuration};
 use mjharness::mujoco::{Integrator, MujocoPlant};
-use mjharness::sim::Plant;
+use mjharness::plant::Plant;
 
 #[test]
 fn mj_inverse_recovers_the_applied_torques() {

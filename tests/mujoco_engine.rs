@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use common::panda_model;
 use mjharness::mujoco::{Data, DivergenceReason, Model, MujocoError, MujocoPlant};
-use mjharness::sim::{Plant, PlantError};
+use mjharness::plant::{Plant, PlantError};
 
 /// A plane and ten free boxes 0.3 m above it, with a stack big enough to load but too small for
 /// the contacts once the boxes land (see mujoco-2.2.2-notes.md).

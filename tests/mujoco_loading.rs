@@ -7,7 +7,7 @@ use std::process::Command;
 use common::{crate_path, panda_model};
 use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF};
 use mjharness::mujoco::{Model, MujocoError, MujocoPlant};
-use mjharness::sim::Plant;
+use mjharness::plant::Plant;
 
 /// Sum of the link masses 0..7 in panda-facts.md (Gaz et al. 2019).
 const PANDA_TOTAL_MASS: f64 =

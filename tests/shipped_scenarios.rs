@@ -1,21 +1,104 @@
-//! Every scenario shipped in `scenarios/` (matrices expanded) loads, runs to the end and meets
-//! its own criteria.
+//! Every scenario shipped in `scenarios/` (matrices expanded) loads, runs to the end, meets its
+//! own criteria, and reproduces the numbers recorded in `tests/golden/shipped-scenarios.json`:
+//! final-window errors and the final φ̂ to 1e-9 relative. A change that is not meant to alter
+//! results must leave them as they are; one that is (a new scenario, a retune) re-records them
+//! with `MJHARNESS_BLESS=1 cargo test --release --test shipped_scenarios` and says why.
 
+use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
 use mjharness::scenario::expand_scenario_file;
-use mjharness::sim::{Run, RunEnd};
+use mjharness::sim::{Run, RunEnd, RunReport};
+use serde::{Deserialize, Serialize};
+
+/// The numbers of one run that must not drift.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Fingerprint {
+    position_window_max: f64,
+    position_window_rms: f64,
+    orientation_window_max: f64,
+    orientation_window_rms: f64,
+    /// None for a law that does not adapt φ̂.
+    final_phi_hat: Option<Vec<f64>>,
+}
+
+impl Fingerprint {
+    fn of(report: &RunReport) -> Self {
+        let m = &report.metrics;
+        Self {
+            position_window_max: m.position_error.window_max,
+            position_window_rms: m.position_error.window_rms,
+            orientation_window_max: m.orientation_error.window_max,
+            orientation_window_rms: m.orientation_error.window_rms,
+            final_phi_hat: report.final_phi_hat.clone(),
+        }
+    }
+}
+
+/// Relative agreement to 1e-9 (with a floor far below any value that matters).
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-15
+}
+
+fn differences(name: &str, got: &Fingerprint, want: &Fingerprint) -> Vec<String> {
+    let mut out = Vec::new();
+    let scalars = [
+        (
+            "position_window_max",
+            got.position_window_max,
+            want.position_window_max,
+        ),
+        (
+            "position_window_rms",
+            got.position_window_rms,
+            want.position_window_rms,
+        ),
+        (
+            "orientation_window_max",
+            got.orientation_window_max,
+            want.orientation_window_max,
+        ),
+        (
+            "orientation_window_rms",
+            got.orientation_window_rms,
+            want.orientation_window_rms,
+        ),
+    ];
+    for (key, g, w) in scalars {
+        if !close(g, w) {
+            out.push(format!("{name}: {key} = {g:e}, recorded {w:e}"));
+        }
+    }
+    match (&got.final_phi_hat, &want.final_phi_hat) {
+        (None, None) => {}
+        (Some(g), Some(w)) if g.len() == w.len() => {
+            for (i, (g, w)) in g.iter().zip(w).enumerate() {
+                if !close(*g, *w) {
+                    out.push(format!("{name}: φ̂[{i}] = {g:e}, recorded {w:e}"));
+                }
+            }
+        }
+        (g, w) => out.push(format!(
+            "{name}: φ̂ has {:?} entries, recorded {:?}",
+            g.as_ref().map(Vec::len),
+            w.as_ref().map(Vec::len)
+        )),
+    }
+    out
+}
 
 #[test]
-fn every_shipped_scenario_passes_its_criteria() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
+fn every_shipped_scenario_passes_its_criteria_with_unchanged_numbers() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let golden_path = root.join("tests/golden/shipped-scenarios.json");
+    let mut files: Vec<_> = std::fs::read_dir(root.join("scenarios"))
         .expect("scenarios/")
         .map(|e| e.expect("entry").path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
     assert!(files.len() >= 4, "the default plus a few more: {files:?}");
+    let mut got = BTreeMap::new();
     for file in files {
         for scenario in expand_scenario_file(&file).unwrap_or_else(|e| panic!("{e}")) {
             let name = scenario.name.clone();
@@ -24,6 +107,30 @@ fn every_shipped_scenario_passes_its_criteria() {
                 .execute(&mut [], &AtomicBool::new(false));
             assert_eq!(report.end, RunEnd::Completed, "{name}");
             assert!(report.passed, "{name}: {:?}", report.criteria);
+            got.insert(name, Fingerprint::of(&report));
         }
     }
+    if std::env::var_os("MJHARNESS_BLESS").is_some() {
+        std::fs::create_dir_all(golden_path.parent().expect("tests/golden")).expect("mkdir");
+        let text = serde_json::to_string_pretty(&got).expect("json");
+        std::fs::write(&golden_path, text + "\n").expect("write golden");
+        return;
+    }
+    let text = std::fs::read_to_string(&golden_path).expect("tests/golden/shipped-scenarios.json");
+    let want: BTreeMap<String, Fingerprint> = serde_json::from_str(&text).expect("golden parses");
+    let mut problems = Vec::new();
+    for (name, g) in &got {
+        match want.get(name) {
+            None => problems.push(format!("{name}: not recorded (bless it)")),
+            Some(w) => problems.extend(differences(name, g, w)),
+        }
+    }
+    for name in want.keys().filter(|n| !got.contains_key(*n)) {
+        problems.push(format!("{name}: recorded but no longer shipped"));
+    }
+    assert!(
+        problems.is_empty(),
+        "numbers moved:\n{}",
+        problems.join("\n")
+    );
 }

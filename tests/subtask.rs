@@ -10,7 +10,7 @@ use common::{Lcg, panda_chain, panda_model, random_configuration};
 use mjharness::control::{Geometry, Objective, SubTask};
 use mjharness::robot::Chain;
 use mjharness::scenario::load_scenario_str;
-use mjharness::sim::{Event, Observer, Run, RunReport, TickSample};
+use mjharness::sim::{Event, Observer, Run, RunReport, TickSample, adaptive_controller};
 use nalgebra::{DVector, Vector3};
 use num_dual::{Dual64, DualNum};
 
@@ -307,8 +307,9 @@ fn initial_ud(text: &str) -> Vec<f64> {
     let scenario = load_scenario_str("probe.toml", text, Path::new("")).expect("scenario");
     let desired = scenario.trajectory.sample(0.0);
     let q0 = scenario.initial.q.clone();
-    let run = Run::prepare(scenario).expect("setup");
-    run.controller
+    let chain = scenario.controller.urdf.load_urdf(None).expect("URDF");
+    adaptive_controller(&scenario, chain)
+        .expect("the adaptive law")
         .desired_joint_velocity(0.0, &q0, &desired)
         .expect("regular")
         .as_slice()

@@ -177,21 +177,24 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         .filter(|n| n.has_tag_name("testcase"))
         .filter_map(|n| n.attribute("name"))
         .collect();
-    assert_eq!(names.len(), 4 * 6, "friction × sub-task");
-    for friction in ["none", "viscous", "coulomb", "gaz"] {
-        for sub_task in [
-            "none",
-            "manipulability",
-            "joint-limits",
-            "impact-force",
-            "potential-energy",
-            "posture",
-        ] {
-            let name = format!("friction-study-{friction}-{sub_task}");
-            assert!(
-                names.contains(&name.as_str()),
-                "{name} missing from {names:?}"
-            );
+    const CONTROLLERS: [&str; 4] = ["adaptive", "osc", "computed-torque", "pd-gravity"];
+    assert_eq!(names.len(), 4 * 4 * 6, "controller × friction × sub-task");
+    for controller in CONTROLLERS {
+        for friction in ["none", "viscous", "coulomb", "gaz"] {
+            for sub_task in [
+                "none",
+                "manipulability",
+                "joint-limits",
+                "impact-force",
+                "potential-energy",
+                "posture",
+            ] {
+                let name = format!("friction-study-{controller}-{friction}-{sub_task}");
+                assert!(
+                    names.contains(&name.as_str()),
+                    "{name} missing from {names:?}"
+                );
+            }
         }
     }
     // The variants really changed the plant and the controller.
@@ -207,18 +210,34 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
             .map(|s| s["report"].clone())
             .expect("run")
     };
-    assert!(report("friction-study-none-none")["metrics"]["sub_task"].is_null());
+    assert!(report("friction-study-adaptive-none-none")["metrics"]["sub_task"].is_null());
     assert_eq!(
-        report("friction-study-none-posture")["metrics"]["sub_task"]["objective"],
+        report("friction-study-osc-none-posture")["metrics"]["sub_task"]["objective"],
         "posture"
     );
+    for controller in CONTROLLERS {
+        let run = report(&format!("friction-study-{controller}-none-none"));
+        assert_eq!(run["controller"], controller);
+        // Only the adaptive law has φ̂ and a Lyapunov function.
+        assert_eq!(
+            run["final_phi_hat"].is_array(),
+            controller == "adaptive",
+            "{controller}"
+        );
+        assert_eq!(
+            run["metrics"]["lyapunov"].is_object(),
+            controller == "adaptive",
+            "{controller}"
+        );
+    }
     let window = |name: &str| {
         report(name)["metrics"]["position_error"]["window_max"]
             .as_f64()
             .expect("number")
     };
     assert!(
-        window("friction-study-coulomb-none") > 2.0 * window("friction-study-none-none"),
+        window("friction-study-adaptive-coulomb-none")
+            > 2.0 * window("friction-study-adaptive-none-none"),
         "unmodelled Coulomb friction costs accuracy"
     );
 
@@ -233,12 +252,16 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
             .filter(|k| k.starts_with(&format!("/compare/{metric}/")))
             .count()
     };
-    assert_eq!(count("ep_norm"), 24);
+    assert_eq!(count("ep_norm"), 96);
     assert_eq!(
         count("beta"),
-        20,
-        "the four runs without a sub-task have no β"
+        80,
+        "the sixteen runs without a sub-task have no β"
     );
+    // … grouped by controller.
+    for controller in CONTROLLERS {
+        assert_eq!(count(&format!("ep_norm/{controller}")), 24, "{controller}");
+    }
     // The report: a table and a plot per sub-task, β gained against the run without one.
     let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
     for sub_task in [
@@ -260,7 +283,7 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
     let manipulability_row = report
         .lines()
         .skip_while(|l| !l.contains("## sub-task: manipulability"))
-        .find(|l| l.starts_with("| none |"))
+        .find(|l| l.starts_with("| adaptive, none |"))
         .expect("frictionless manipulability row");
     let gained: f64 = manipulability_row
         .split('|')
@@ -271,6 +294,34 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         gained > 0.03,
         "manipulability gained {gained}: {manipulability_row}"
     );
+
+    // Per friction law, the controllers side by side, with a plot of them overlaid.
+    for friction in ["none", "viscous", "coulomb", "gaz"] {
+        let table: Vec<&str> = report
+            .lines()
+            .skip_while(|l| *l != format!("### friction: {friction}"))
+            .skip(1)
+            .take_while(|l| !l.starts_with("###") && !l.starts_with("## "))
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| controller"))
+            .collect();
+        assert_eq!(table.len(), 4 * 6, "{friction}: {table:?}");
+        for controller in CONTROLLERS {
+            assert!(
+                table
+                    .iter()
+                    .any(|l| l.starts_with(&format!("| {controller} | none |"))),
+                "{friction}: no {controller} row"
+            );
+        }
+        let plot = out.join(format!("plots/ep-controllers-{friction}.svg"));
+        let svg = std::fs::read_to_string(&plot).expect("plot");
+        roxmltree::Document::parse(&svg).expect("valid SVG");
+        assert_eq!(
+            svg.matches("<polyline").count(),
+            4,
+            "one line per controller"
+        );
+    }
 
     // `run` refuses a matrix file with a pointer to `suite`.
     let single = Command::new(env!("CARGO_BIN_EXE_mjharness"))

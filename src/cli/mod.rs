@@ -7,6 +7,7 @@ mod logging;
 mod rrd_info;
 mod run;
 mod simulate;
+mod study;
 mod suite;
 
 use std::path::Path;

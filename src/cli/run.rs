@@ -126,7 +126,12 @@ fn run_summary_scenario(path: &Option<PathBuf>) -> String {
 
 fn print_report(report: &RunReport) {
     let m = &report.metrics;
-    println!("\nscenario {} — {}", report.scenario, report.end.describe());
+    println!(
+        "\nscenario {} ({} controller) — {}",
+        report.scenario,
+        report.controller,
+        report.end.describe()
+    );
     println!(
         "start {:.1} mm / {:.1}° from the trajectory; {:.2} s simulated in {:.2} s ({:.0}x real time)",
         report.initial_position_error * 1e3,
@@ -152,15 +157,23 @@ fn print_report(report: &RunReport) {
     };
     row("‖e_p‖ (m)", &m.position_error, 1.0);
     row("‖e_v‖", &m.orientation_error, 1.0);
-    row("‖r‖ (rad/s)", &m.filtered_error, 1.0);
+    if let Some(r) = &m.filtered_error {
+        row("‖r‖ (rad/s)", r, 1.0);
+    }
+    let lyapunov = m.lyapunov.map_or_else(
+        || "no Lyapunov function".to_string(),
+        |v| {
+            format!(
+                "Lyapunov: largest increase {:.3e}, V {:.3e} → {:.3e}",
+                v.max_increase, v.initial, v.final_value
+            )
+        },
+    );
     println!(
-        "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; Lyapunov: largest increase {:.3e}, V {:.3e} → {:.3e}",
+        "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; {lyapunov}",
         m.saturation_any * 100.0,
         m.min_sigma,
         m.negative_e0_ticks,
-        m.max_lyapunov_increase,
-        m.lyapunov_initial,
-        m.lyapunov_final
     );
     if let Some(st) = &m.sub_task {
         println!(

@@ -8,7 +8,7 @@ use std::time::Instant;
 use super::CommandResult;
 use crate::models::BUILTIN_PANDA;
 use crate::mujoco::MujocoPlant;
-use crate::sim::Plant;
+use crate::plant::Plant;
 
 #[derive(clap::Args)]
 pub(super) struct Args {

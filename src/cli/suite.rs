@@ -11,11 +11,9 @@ use serde_json::json;
 
 use super::CommandResult;
 use super::run::{Viewer, execute};
+use super::study::write_study;
 use crate::control::SubTask;
-use crate::record::{
-    CaseOutcome, JunitCase, METRICS, RunSeries, SeriesCollector, junit_xml, svg_plot,
-    write_comparison_rrd,
-};
+use crate::record::{CaseOutcome, JunitCase, RunSeries, SeriesCollector, junit_xml};
 use crate::robot::Chain;
 use crate::scenario::{Scenario, expand_scenario_file};
 use crate::sim::{Run, RunEnd, RunReport};
@@ -40,16 +38,26 @@ pub(super) struct Args {
 }
 
 /// One scenario's result.
-struct Case {
-    file: PathBuf,
-    name: String,
-    seconds: f64,
-    result: Result<RunReport, String>,
+pub(super) struct Case {
+    pub file: PathBuf,
+    pub name: String,
+    pub seconds: f64,
+    pub result: Result<RunReport, String>,
     /// Matrix variants (axis, variant), and the decimated series for the comparison.
-    variants: Vec<(String, String)>,
-    series: Option<RunSeries>,
+    pub variants: Vec<(String, String)>,
+    pub series: Option<RunSeries>,
     /// The controller's model and sub-task, to evaluate β at another run's final configuration.
-    model: Option<(Chain, Option<SubTask>)>,
+    pub model: Option<(Chain, Option<SubTask>)>,
+}
+
+impl Case {
+    /// This case's variant on a matrix axis.
+    pub fn variant(&self, axis: &str) -> Option<&str> {
+        self.variants
+            .iter()
+            .find(|(a, _)| a == axis)
+            .map(|(_, v)| v.as_str())
+    }
 }
 
 fn scenario_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
@@ -82,9 +90,6 @@ fn scenario_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
 
 /// Control ticks per kept sample of the comparison series (100 Hz at 1 kHz).
 const COMPARE_DECIMATION: usize = 10;
-
-/// Self-motion below this counts as stalled, rad/s.
-const STALL_SPEED: f64 = 1e-3;
 
 /// A scenario to run, or a file that could not be read into scenarios.
 enum Job {
@@ -133,7 +138,12 @@ fn run_case(job: &Job, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
         },
         Job::Run { file, scenario } => {
             let name = scenario.name.clone();
-            let mut collector = SeriesCollector::new(&name, COMPARE_DECIMATION);
+            let group = scenario
+                .variants
+                .iter()
+                .find(|(axis, _)| axis == "controller")
+                .map(|(_, v)| v.clone());
+            let mut collector = SeriesCollector::new(&name, group, COMPARE_DECIMATION);
             let mut model = None;
             let result = Run::prepare((**scenario).clone())
                 .map_err(|e| e.to_string())
@@ -298,116 +308,4 @@ pub(super) fn run(args: &Args) -> CommandResult {
     } else {
         ExitCode::from(1)
     })
-}
-
-/// The first time after which the self-motion stays below [`STALL_SPEED`] to the end.
-fn stall_time(series: &RunSeries) -> Option<f64> {
-    let speed = &series.values[3];
-    let last_moving = speed.iter().rposition(|&v| v >= STALL_SPEED)?;
-    series.time.get(last_moving + 1).copied()
-}
-
-/// The matrix's comparison recording and report: one table (and one ‖e_p‖ plot) per sub-task
-/// variant, a row per value of the other axes.
-fn write_study(out: &Path, cases: &[Case]) -> Result<(), String> {
-    let runs: Vec<RunSeries> = cases.iter().filter_map(|c| c.series.clone()).collect();
-    write_comparison_rrd(&out.join("compare.rrd"), &runs)?;
-    let plots = out.join("plots");
-    std::fs::create_dir_all(&plots)
-        .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
-    let axis_of = |c: &Case, axis: &str| {
-        c.variants
-            .iter()
-            .find(|(a, _)| a == axis)
-            .map(|(_, v)| v.clone())
-    };
-    let others = |c: &Case| {
-        c.variants
-            .iter()
-            .filter(|(a, _)| a != "sub_task")
-            .map(|(_, v)| v.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let mut groups: Vec<String> = cases
-        .iter()
-        .filter_map(|c| axis_of(c, "sub_task"))
-        .collect();
-    groups.dedup();
-    groups.sort();
-    groups.dedup();
-    if groups.is_empty() {
-        groups.push(String::new());
-    }
-    let mut md = String::from("# Comparison report\n\n");
-    md.push_str(&format!("{} runs. Tracking errors as the controller measures them; β gained is the run's final β minus β at the final configuration of the same run without a sub-task; the self-motion stalls when ‖(I − J⁺J)θ̇‖ stays below {STALL_SPEED} rad/s. The overlaid series are in `compare.rrd` ({}).\n\n", cases.len(), METRICS.iter().map(|(m, _)| format!("`compare/{m}/<run>`")).collect::<Vec<_>>().join(", ")));
-    for group in &groups {
-        let members: Vec<&Case> = cases
-            .iter()
-            .filter(|c| group.is_empty() || axis_of(c, "sub_task").as_deref() == Some(group))
-            .collect();
-        let title = if group.is_empty() {
-            "all runs".to_string()
-        } else {
-            format!("sub-task: {group}")
-        };
-        md.push_str(&format!("## {title}\n\n| run | RMS ‖e_p‖ (mm) | final-window max ‖e_p‖ (mm) | final β | β gained vs no sub-task | self-motion stalls at (s) | Lyapunov increases | ‖mean abs τ‖ (N·m) |\n|---|---|---|---|---|---|---|---|\n"));
-        for c in &members {
-            let Ok(report) = &c.result else {
-                md.push_str(&format!("| {} | error | | | | | | |\n", others(c)));
-                continue;
-            };
-            let m = &report.metrics;
-            let beta = m.sub_task.as_ref().map(|s| s.beta_final);
-            // The same other variants without a sub-task.
-            let baseline = cases.iter().find(|b| {
-                axis_of(b, "sub_task").as_deref() == Some("none") && others(b) == others(c)
-            });
-            let gained = match (
-                &c.model,
-                baseline.and_then(|b| b.result.as_ref().ok()),
-                beta,
-            ) {
-                (Some((chain, Some(task))), Some(base), Some(beta)) => {
-                    Some(beta - task.objective.beta(chain, &base.final_q))
-                }
-                _ => None,
-            };
-            let stall = c.series.as_ref().and_then(stall_time);
-            let fmt = |v: Option<f64>, digits: usize| {
-                v.map_or_else(|| "–".to_string(), |v| format!("{v:.digits$}"))
-            };
-            md.push_str(&format!(
-                "| {} | {:.3} | {:.3} | {} | {} | {} | {} | {:.2} |\n",
-                if others(c).is_empty() {
-                    c.name.clone()
-                } else {
-                    others(c)
-                },
-                m.position_error.rms * 1e3,
-                m.position_error.window_max * 1e3,
-                fmt(beta, 4),
-                fmt(gained, 4),
-                fmt(stall, 2),
-                m.lyapunov_increases,
-                m.mean_abs_torque.iter().map(|t| t * t).sum::<f64>().sqrt()
-            ));
-        }
-        let lines: Vec<(String, &RunSeries)> = members
-            .iter()
-            .filter_map(|c| c.series.as_ref().map(|s| (others(c), s)))
-            .collect();
-        let plot_series: Vec<(&str, &[f64], &[f64])> = lines
-            .iter()
-            .map(|(label, s)| (label.as_str(), s.time.as_slice(), s.values[0].as_slice()))
-            .collect();
-        let file = format!("ep-{}.svg", if group.is_empty() { "all" } else { group });
-        std::fs::write(
-            plots.join(&file),
-            svg_plot(&format!("‖e_p‖ (m), {title}"), &plot_series),
-        )
-        .map_err(|e| e.to_string())?;
-        md.push_str(&format!("\n![‖e_p‖ over time, {title}](plots/{file})\n\n"));
-    }
-    std::fs::write(out.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))
 }

@@ -1,13 +1,136 @@
-//! The adaptive task-space tracking controller of Tatlicioglu et al. (2005), (19)–(36), with the
-//! corrected Λ. It sees only the joint state, the time, the desired trajectory and its own URDF
-//! model ([`crate::robot::Chain`]).
+//! Controllers: the [`Controller`] trait the closed loop drives, and its implementations. Each
+//! sees only the time, the measured joint state, the desired trajectory and its own URDF model
+//! ([`crate::robot::Chain`]); none knows the plant's parameters.
+//!
+//! - [`adaptive`]: the adaptive unit-quaternion tracking law of Tatlicioglu et al. (2005),
+//!   (19)–(36), with the corrected Λ and the null-space sub-task controller (39)–(47);
+//! - [`osc`]: Khatib's operational-space control with a null-space posture (robosuite's
+//!   `OSC_POSE`);
+//! - [`computed_torque`]: resolved-acceleration computed torque with the nominal model;
+//! - [`pd_gravity`]: a task-space PD through Jᵀ plus nominal gravity compensation.
 
-mod gains;
+pub mod adaptive;
+pub mod computed_torque;
 mod geometry;
+pub mod osc;
+pub mod pd_gravity;
+mod pose_error;
 pub mod subtask;
-mod tracking;
+mod task_space;
 
-pub use gains::{Gains, LambdaConvention, UdDotMethod};
+use nalgebra::{DVector, Vector3};
+
+use crate::robot::quaternion::Quaternion;
+use crate::robot::{Chain, Jacobian, SingularJacobian};
+use crate::trajectory::DesiredState;
+
+pub use adaptive::{AdaptiveTick, Gains, LambdaConvention, TrackingController, UdDotMethod};
+pub use computed_torque::ComputedTorqueController;
 pub use geometry::Geometry;
+pub use osc::OperationalSpaceController;
+pub use pd_gravity::PdGravityController;
+pub use pose_error::{PoseErrorTracker, PoseErrors, TrackingErrors};
 pub use subtask::{Objective, SubTask, SubTaskEvaluation};
-pub use tracking::{ControlError, TickOutput, TrackingController, TrackingErrors};
+pub use task_space::{NullSpaceInput, TaskSpaceGains};
+
+/// Why a control tick could not produce a torque.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("at t = {time:.4} s: {source} (σ_min(J) = {sigma_min:.3e}); Remark 1 fails")]
+    Singular {
+        time: f64,
+        sigma_min: f64,
+        source: SingularJacobian,
+    },
+}
+
+/// What every controller reports of one tick, for the harness to log and measure.
+#[derive(Debug, Clone)]
+pub struct TickOutput {
+    /// The commanded τ, before any actuator saturation.
+    pub torque: DVector<f64>,
+    /// e_p, e₀, e_v (19), (23) as the controller measures them.
+    pub errors: TrackingErrors,
+    /// End-effector position p and unit quaternion q (sign-continuous).
+    pub position: Vector3<f64>,
+    pub quaternion: Quaternion<f64>,
+    /// q_d (sign-continuous).
+    pub desired_quaternion: Quaternion<f64>,
+    /// J(θ), for the harness's monitoring (σ_min, Remark 1).
+    pub jacobian: Jacobian<f64>,
+    /// Joint velocity projected on the null space, (I − J⁺J)θ̇: the self-motion.
+    pub self_motion: DVector<f64>,
+    /// The sub-task's β, y_a, h and condition (46), when there is one.
+    pub sub_task: Option<SubTaskEvaluation>,
+    /// ‖r‖ of a law with a filtered tracking error (the adaptive law's r = u_d − θ̇ (31)).
+    pub filtered_error: Option<f64>,
+}
+
+/// The parts of a law's Lyapunov function at its last tick that need no knowledge of the plant.
+/// The harness, which alone knows the plant's true M and φ, completes V = `tracking` +
+/// ½rᵀM r + ½(φ − φ̂)ᵀ Γ⁻¹ (φ − φ̂) (the proof of Theorem 1).
+#[derive(Debug, Clone, Copy)]
+pub struct LyapunovTerms<'a> {
+    /// ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v.
+    pub tracking: f64,
+    /// The filtered error r of that tick.
+    pub r: &'a DVector<f64>,
+    /// φ̂ as used by that tick (before its update).
+    pub phi_hat: &'a DVector<f64>,
+    /// Γ⁻¹, laid out like φ.
+    pub gamma_inverse: &'a DVector<f64>,
+}
+
+/// A task-space tracking controller: one tick from (t, measured θ, θ̇, desired state) to τ, plus
+/// what it wants logged. Everything specific to a law (φ̂, its Lyapunov function, its sub-task)
+/// is reached through the optional methods, so the loop holds no law-specific branch.
+pub trait Controller {
+    /// The kind as scenarios name it: "adaptive", "osc", "computed-torque", "pd-gravity".
+    fn kind(&self) -> &'static str;
+
+    /// The controller's own model of the arm.
+    fn chain(&self) -> &Chain;
+
+    /// The null-space sub-task, when the controller runs one.
+    fn sub_task(&self) -> Option<&SubTask>;
+
+    /// One control tick at time `t`, `dt` before the next one.
+    fn tick(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+        dt: f64,
+    ) -> Result<TickOutput, ControlError>;
+
+    /// Whether ticks report a filtered error ([`TickOutput::filtered_error`]).
+    fn has_filtered_error(&self) -> bool {
+        false
+    }
+
+    /// The current parameter estimate φ̂ of a law that adapts one.
+    fn parameter_estimate(&self) -> Option<&DVector<f64>> {
+        None
+    }
+
+    /// The plant-free terms of the law's Lyapunov function at the last tick, for a law whose
+    /// stability proof has one.
+    fn lyapunov_terms(&self) -> Option<LyapunovTerms<'_>> {
+        None
+    }
+}
+
+/// The singular-Jacobian error of a tick at `t`, with σ_min(J) for the message.
+pub(crate) fn singular_at(
+    chain: &Chain,
+    t: f64,
+    q: &[f64],
+    source: SingularJacobian,
+) -> ControlError {
+    ControlError::Singular {
+        time: t,
+        sigma_min: crate::robot::smallest_singular_value(&chain.kinematics(q).jacobian),
+        source,
+    }
+}

@@ -1,6 +1,6 @@
 //! The only module that touches MuJoCo's C API: bindings, safe `Model`/`Data` with RAII, the
 //! process-wide error/warning handlers, and the [`MujocoPlant`] implementation of
-//! [`crate::sim::Plant`].
+//! [`crate::plant::Plant`].
 
 mod data;
 mod error;

@@ -7,7 +7,7 @@ use super::error::MujocoError;
 use super::ffi;
 use super::info::joint_kind;
 use super::model::{Model, ObjectKind};
-use crate::sim::{Plant, PlantError, SaturatedJoints};
+use crate::plant::{Plant, PlantError, SaturatedJoints};
 
 /// The plant: hinge joints in one chain, one motor per joint, torques clamped to the model's
 /// limits. MuJoCo accepts much that such an arm cannot be (free or slide joints, position servos,

@@ -9,8 +9,21 @@ use rerun::blueprint::{
 
 use super::scene::WORLD;
 
-/// The views of every run, plus the sub-task and friction views when the run has them.
-pub fn blueprint(has_sub_task: bool, has_friction: bool) -> Blueprint {
+/// Which optional views a run's recording has.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Contents {
+    pub sub_task: bool,
+    pub friction: bool,
+    /// The controller reports a filtered error ‖r‖.
+    pub filtered_error: bool,
+    /// The controller adapts φ̂.
+    pub adaptation: bool,
+    /// The controller has a Lyapunov function the harness probes.
+    pub lyapunov: bool,
+}
+
+/// The views of every run, plus those of the signals this run has.
+pub fn blueprint(contents: Contents) -> Blueprint {
     let series = |title: &str, contents: &[&str]| {
         TimeSeriesView::new(title)
             .with_origin("/")
@@ -32,18 +45,27 @@ pub fn blueprint(has_sub_task: bool, has_friction: bool) -> Blueprint {
         ),
         series("joint angles θ and limits (rad)", &["/joints/**"]),
         series("joint torques τ and limits (N·m)", &["/torque/**"]),
-        series("filtered error ‖r‖ (rad/s)", &["/errors/filtered"]),
-        series("adaptation ‖φ̂‖ and link masses (kg)", &["/adaptation/**"]),
-        series("Lyapunov V and its increase", &["/lyapunov/**"]),
         series("σ_min(J) and self-motion", &["/jacobian/**"]),
     ];
-    if has_friction {
+    if contents.filtered_error {
+        views.push(series("filtered error ‖r‖ (rad/s)", &["/errors/filtered"]));
+    }
+    if contents.adaptation {
+        views.push(series(
+            "adaptation ‖φ̂‖ and link masses (kg)",
+            &["/adaptation/**"],
+        ));
+    }
+    if contents.lyapunov {
+        views.push(series("Lyapunov V and its increase", &["/lyapunov/**"]));
+    }
+    if contents.friction {
         views.push(series(
             "plant-side friction torque (N·m)",
             &["/friction/**"],
         ));
     }
-    if has_sub_task {
+    if contents.sub_task {
         views.push(series(
             "sub-task β and y_a",
             &["/subtask/beta", "/subtask/y_a"],

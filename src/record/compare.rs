@@ -25,6 +25,9 @@ pub const METRICS: [(&str, &str); 6] = [
 #[derive(Debug, Clone, Default)]
 pub struct RunSeries {
     pub name: String,
+    /// The group the run is shown under in the comparison (its controller, in a matrix over
+    /// controllers).
+    pub group: Option<String>,
     pub time: Vec<f64>,
     /// Per metric of [`METRICS`], one value per time (NaN where a run has no such signal).
     pub values: [Vec<f64>; 6],
@@ -38,12 +41,13 @@ pub struct SeriesCollector {
 }
 
 impl SeriesCollector {
-    pub fn new(name: &str, every: usize) -> Self {
+    pub fn new(name: &str, group: Option<String>, every: usize) -> Self {
         Self {
             every: every.max(1),
             tick: 0,
             series: RunSeries {
                 name: name.to_string(),
+                group,
                 ..RunSeries::default()
             },
         }
@@ -85,7 +89,10 @@ pub fn write_comparison_rrd(path: &Path, runs: &[RunSeries]) -> Result<(), Strin
             if values.iter().all(|x| x.is_nan()) {
                 continue;
             }
-            let entity = format!("compare/{metric}/{}", run.name);
+            let entity = match &run.group {
+                Some(group) => format!("compare/{metric}/{group}/{}", run.name),
+                None => format!("compare/{metric}/{}", run.name),
+            };
             rec.log_static(
                 entity.as_str(),
                 &SeriesLines::new().with_names([run.name.clone()]),
@@ -99,7 +106,7 @@ pub fn write_comparison_rrd(path: &Path, runs: &[RunSeries]) -> Result<(), Strin
                 .map_err(err)?;
         }
     }
-    let views = METRICS
+    let mut views = METRICS
         .iter()
         .map(|(metric, title)| {
             TimeSeriesView::new(*title)
@@ -107,6 +114,17 @@ pub fn write_comparison_rrd(path: &Path, runs: &[RunSeries]) -> Result<(), Strin
                 .into()
         })
         .collect::<Vec<_>>();
+    // One ‖e_p‖ view per group, so each controller's runs can be read on their own.
+    let mut groups: Vec<&str> = runs.iter().filter_map(|r| r.group.as_deref()).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    for group in groups {
+        views.push(
+            TimeSeriesView::new(format!("‖e_p‖ (m), {group}"))
+                .with_origin(format!("/compare/ep_norm/{group}"))
+                .into(),
+        );
+    }
     Blueprint::new(Grid::new(views).with_grid_columns(2))
         .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
         .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))

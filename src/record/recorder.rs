@@ -9,11 +9,12 @@ use rerun::{
     Color, LineStrips3D, RecordingStream, RecordingStreamBuilder, SeriesLines, TextLog, Transform3D,
 };
 
-use super::blueprint::blueprint;
+use super::blueprint::{Contents, blueprint};
 use super::scene::{self, WORLD};
 use super::series::{SeriesBuffer, TIMELINE};
+use crate::plant::Plant;
 use crate::robot::quaternion::rotation_from_quaternion;
-use crate::sim::{Event, Observer, Plant, Run, RunReport, TickSample};
+use crate::sim::{Event, Observer, Run, RunReport, TickSample};
 
 /// Why a recording could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -34,11 +35,10 @@ struct Handles {
     e0: usize,
     joints: usize,
     torque: usize,
-    filtered_error: usize,
-    phi_norm: usize,
-    link_mass: usize,
-    lyapunov: usize,
-    lyapunov_increase: usize,
+    /// ‖r‖, (‖φ̂‖, m̂ᵢ) and (V, ΔV), when the controller reports them.
+    filtered_error: Option<usize>,
+    adaptation: Option<(usize, usize)>,
+    lyapunov: Option<(usize, usize)>,
     sigma_min: usize,
     self_motion: usize,
     /// β, y_a and (‖J_sN‖², δ̄), when the run has a sub-task.
@@ -155,7 +155,14 @@ impl RerunRecorder {
         let chain = run.controller.chain();
         let n = chain.dof();
         let joint_names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
-        blueprint(run.controller.sub_task().is_some(), run.friction.is_some())
+        let contents = Contents {
+            sub_task: run.controller.sub_task().is_some(),
+            friction: run.friction.is_some(),
+            filtered_error: run.controller.has_filtered_error(),
+            adaptation: run.controller.parameter_estimate().is_some(),
+            lyapunov: run.controller.lyapunov_terms().is_some(),
+        };
+        blueprint(contents)
             .send(rec, rerun::blueprint::BlueprintActivation::default())
             .map_err(err)?;
         scene::log_geometry(rec, run.plant.model()).map_err(err)?;
@@ -183,14 +190,20 @@ impl RerunRecorder {
             "torque/applied",
             joint_names.iter().map(|j| format!("τ {j}")).collect(),
         )?;
-        names("errors/filtered", vec!["‖r‖".into()])?;
-        names("adaptation/phi_norm", vec!["‖φ̂‖".into()])?;
-        names(
-            "adaptation/link_mass",
-            (1..=n).map(|i| format!("m̂{i}")).collect(),
-        )?;
-        names("lyapunov/V", vec!["V".into()])?;
-        names("lyapunov/increase", vec!["ΔV".into()])?;
+        if contents.filtered_error {
+            names("errors/filtered", vec!["‖r‖".into()])?;
+        }
+        if contents.adaptation {
+            names("adaptation/phi_norm", vec!["‖φ̂‖".into()])?;
+            names(
+                "adaptation/link_mass",
+                (1..=n).map(|i| format!("m̂{i}")).collect(),
+            )?;
+        }
+        if contents.lyapunov {
+            names("lyapunov/V", vec!["V".into()])?;
+            names("lyapunov/increase", vec!["ΔV".into()])?;
+        }
         names("jacobian/sigma_min", vec!["σ_min(J)".into()])?;
         names("jacobian/self_motion", vec!["‖(I − J⁺J)θ̇‖".into()])?;
         if run.friction.is_some() {
@@ -247,11 +260,16 @@ impl RerunRecorder {
             e0: s.add("errors/e0", 1),
             joints: s.add("joints/angle", n),
             torque: s.add("torque/applied", n),
-            filtered_error: s.add("errors/filtered", 1),
-            phi_norm: s.add("adaptation/phi_norm", 1),
-            link_mass: s.add("adaptation/link_mass", n),
-            lyapunov: s.add("lyapunov/V", 1),
-            lyapunov_increase: s.add("lyapunov/increase", 1),
+            filtered_error: contents.filtered_error.then(|| s.add("errors/filtered", 1)),
+            adaptation: contents.adaptation.then(|| {
+                (
+                    s.add("adaptation/phi_norm", 1),
+                    s.add("adaptation/link_mass", n),
+                )
+            }),
+            lyapunov: contents
+                .lyapunov
+                .then(|| (s.add("lyapunov/V", 1), s.add("lyapunov/increase", 1))),
             sigma_min: s.add("jacobian/sigma_min", 1),
             self_motion: s.add("jacobian/self_motion", 1),
             friction: run.friction.as_ref().map(|_| s.add("friction/torque", n)),
@@ -301,14 +319,22 @@ impl RerunRecorder {
         b.push(h.e0, &[e.e0]);
         b.push(h.joints, s.q);
         b.push(h.torque, s.applied_torque);
-        b.push(h.filtered_error, &[s.output.r.norm()]);
-        b.push(h.phi_norm, &[s.phi_hat.norm()]);
-        let masses: Vec<f64> = (0..s.q.len())
-            .map(|i| s.phi_hat[crate::robot::parameters::PARAMS_PER_JOINT * i])
-            .collect();
-        b.push(h.link_mass, &masses);
-        b.push(h.lyapunov, &[s.lyapunov]);
-        b.push(h.lyapunov_increase, &[s.lyapunov_increase]);
+        if let (Some(handle), Some(r)) = (h.filtered_error, s.output.filtered_error) {
+            b.push(handle, &[r]);
+        }
+        if let (Some((norm, link_mass)), Some(phi)) = (h.adaptation, s.phi_hat) {
+            b.push(norm, &[phi.norm()]);
+            let masses: Vec<f64> = (0..s.q.len())
+                .map(|i| phi[crate::robot::parameters::PARAMS_PER_JOINT * i])
+                .collect();
+            b.push(link_mass, &masses);
+        }
+        if let (Some((v, increase)), Some(value), Some(delta)) =
+            (h.lyapunov, s.lyapunov, s.lyapunov_increase)
+        {
+            b.push(v, &[value]);
+            b.push(increase, &[delta]);
+        }
         b.push(h.sigma_min, &[s.sigma_min]);
         b.push(h.self_motion, &[s.output.self_motion.norm()]);
         if let Some(friction) = h.friction {

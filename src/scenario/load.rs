@@ -10,9 +10,11 @@ use toml::Spanned;
 
 use super::raw::*;
 use super::*;
+use crate::plant::friction::{FrictionLaw, PANDA_GAZ};
 use crate::scenario::{Disturbance, SubTaskKind, SubTaskSpec};
-use crate::sim::friction::{FrictionLaw, PANDA_GAZ};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
+
+mod controller_table;
 
 /// `scenarios/default.toml`, embedded: the main job.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/default.toml");
@@ -196,6 +198,31 @@ impl Checker<'_> {
                     return Err(self.error(v.span(), key, "needs a [sub_task]"));
                 }
             }
+        }
+        if let ControlLaw::Osc(BaselineSpec {
+            posture: Some(_), ..
+        }) = &controller.law
+            && sub_task.is_some()
+        {
+            return Err(ScenarioError::new(
+                self.file,
+                self.lines.line_of("controller.gains.posture"),
+                "controller.gains.posture",
+                "the null-space term is either the posture or the [sub_task], not both \
+                 (a posture sub-task is [sub_task] kind = \"posture\")",
+            ));
+        }
+        if let Some(v) = &raw.criteria.max_lyapunov_increase
+            && !controller.law.has_lyapunov_function()
+        {
+            return Err(self.error(
+                v.span(),
+                "criteria.max_lyapunov_increase",
+                format!(
+                    "kind = \"{}\" has no Lyapunov function to probe",
+                    controller.law.kind()
+                ),
+            ));
         }
         let record = self.record(&raw.record)?;
         Ok(Scenario {
@@ -394,67 +421,6 @@ impl Checker<'_> {
                 "gains must be positive (positive-definite diagonal)",
             ))
         }
-    }
-
-    fn controller(&mut self, raw: &RawController) -> Result<ControllerSpec, ScenarioError> {
-        self.remember("controller.urdf", &raw.urdf);
-        let rate = self.positive("controller.rate", &raw.rate)?;
-        self.remember("controller.rate", &raw.rate);
-        let initial_parameters = match (raw.initial_parameters, &raw.initial_parameters_scale) {
-            (RawInitialParameters::Zero, None) => InitialParameters::Zero,
-            (RawInitialParameters::Zero, Some(scale)) => {
-                return Err(self.error(
-                    scale.span(),
-                    "controller.initial_parameters_scale",
-                    "only applies with initial_parameters = \"nominal\"",
-                ));
-            }
-            (RawInitialParameters::Nominal, scale) => InitialParameters::Nominal {
-                scale: match scale {
-                    Some(s) => self.non_negative("controller.initial_parameters_scale", s)?,
-                    None => 1.0,
-                },
-            },
-        };
-        let kr = self
-            .per_joint("controller.gains.kr", &Some(raw.gains.kr.clone()))?
-            .unwrap_or_default();
-        if kr.iter().any(|&k| k <= 0.0) {
-            return Err(self.error(
-                raw.gains.kr.span(),
-                "controller.gains.kr",
-                "gains must be positive",
-            ));
-        }
-        let g = &raw.gains.gamma;
-        let gamma = GammaByKind {
-            mass: self.positive("controller.gains.gamma.mass", &g.mass)?,
-            first_moment: self.positive("controller.gains.gamma.first_moment", &g.first_moment)?,
-            inertia: self.positive("controller.gains.gamma.inertia", &g.inertia)?,
-            viscous: self.positive("controller.gains.gamma.viscous", &g.viscous)?,
-            armature: self.positive("controller.gains.gamma.armature", &g.armature)?,
-        };
-        Ok(ControllerSpec {
-            urdf: self.model_source(raw.urdf.get_ref()),
-            tip: raw.tip.clone(),
-            rate,
-            lambda: match raw.lambda {
-                RawLambda::Corrected => LambdaConvention::Corrected,
-                RawLambda::AsPrinted => LambdaConvention::AsPrinted,
-            },
-            ud_dot: match raw.ud_dot {
-                RawUdDot::Exact => UdDotMethod::Exact,
-                RawUdDot::BackwardDifference => UdDotMethod::BackwardDifference,
-            },
-            adapt: raw.adapt,
-            initial_parameters,
-            nominal_armature: self
-                .per_joint("controller.nominal_armature", &raw.nominal_armature)?,
-            k1: self.gain3("controller.gains.k1", &raw.gains.k1)?,
-            k2: self.gain3("controller.gains.k2", &raw.gains.k2)?,
-            kr,
-            gamma,
-        })
     }
 
     fn vector3(&self, key: &str, value: &Spanned<Vec<f64>>) -> Result<Vector3<f64>, ScenarioError> {

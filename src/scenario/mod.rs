@@ -1,17 +1,21 @@
 //! Scenarios: TOML files that say which plant, which controller, which trajectory, how long, and
 //! what counts as a pass. `load.rs` checks them; errors name the file, the line and the key.
 
+mod controller;
 mod load;
 mod matrix;
 mod raw;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::control::{LambdaConvention, UdDotMethod};
-use crate::sim::friction::FrictionLaw;
+use crate::plant::friction::FrictionLaw;
 use crate::trajectory::Trajectory;
 
 pub use crate::models::ModelSource;
+pub use controller::{
+    AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec, GammaByKind, InitialParameters,
+    PostureSpec,
+};
 pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
 pub use matrix::{expand_scenario_file, expand_scenario_str};
 
@@ -30,42 +34,6 @@ pub struct PlantSpec {
     pub overrides: PlantOverrides,
     /// Friction applied to the plant as joint torques (sizes checked against the model later).
     pub friction: Option<FrictionLaw>,
-}
-
-/// φ̂(0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum InitialParameters {
-    Zero,
-    /// The URDF's nominal φ times a factor.
-    Nominal {
-        scale: f64,
-    },
-}
-
-/// Γ by kind of parameter.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct GammaByKind {
-    pub mass: f64,
-    pub first_moment: f64,
-    pub inertia: f64,
-    pub viscous: f64,
-    pub armature: f64,
-}
-
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControllerSpec {
-    pub urdf: ModelSource,
-    pub tip: Option<String>,
-    pub rate: f64,
-    pub lambda: LambdaConvention,
-    pub ud_dot: UdDotMethod,
-    pub adapt: bool,
-    pub initial_parameters: InitialParameters,
-    pub nominal_armature: Option<Vec<f64>>,
-    pub k1: Vector3<f64>,
-    pub k2: Vector3<f64>,
-    pub kr: Vec<f64>,
-    pub gamma: GammaByKind,
 }
 
 /// Where the arm starts.

@@ -73,27 +73,37 @@ pub struct RawFriction {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawController {
+    /// Which law (default: the adaptive one).
+    pub kind: Option<Spanned<RawControllerKind>>,
     pub urdf: Spanned<String>,
     pub tip: Option<String>,
     /// Control rate, Hz.
     pub rate: Spanned<f64>,
-    #[serde(default)]
-    pub lambda: RawLambda,
-    #[serde(default)]
-    pub ud_dot: RawUdDot,
-    #[serde(default = "yes")]
-    pub adapt: bool,
-    #[serde(default)]
-    pub initial_parameters: RawInitialParameters,
+    /// Nominal rotor inertia per joint (URDF has no field for it): part of every law's model.
+    pub nominal_armature: Option<Spanned<ScalarOrList>>,
+    // The adaptive law's options.
+    pub lambda: Option<Spanned<RawLambda>>,
+    pub ud_dot: Option<Spanned<RawUdDot>>,
+    pub adapt: Option<Spanned<bool>>,
+    pub initial_parameters: Option<Spanned<RawInitialParameters>>,
     /// Multiplies the nominal φ when `initial_parameters = "nominal"`.
     pub initial_parameters_scale: Option<Spanned<f64>>,
-    /// Nominal rotor inertia per joint (URDF has no field for it).
-    pub nominal_armature: Option<Spanned<ScalarOrList>>,
+    #[serde(default)]
     pub gains: RawGains,
 }
 
 fn yes() -> bool {
     true
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawControllerKind {
+    #[default]
+    Adaptive,
+    Osc,
+    ComputedTorque,
+    PdGravity,
 }
 
 #[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -120,13 +130,23 @@ pub enum RawInitialParameters {
     Nominal,
 }
 
-#[derive(Debug, Deserialize)]
+/// Every law's gains in one table; each law takes its own keys and refuses the others'.
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGains {
-    pub k1: Spanned<ScalarOrList>,
-    pub k2: Spanned<ScalarOrList>,
-    pub kr: Spanned<ScalarOrList>,
-    pub gamma: RawGamma,
+    // adaptive
+    pub k1: Option<Spanned<ScalarOrList>>,
+    pub k2: Option<Spanned<ScalarOrList>>,
+    pub kr: Option<Spanned<ScalarOrList>>,
+    pub gamma: Option<Spanned<RawGamma>>,
+    // osc, computed-torque, pd-gravity: one value or six ([position; orientation])
+    pub kp: Option<Spanned<ScalarOrList>>,
+    pub kd: Option<Spanned<ScalarOrList>>,
+    pub damping_ratio: Option<Spanned<f64>>,
+    pub null_damping: Option<Spanned<f64>>,
+    // osc
+    pub posture: Option<Spanned<Vec<f64>>>,
+    pub k_posture: Option<Spanned<f64>>,
 }
 
 /// Γ by kind of parameter (each joint's block of φ shares them).

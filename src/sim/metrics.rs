@@ -58,7 +58,8 @@ pub struct Metrics {
     pub final_window: f64,
     pub position_error: SignalStats,
     pub orientation_error: SignalStats,
-    pub filtered_error: SignalStats,
+    /// ‖r‖ of a law with a filtered error.
+    pub filtered_error: Option<SignalStats>,
     /// Fraction of ticks with each joint's torque clamped, and with any joint clamped.
     pub saturation_per_joint: Vec<f64>,
     pub saturation_any: f64,
@@ -69,13 +70,10 @@ pub struct Metrics {
     pub min_sigma: f64,
     /// Ticks with e₀ < 0 (orientation error past 180°, on the far side of the double cover).
     pub negative_e0_ticks: usize,
-    pub final_phi_norm: f64,
-    /// Largest increase of the Lyapunov function between consecutive ticks, and how many ticks
-    /// increased it by more than the probe's tolerance.
-    pub max_lyapunov_increase: f64,
-    pub lyapunov_increases: usize,
-    pub lyapunov_initial: f64,
-    pub lyapunov_final: f64,
+    /// ‖φ̂‖ at the end, for a law that adapts φ̂.
+    pub final_phi_norm: Option<f64>,
+    /// The Lyapunov probe, for a law that has a Lyapunov function.
+    pub lyapunov: Option<LyapunovMetrics>,
     /// Mean |τ| over ticks, per joint, N·m.
     pub mean_abs_torque: Vec<f64>,
     /// Self-motion speed ‖(I − J⁺J)θ̇‖, rad/s.
@@ -86,6 +84,17 @@ pub struct Metrics {
     pub final_joint_limit_margin: f64,
     /// The sub-task's monitoring, when the scenario has one.
     pub sub_task: Option<SubTaskMetrics>,
+}
+
+/// The Lyapunov probe over a run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LyapunovMetrics {
+    /// Largest increase of V between consecutive ticks, and how many ticks increased it by more
+    /// than the probe's tolerance.
+    pub max_increase: f64,
+    pub increases: usize,
+    pub initial: f64,
+    pub final_value: f64,
 }
 
 /// What the sub-task did, and whether Theorem 2's conditions held.
@@ -158,7 +167,7 @@ pub struct MetricsBuilder {
     final_window: f64,
     position: Accumulator,
     orientation: Accumulator,
-    filtered: Accumulator,
+    filtered: Option<Accumulator>,
     saturated: Vec<usize>,
     saturated_any: usize,
     velocity_violations: Vec<usize>,
@@ -167,7 +176,7 @@ pub struct MetricsBuilder {
     negative_e0: usize,
     ticks: usize,
     last_time: f64,
-    last_phi_norm: f64,
+    last_phi_norm: Option<f64>,
     lyapunov_tolerance: f64,
     previous_lyapunov: Option<f64>,
     first_lyapunov: Option<f64>,
@@ -186,13 +195,13 @@ pub struct MetricSample<'a> {
     pub position_error: f64,
     pub orientation_error: f64,
     pub e0: f64,
-    pub filtered_error: f64,
+    pub filtered_error: Option<f64>,
     pub saturated: &'a [bool],
     pub velocities: &'a [f64],
     pub velocity_limits: &'a [f64],
     pub sigma_min: f64,
-    pub phi_norm: f64,
-    pub lyapunov: f64,
+    pub phi_norm: Option<f64>,
+    pub lyapunov: Option<f64>,
     pub torque: &'a [f64],
     pub self_motion: f64,
     pub joint_limit_margin: f64,
@@ -213,7 +222,7 @@ impl MetricsBuilder {
             final_window,
             position: Accumulator::default(),
             orientation: Accumulator::default(),
-            filtered: Accumulator::default(),
+            filtered: None,
             saturated: vec![0; n],
             saturated_any: 0,
             velocity_violations: vec![0; n],
@@ -222,7 +231,7 @@ impl MetricsBuilder {
             negative_e0: 0,
             ticks: 0,
             last_time: 0.0,
-            last_phi_norm: 0.0,
+            last_phi_norm: None,
             lyapunov_tolerance,
             previous_lyapunov: None,
             first_lyapunov: None,
@@ -236,12 +245,17 @@ impl MetricsBuilder {
         }
     }
 
-    /// Adds a tick and returns the increase of V since the previous tick (0 for the first).
-    pub fn add(&mut self, s: &MetricSample<'_>) -> f64 {
+    /// Adds a tick and returns the increase of V since the previous tick (0 for the first), when
+    /// the law has a V.
+    pub fn add(&mut self, s: &MetricSample<'_>) -> Option<f64> {
         let in_window = s.time >= self.window_start - 1e-12;
         self.position.add(s.position_error, in_window);
         self.orientation.add(s.orientation_error, in_window);
-        self.filtered.add(s.filtered_error, in_window);
+        if let Some(r) = s.filtered_error {
+            self.filtered
+                .get_or_insert_with(Accumulator::default)
+                .add(r, in_window);
+        }
         let mut any = false;
         for (count, &sat) in self.saturated.iter_mut().zip(s.saturated) {
             if sat {
@@ -271,16 +285,17 @@ impl MetricsBuilder {
         self.ticks += 1;
         self.last_time = s.time;
         self.last_phi_norm = s.phi_norm;
-        self.first_lyapunov.get_or_insert(s.lyapunov);
-        let increase = self.previous_lyapunov.map_or(0.0, |v| s.lyapunov - v);
+        let lyapunov = s.lyapunov?;
+        self.first_lyapunov.get_or_insert(lyapunov);
+        let increase = self.previous_lyapunov.map_or(0.0, |v| lyapunov - v);
         if self.previous_lyapunov.is_some() {
             self.max_lyapunov_increase = self.max_lyapunov_increase.max(increase);
             if increase > self.lyapunov_tolerance {
                 self.lyapunov_increases += 1;
             }
         }
-        self.previous_lyapunov = Some(s.lyapunov);
-        increase
+        self.previous_lyapunov = Some(lyapunov);
+        Some(increase)
     }
 
     pub fn finish(&self) -> Metrics {
@@ -297,7 +312,7 @@ impl MetricsBuilder {
             final_window: self.final_window,
             position_error: self.position.stats(),
             orientation_error: self.orientation.stats(),
-            filtered_error: self.filtered.stats(),
+            filtered_error: self.filtered.as_ref().map(Accumulator::stats),
             saturation_per_joint: self.saturated.iter().map(|&c| fraction(c)).collect(),
             saturation_any: fraction(self.saturated_any),
             velocity_limit_violations: self.velocity_violations.clone(),
@@ -305,10 +320,12 @@ impl MetricsBuilder {
             min_sigma: if self.ticks == 0 { 0.0 } else { self.min_sigma },
             negative_e0_ticks: self.negative_e0,
             final_phi_norm: self.last_phi_norm,
-            max_lyapunov_increase: self.max_lyapunov_increase.max(0.0),
-            lyapunov_increases: self.lyapunov_increases,
-            lyapunov_initial: self.first_lyapunov.unwrap_or(0.0),
-            lyapunov_final: self.previous_lyapunov.unwrap_or(0.0),
+            lyapunov: self.first_lyapunov.map(|initial| LyapunovMetrics {
+                max_increase: self.max_lyapunov_increase.max(0.0),
+                increases: self.lyapunov_increases,
+                initial,
+                final_value: self.previous_lyapunov.unwrap_or(initial),
+            }),
             mean_abs_torque: self
                 .torque_sum
                 .iter()

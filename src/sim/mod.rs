@@ -1,17 +1,16 @@
-//! The closed loop: plant and controller meet only here, through the [`Plant`] trait, plus what
-//! only the harness may know (the plant's true parameters, for the Lyapunov probe).
+//! The closed loop: plant and controller meet only here, through the [`crate::plant::Plant`] and
+//! [`crate::control::Controller`] traits, plus what only the harness may know (the plant's true
+//! parameters, for the Lyapunov probe).
 
-pub mod friction;
 mod initial;
 mod measurement;
 pub mod metrics;
 pub mod model_check;
-pub mod plant;
+mod outcome;
 mod run;
+mod setup;
 mod truth;
 
-pub use plant::{Plant, PlantError, SaturatedJoints};
-pub use run::{
-    CriterionResult, Event, LOW_SIGMA, Observer, Run, RunEnd, RunReport, SetupError, TickSample,
-    evaluate,
-};
+pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};
+pub use run::{LOW_SIGMA, Observer, Run, SetupError, TickSample};
+pub use setup::{adaptive_controller, build_controller};

@@ -2,27 +2,22 @@
 //! zero-order hold, torque saturation at the actuator limits, divergence detection, metrics, the
 //! Lyapunov probe, and a verdict against the scenario's criteria.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
-use serde::Serialize;
 
-use super::friction::FrictionLaw;
-use super::initial::solve_pose;
 use super::measurement::Measurement;
-use super::metrics::{MetricSample, Metrics, MetricsBuilder};
+use super::metrics::{MetricSample, MetricsBuilder};
+use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::truth::true_parameters;
-use super::{Plant, PlantError};
 use crate::control::subtask::joint_limit_margin;
-use crate::control::{Gains, Objective, SubTask, TickOutput, TrackingController};
-use crate::mujoco::{MujocoError, MujocoPlant, ObjectKind};
-use crate::robot::parameters::PARAMS_PER_JOINT;
+use crate::control::{Controller, LyapunovTerms, TickOutput};
+use crate::mujoco::{MujocoError, MujocoPlant};
+use crate::plant::friction::FrictionLaw;
+use crate::plant::{Plant, PlantError};
 use crate::robot::{RobotModelError, smallest_singular_value};
-use crate::scenario::{
-    Criteria, Disturbance, GammaByKind, InitialParameters, Scenario, ScenarioError, SubTaskKind,
-};
+use crate::scenario::{Disturbance, Scenario, ScenarioError};
 use crate::trajectory::DesiredState;
 
 /// Why a run could not be set up.
@@ -36,85 +31,6 @@ pub enum SetupError {
     Robot(#[from] RobotModelError),
 }
 
-/// Things worth a line in the event log.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub enum Event {
-    /// A joint's commanded torque started being clamped at its limit.
-    SaturationStarted { joint: usize },
-    /// A joint exceeded its URDF velocity limit (MuJoCo does not enforce it).
-    VelocityLimitExceeded {
-        joint: usize,
-        velocity: f64,
-        limit: f64,
-    },
-    /// e₀ became negative: the orientation error is on the far side of the double cover.
-    NegativeE0 { e0: f64 },
-    /// σ_min(J) fell below the warning level of Remark 1.
-    LowManipulability { sigma_min: f64 },
-    /// The arm has no redundancy (n = 6): N = 0 and the sub-task cannot act.
-    NoRedundancy,
-    /// ‖J_s(I − J⁺J)‖² fell to δ̄ or below: condition (46) of Theorem 2 fails.
-    Condition46Failed { js_n_norm_sq: f64, delta_bar: f64 },
-    /// Condition (46) holds again.
-    Condition46Restored { js_n_norm_sq: f64 },
-    /// A payload was welded to the end-effector body.
-    PayloadAttached { mass: f64 },
-    /// An external force pulse at the end effector began.
-    ForcePulseStarted { force: [f64; 3], duration: f64 },
-}
-
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum RunEnd {
-    Completed,
-    Diverged { time: f64, reason: String },
-    Singular { time: f64, reason: String },
-    Interrupted { time: f64 },
-}
-
-impl RunEnd {
-    pub fn describe(&self) -> String {
-        match self {
-            Self::Completed => "completed".into(),
-            Self::Diverged { time, reason } => format!("diverged at t = {time:.4} s: {reason}"),
-            Self::Singular { time, reason } => format!("stopped at t = {time:.4} s: {reason}"),
-            Self::Interrupted { time } => format!("interrupted at t = {time:.4} s"),
-        }
-    }
-}
-
-/// One criterion against its threshold.
-#[derive(Debug, Clone, Serialize)]
-pub struct CriterionResult {
-    pub name: String,
-    pub value: f64,
-    pub threshold: f64,
-    pub passed: bool,
-}
-
-/// The outcome of a run.
-#[derive(Debug, Clone, Serialize)]
-pub struct RunReport {
-    pub scenario: String,
-    pub end: RunEnd,
-    pub metrics: Metrics,
-    pub criteria: Vec<CriterionResult>,
-    pub passed: bool,
-    /// Distance of the start pose from the trajectory's, m and rad.
-    pub initial_position_error: f64,
-    pub initial_orientation_error: f64,
-    pub wall_time: f64,
-    /// Simulated seconds per wall-clock second.
-    pub real_time_factor: f64,
-    /// φ̂ at the end, and the plant's true φ (for the summary; the controller never saw it).
-    pub final_phi_hat: Vec<f64>,
-    pub true_phi: Vec<f64>,
-    /// Joint angles at the start and at the end.
-    pub initial_q: Vec<f64>,
-    pub final_q: Vec<f64>,
-}
-
 /// One control tick, as observers see it.
 pub struct TickSample<'a> {
     pub time: f64,
@@ -125,13 +41,15 @@ pub struct TickSample<'a> {
     /// τ after clamping at the actuator limits.
     pub applied_torque: &'a [f64],
     pub saturated: &'a [bool],
-    pub phi_hat: &'a DVector<f64>,
+    /// φ̂ after this tick's update, for a law that adapts one.
+    pub phi_hat: Option<&'a DVector<f64>>,
     /// The friction torque the plant felt over the last physics step (zero without friction).
     pub friction_torque: &'a [f64],
     /// σ_min(J) at θ (Remark 1).
     pub sigma_min: f64,
-    pub lyapunov: f64,
-    pub lyapunov_increase: f64,
+    /// The Lyapunov probe's V and its increase since the last tick, for a law that has a V.
+    pub lyapunov: Option<f64>,
+    pub lyapunov_increase: Option<f64>,
 }
 
 /// Watches a run: recorders, progress displays.
@@ -153,7 +71,7 @@ pub const LOW_SIGMA: f64 = 0.02;
 pub struct Run {
     pub scenario: Scenario,
     pub plant: MujocoPlant,
-    pub controller: TrackingController,
+    pub controller: Box<dyn Controller>,
     /// The plant's true φ, for the Lyapunov probe only.
     pub true_phi: DVector<f64>,
     /// The plant's end-effector site (the true end-effector frame, for display).
@@ -161,264 +79,14 @@ pub struct Run {
     /// Friction applied to the plant as joint torques, if the scenario has any.
     pub friction: Option<FrictionLaw>,
     /// What the controller measures, when the scenario disturbs it.
-    measurement: Option<Measurement>,
-    gamma_inverse: DVector<f64>,
-    steps_per_tick: usize,
-    velocity_limits: Vec<f64>,
-    initial_position_error: f64,
-    initial_orientation_error: f64,
-}
-
-/// Γ laid out like φ.
-fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
-    let block = [
-        g.mass,
-        g.first_moment,
-        g.first_moment,
-        g.first_moment,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.viscous,
-        g.armature,
-    ];
-    DVector::from_iterator(PARAMS_PER_JOINT * n, (0..n).flat_map(|_| block))
+    pub(super) measurement: Option<Measurement>,
+    pub(super) steps_per_tick: usize,
+    pub(super) velocity_limits: Vec<f64>,
+    pub(super) initial_position_error: f64,
+    pub(super) initial_orientation_error: f64,
 }
 
 impl Run {
-    /// Loads the models, applies the plant overrides, places the arm and builds the controller.
-    pub fn prepare(scenario: Scenario) -> Result<Self, SetupError> {
-        let mut chain = scenario
-            .controller
-            .urdf
-            .load_urdf(scenario.controller.tip.as_deref())?;
-        let n = chain.dof();
-        let per_joint =
-            |key: &str, values: &[f64]| -> Result<Vec<f64>, ScenarioError> {
-                match values.len() {
-                    1 => Ok(vec![values[0]; n]),
-                    len if len == n => Ok(values.to_vec()),
-                    len => Err(scenario
-                        .error_at(key, format!("has {len} entries; the arm has {n} joints"))),
-                }
-            };
-
-        let mut model = scenario.plant.model.load_mjcf()?;
-        if model.njnt() != n {
-            return Err(scenario
-                .error_at(
-                    "plant.model",
-                    format!(
-                        "{} has {} joints; the URDF chain has {n}",
-                        model.source_name(),
-                        model.njnt()
-                    ),
-                )
-                .into());
-        }
-        let overrides = &scenario.plant.overrides;
-        if let Some(v) = &overrides.damping {
-            model
-                .dof_damping_mut()
-                .copy_from_slice(&per_joint("plant.damping", v)?);
-        }
-        if let Some(v) = &overrides.frictionloss {
-            model
-                .dof_frictionloss_mut()
-                .copy_from_slice(&per_joint("plant.frictionloss", v)?);
-        }
-        if let Some(v) = &overrides.armature {
-            model
-                .dof_armature_mut()
-                .copy_from_slice(&per_joint("plant.armature", v)?);
-        }
-        let friction = scenario.plant.friction.clone();
-        if let Some(law) = &friction {
-            law.check_size(n)
-                .map_err(|why| scenario.error_at("plant.friction", why))?;
-        }
-        // At most one measurement disturbance (the scenario loader checks); its bias per joint.
-        let measurement = scenario
-            .disturbances
-            .iter()
-            .enumerate()
-            .find_map(|(i, d)| match d {
-                Disturbance::Measurement {
-                    noise_q,
-                    noise_qd,
-                    bias_q,
-                    delay_ticks,
-                    seed,
-                } => Some((i, *noise_q, *noise_qd, bias_q, *delay_ticks, *seed)),
-                _ => None,
-            })
-            .map(|(i, noise_q, noise_qd, bias, delay_ticks, seed)| {
-                let bias = match bias {
-                    Some(b) => per_joint(&format!("disturbance[{i}]"), b)?,
-                    None => vec![0.0; n],
-                };
-                Ok::<_, ScenarioError>(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
-            })
-            .transpose()?;
-        let timestep = model.timestep();
-        let site = model
-            .id(ObjectKind::Site, &scenario.plant.site)
-            .ok_or_else(|| {
-                scenario.error_at(
-                    "plant.site",
-                    format!(
-                        "{} has no site {:?}",
-                        model.source_name(),
-                        scenario.plant.site
-                    ),
-                )
-            })?;
-        let mut plant = MujocoPlant::new(Arc::new(model))?;
-
-        let ratio = 1.0 / (scenario.controller.rate * timestep);
-        let steps_per_tick = ratio.round() as usize;
-        if steps_per_tick == 0 || (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(scenario
-                .error_at(
-                    "controller.rate",
-                    format!(
-                        "the control period must be a whole number of physics steps ({timestep} s)"
-                    ),
-                )
-                .into());
-        }
-
-        let kr = per_joint("controller.gains.kr", &scenario.controller.kr)?;
-        if let Some(armature) = &scenario.controller.nominal_armature {
-            chain.set_nominal_armature(&per_joint("controller.nominal_armature", armature)?);
-        }
-        let phi0 = match scenario.controller.initial_parameters {
-            InitialParameters::Zero => DVector::zeros(chain.parameter_count()),
-            InitialParameters::Nominal { scale } => chain.nominal_parameters() * scale,
-        };
-        let gains = Gains {
-            k1: scenario.controller.k1,
-            k2: scenario.controller.k2,
-            kr: DVector::from_vec(kr),
-            gamma: gamma_vector(n, &scenario.controller.gamma),
-        };
-        let gamma_inverse = gains.gamma.map(|g| 1.0 / g);
-
-        // Place the arm.
-        let initial = &scenario.initial;
-        if initial.q.len() != n {
-            return Err(scenario
-                .error_at(
-                    "initial.q",
-                    format!("has {} angles; the arm has {n} joints", initial.q.len()),
-                )
-                .into());
-        }
-        let start = scenario.trajectory.sample(0.0);
-        let q0 = match &initial.offset {
-            None => initial.q.clone(),
-            Some(offset) => {
-                let target_p = start.position + offset.position;
-                let target_r = offset.rotation * start.rotation;
-                let (q, ep, er) = solve_pose(&chain, &initial.q, &target_p, &target_r);
-                if ep > 1e-6 || er > 1e-6 {
-                    return Err(scenario
-                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from initial.q (IK left {ep:.2e} m, {er:.2e} rad)"))
-                        .into());
-                }
-                q
-            }
-        };
-        for (j, (&q, joint)) in q0.iter().zip(chain.joints()).enumerate() {
-            if q < joint.lower || q > joint.upper {
-                return Err(scenario
-                    .error_at(
-                        "initial.q",
-                        format!(
-                            "joint {} starts at {q:.4} rad, outside [{}, {}]",
-                            j + 1,
-                            joint.lower,
-                            joint.upper
-                        ),
-                    )
-                    .into());
-            }
-        }
-        let kin = chain.kinematics(&q0);
-        let initial_position_error = (start.position - kin.tip_position).norm();
-        let initial_orientation_error = nalgebra::Rotation3::from_matrix_unchecked(
-            start.rotation.transpose() * kin.tip_rotation,
-        )
-        .angle();
-
-        let true_phi = true_parameters(plant.data_mut(), &chain)?;
-        plant.set_state(&q0, &initial.qd)?;
-        let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
-        let sub_task = match &scenario.sub_task {
-            None => None,
-            Some(spec) => Some(SubTask {
-                objective: match &spec.kind {
-                    SubTaskKind::Manipulability => Objective::Manipulability,
-                    SubTaskKind::JointLimits => Objective::JointLimits,
-                    SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
-                        direction: *direction,
-                        nominal: chain.nominal_parameters(),
-                    },
-                    SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
-                        p_max: *p_max,
-                        nominal: chain.nominal_parameters(),
-                    },
-                    SubTaskKind::Posture { target } => {
-                        if target.len() != n {
-                            return Err(scenario
-                                .error_at(
-                                    "sub_task.target",
-                                    format!("has {} angles; the arm has {n} joints", target.len()),
-                                )
-                                .into());
-                        }
-                        Objective::Posture {
-                            target: target.clone(),
-                        }
-                    }
-                },
-                alpha: spec.alpha,
-                gain: spec.gain,
-                delta_bar: spec.delta_bar,
-                delta_2: spec.delta_2,
-                active: spec.active,
-            }),
-        };
-        let mut controller = TrackingController::new(
-            chain,
-            gains,
-            scenario.controller.lambda,
-            scenario.controller.ud_dot,
-            scenario.controller.adapt,
-            phi0,
-        );
-        if let Some(sub_task) = sub_task {
-            controller = controller.with_sub_task(sub_task);
-        }
-        Ok(Self {
-            scenario,
-            plant,
-            controller,
-            true_phi,
-            site,
-            friction,
-            measurement,
-            gamma_inverse,
-            steps_per_tick,
-            velocity_limits,
-            initial_position_error,
-            initial_orientation_error,
-        })
-    }
-
     /// Welds a payload (centre of mass in the site frame, principal moments along the axes of the
     /// body carrying the site) to that body, and updates the probe's true φ.
     fn attach_payload(
@@ -470,19 +138,17 @@ impl Run {
         self.steps_per_tick as f64 * self.plant.timestep()
     }
 
-    /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃ with the plant's true M and φ.
-    fn lyapunov(&self, q: &[f64], out: &TickOutput, phi_hat: &DVector<f64>) -> f64 {
-        let e = &out.errors;
+    /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃, the law's terms completed with the
+    /// plant's true M (at the true θ) and φ, which only the harness knows.
+    fn lyapunov(&self, q: &[f64], terms: &LyapunovTerms<'_>) -> f64 {
         let mr = self
             .controller
             .chain()
-            .mass_times(q, out.r.as_slice(), &self.true_phi);
-        let phi_tilde = &self.true_phi - phi_hat;
-        0.5 * e.e_p.norm_squared()
-            + (1.0 - e.e0).powi(2)
-            + e.e_v.norm_squared()
-            + 0.5 * out.r.dot(&mr)
-            + 0.5 * phi_tilde.component_mul(&phi_tilde).dot(&self.gamma_inverse)
+            .mass_times(q, terms.r.as_slice(), &self.true_phi);
+        let phi_tilde = &self.true_phi - terms.phi_hat;
+        terms.tracking
+            + 0.5 * terms.r.dot(&mr)
+            + 0.5 * phi_tilde.component_mul(&phi_tilde).dot(terms.gamma_inverse)
     }
 
     /// Runs to the scenario's duration, or until divergence, a singular Jacobian or `cancel`.
@@ -562,7 +228,6 @@ impl Run {
                 None => (q.clone(), qd.clone()),
             };
             let desired = self.scenario.trajectory.sample(t);
-            let phi_hat = self.controller.phi_hat().clone();
             let out = match self.controller.tick(t, &q_seen, &qd_seen, &desired, dt) {
                 Ok(out) => out,
                 Err(err) => {
@@ -573,7 +238,10 @@ impl Run {
                     break;
                 }
             };
-            let lyapunov = self.lyapunov(&q, &out, &phi_hat);
+            let lyapunov = self
+                .controller
+                .lyapunov_terms()
+                .map(|terms| self.lyapunov(&q, &terms));
             let sigma_min = smallest_singular_value(&out.jacobian);
             let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
                 Ok(s) => s,
@@ -594,12 +262,12 @@ impl Run {
                 position_error: out.errors.e_p.norm(),
                 orientation_error: out.errors.e_v.norm(),
                 e0: out.errors.e0,
-                filtered_error: out.r.norm(),
+                filtered_error: out.filtered_error,
                 saturated: &saturated,
                 velocities: &qd,
                 velocity_limits: &self.velocity_limits,
                 sigma_min,
-                phi_norm: self.controller.phi_hat().norm(),
+                phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
                 lyapunov,
                 torque: &applied,
                 self_motion: out.self_motion.norm(),
@@ -656,7 +324,7 @@ impl Run {
                 output: &out,
                 applied_torque: &applied,
                 saturated: &saturated,
-                phi_hat: self.controller.phi_hat(),
+                phi_hat: self.controller.parameter_estimate(),
                 friction_torque: self.plant.data().qfrc_applied(),
                 sigma_min,
                 lyapunov,
@@ -726,7 +394,11 @@ impl Run {
             wall_time,
             real_time_factor: metrics.simulated_time / wall_time.max(1e-9),
             metrics,
-            final_phi_hat: self.controller.phi_hat().as_slice().to_vec(),
+            controller: self.controller.kind().to_string(),
+            final_phi_hat: self
+                .controller
+                .parameter_estimate()
+                .map(|phi| phi.as_slice().to_vec()),
             true_phi: self.true_phi.as_slice().to_vec(),
             initial_q,
             final_q: self.plant.positions().to_vec(),
@@ -756,40 +428,4 @@ fn plant_end(fallback_time: f64, err: PlantError) -> RunEnd {
             reason: err.to_string(),
         },
     }
-}
-
-/// The scenario's criteria against the metrics.
-pub fn evaluate(criteria: &Criteria, m: &Metrics) -> Vec<CriterionResult> {
-    let mut out = Vec::new();
-    let mut check = |name: &str, value: f64, threshold: Option<f64>| {
-        if let Some(threshold) = threshold {
-            out.push(CriterionResult {
-                name: name.to_string(),
-                value,
-                threshold,
-                passed: value.is_finite() && value <= threshold,
-            });
-        }
-    };
-    check(
-        "final-window max ‖e_p‖ (m)",
-        m.position_error.window_max,
-        criteria.max_final_position_error,
-    );
-    check(
-        "final-window max ‖e_v‖",
-        m.orientation_error.window_max,
-        criteria.max_final_orientation_error,
-    );
-    check(
-        "saturated tick fraction",
-        m.saturation_any,
-        criteria.max_saturation,
-    );
-    check(
-        "largest Lyapunov increase",
-        m.max_lyapunov_increase,
-        criteria.max_lyapunov_increase,
-    );
-    out
 }

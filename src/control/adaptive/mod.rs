@@ -1,57 +1,29 @@
-//! The tracking law (29)–(32), the adaptation (30) and the exact u̇_d.
+//! The adaptive unit-quaternion tracking law of Tatlicioglu et al. (2005): the torque (29)–(32)
+//! with the corrected Λ, the adaptation (30) and the exact u̇_d, plus the null-space sub-task
+//! controller (39)–(47) through h of (32).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+mod gains;
 
-use super::gains::{Gains, LambdaConvention, UdDotMethod};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector6};
+
+pub use gains::{Gains, LambdaConvention, UdDotMethod};
+
 use super::geometry::Geometry;
-use super::subtask::{SubTask, SubTaskEvaluation};
-use crate::robot::quaternion::{Quaternion, QuaternionTracker, quaternion_from_rotation, skew};
-use crate::robot::{Chain, Jacobian, Kinematics, SingularJacobian, smallest_singular_value};
+use super::pose_error::{PoseErrorTracker, TrackingErrors};
+use super::subtask::SubTask;
+use super::{ControlError, Controller, LyapunovTerms, TickOutput, singular_at};
+use crate::robot::quaternion::skew;
+use crate::robot::{Chain, Kinematics};
 use crate::trajectory::DesiredState;
 
-/// Why a control tick could not produce a torque.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ControlError {
-    #[error("at t = {time:.4} s: {source} (σ_min(J) = {sigma_min:.3e}); Remark 1 fails")]
-    Singular {
-        time: f64,
-        sigma_min: f64,
-        source: SingularJacobian,
-    },
-}
-
-/// The tracking errors (19) and (23).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrackingErrors {
-    /// e_p = p_d − p (19).
-    pub e_p: Vector3<f64>,
-    /// e₀ = q₀q₀d + q_vᵀq_vd (23); below zero the error lies on the far side of the double cover.
-    pub e0: f64,
-    /// e_v = q₀d q_v − q₀ q_vd + q_v^× q_vd (23).
-    pub e_v: Vector3<f64>,
-}
-
-/// Everything one tick computed, for the harness to log.
+/// One tick of the adaptive law: what every controller reports, plus the law's own signals.
 #[derive(Debug, Clone)]
-pub struct TickOutput {
-    /// τ of (29), before any actuator saturation.
-    pub torque: DVector<f64>,
-    pub errors: TrackingErrors,
-    /// End-effector position p and unit quaternion q (sign-continuous).
-    pub position: Vector3<f64>,
-    pub quaternion: Quaternion<f64>,
-    /// q_d (sign-continuous).
-    pub desired_quaternion: Quaternion<f64>,
+pub struct AdaptiveTick {
+    pub output: TickOutput,
     /// u_d (32), u̇_d and r = u_d − θ̇ (31).
     pub u_d: DVector<f64>,
     pub u_d_dot: DVector<f64>,
     pub r: DVector<f64>,
-    /// J(θ), for the harness's monitoring (σ_min, Remark 1); the law itself needs only J⁺.
-    pub jacobian: Jacobian<f64>,
-    /// Joint velocity projected on the null space, (I − J⁺J)θ̇: the self-motion.
-    pub self_motion: DVector<f64>,
-    /// The sub-task's β, y_a, h and condition (46), when there is one.
-    pub sub_task: Option<SubTaskEvaluation>,
 }
 
 /// The adaptive controller: gains, its URDF model and the estimate φ̂.
@@ -62,8 +34,12 @@ pub struct TrackingController {
     ud_dot: UdDotMethod,
     adapt: bool,
     phi_hat: DVector<f64>,
-    q_branch: QuaternionTracker,
-    qd_branch: QuaternionTracker,
+    /// Γ⁻¹, and φ̂, r and the tracking part of V as of the last tick, for the Lyapunov probe.
+    gamma_inverse: DVector<f64>,
+    last_phi_hat: DVector<f64>,
+    last_r: DVector<f64>,
+    last_tracking_energy: f64,
+    pose: PoseErrorTracker,
     previous_ud: Option<(f64, DVector<f64>)>,
     regressor: DMatrix<f64>,
     sub_task: Option<SubTask>,
@@ -92,15 +68,19 @@ impl TrackingController {
             "φ̂(0) has one entry per parameter"
         );
         let regressor = DMatrix::zeros(n, chain.parameter_count());
+        let gamma_inverse = gains.gamma.map(|g| 1.0 / g);
         Self {
             chain,
             gains,
             lambda,
             ud_dot,
             adapt,
+            last_phi_hat: phi0.clone(),
             phi_hat: phi0,
-            q_branch: QuaternionTracker::default(),
-            qd_branch: QuaternionTracker::default(),
+            gamma_inverse,
+            last_r: DVector::zeros(n),
+            last_tracking_energy: 0.0,
+            pose: PoseErrorTracker::default(),
             previous_ud: None,
             regressor,
             sub_task: None,
@@ -131,14 +111,14 @@ impl TrackingController {
     }
 
     /// One control tick at time `t`: τ from (29), then φ̂ advanced by `dt` along (30).
-    pub fn tick(
+    pub fn step(
         &mut self,
         t: f64,
         q: &[f64],
         qd: &[f64],
         desired: &DesiredState,
         dt: f64,
-    ) -> Result<TickOutput, ControlError> {
+    ) -> Result<AdaptiveTick, ControlError> {
         let geometry = self.geometry(t, q, qd)?;
         let sub_task = self
             .sub_task
@@ -149,16 +129,8 @@ impl TrackingController {
             Some(s) => (s.h.clone(), s.h_dot.clone()),
             None => (DVector::zeros(n), DVector::zeros(n)),
         };
-        let desired_quaternion = self
-            .qd_branch
-            .track(quaternion_from_rotation(&desired.rotation));
-        if self.q_branch.is_unset() {
-            self.q_branch = QuaternionTracker::starting_near(desired_quaternion);
-        }
-        let quaternion = self
-            .q_branch
-            .track(quaternion_from_rotation(&geometry.kin.tip_rotation));
-        let errors = tracking_errors(&geometry.kin, &quaternion, desired, &desired_quaternion);
+        let pose = self.pose.track(&geometry.kin, desired);
+        let errors = pose.errors;
 
         let x = self.task_velocity(desired, &errors);
         let u_d = &geometry.pinv * x + &geometry.projector * &h;
@@ -184,23 +156,29 @@ impl TrackingController {
         );
         let feedback = self.error_feedback(&geometry.kin, desired, &errors);
         let torque = &self.regressor * &self.phi_hat + self.gains.kr.component_mul(&r) + feedback;
+        self.last_phi_hat.copy_from(&self.phi_hat);
+        self.last_tracking_energy =
+            0.5 * errors.e_p.norm_squared() + (1.0 - errors.e0).powi(2) + errors.e_v.norm_squared();
         if self.adapt {
             let update = (self.regressor.tr_mul(&r)).component_mul(&self.gains.gamma) * dt;
             self.phi_hat += update;
         }
         let self_motion = &geometry.projector * &qd_vec;
-        Ok(TickOutput {
-            torque,
-            errors,
-            position: geometry.kin.tip_position,
-            quaternion,
-            desired_quaternion,
+        Ok(AdaptiveTick {
+            output: TickOutput {
+                torque,
+                errors,
+                position: geometry.kin.tip_position,
+                quaternion: pose.quaternion,
+                desired_quaternion: pose.desired_quaternion,
+                jacobian: geometry.kin.jacobian.clone(),
+                self_motion,
+                sub_task,
+                filtered_error: Some(r.norm()),
+            },
             u_d,
             u_d_dot,
             r,
-            jacobian: geometry.kin.jacobian.clone(),
-            self_motion,
-            sub_task,
         })
     }
 
@@ -218,23 +196,13 @@ impl TrackingController {
             Some(s) => s.evaluate(&self.chain, &geometry, q, &zero).h,
             None => DVector::zeros(q.len()),
         };
-        let qd_q = self
-            .qd_branch
-            .peek(quaternion_from_rotation(&desired.rotation));
-        let q_q = self
-            .q_branch
-            .peek(quaternion_from_rotation(&geometry.kin.tip_rotation));
-        let errors = tracking_errors(&geometry.kin, &q_q, desired, &qd_q);
+        let errors = self.pose.peek(&geometry.kin, desired);
         let x = self.task_velocity(desired, &errors);
         Ok(&geometry.pinv * x + &geometry.projector * h)
     }
 
     fn geometry(&self, t: f64, q: &[f64], qd: &[f64]) -> Result<Geometry, ControlError> {
-        Geometry::at(&self.chain, q, qd).map_err(|source| ControlError::Singular {
-            time: t,
-            sigma_min: smallest_singular_value(&self.chain.kinematics(q).jacobian),
-            source,
-        })
+        Geometry::at(&self.chain, q, qd).map_err(|source| singular_at(&self.chain, t, q, source))
     }
 
     /// Λ⁻¹[ṗ_d + K₁e_p; −R_dᵀω_d + K₂e_v] of (32) = s[ṗ_d + K₁e_p; ω_d − R_d K₂ e_v], with s = 1
@@ -303,18 +271,46 @@ impl TrackingController {
     }
 }
 
-/// e_p (19) and e_q (23) from the measured pose and the desired one.
-fn tracking_errors(
-    kin: &Kinematics<f64>,
-    q: &Quaternion<f64>,
-    desired: &DesiredState,
-    qd: &Quaternion<f64>,
-) -> TrackingErrors {
-    let qv = Vector3::new(q[1], q[2], q[3]);
-    let qvd = Vector3::new(qd[1], qd[2], qd[3]);
-    TrackingErrors {
-        e_p: desired.position - kin.tip_position,
-        e0: q[0] * qd[0] + qv.dot(&qvd),
-        e_v: qv * qd[0] - qvd * q[0] + qv.cross(&qvd),
+impl Controller for TrackingController {
+    fn kind(&self) -> &'static str {
+        "adaptive"
+    }
+
+    fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    fn sub_task(&self) -> Option<&SubTask> {
+        self.sub_task.as_ref()
+    }
+
+    fn tick(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+        dt: f64,
+    ) -> Result<TickOutput, ControlError> {
+        let tick = self.step(t, q, qd, desired, dt)?;
+        self.last_r = tick.r;
+        Ok(tick.output)
+    }
+
+    fn has_filtered_error(&self) -> bool {
+        true
+    }
+
+    fn parameter_estimate(&self) -> Option<&DVector<f64>> {
+        Some(&self.phi_hat)
+    }
+
+    fn lyapunov_terms(&self) -> Option<LyapunovTerms<'_>> {
+        Some(LyapunovTerms {
+            tracking: self.last_tracking_energy,
+            r: &self.last_r,
+            phi_hat: &self.last_phi_hat,
+            gamma_inverse: &self.gamma_inverse,
+        })
     }
 }

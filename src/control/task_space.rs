@@ -1,0 +1,153 @@
+//! What the baseline controllers share: a task-space PD with feed-forward on the pose error, and
+//! the null-space input (self-motion damping, a posture, or a sub-task's h of (43)).
+
+use nalgebra::{DVector, Vector3, Vector6};
+
+use super::geometry::Geometry;
+use super::pose_error::{PoseErrorTracker, PoseErrors};
+use super::subtask::{SubTask, SubTaskEvaluation};
+use super::{ControlError, TickOutput, singular_at};
+use crate::robot::Chain;
+use crate::trajectory::DesiredState;
+
+/// Diagonal gains of a task-space PD over [position; orientation].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskSpaceGains {
+    /// K_p: N/m and N·m/rad (pd-gravity), or 1/s² (osc, computed-torque).
+    pub kp: Vector6<f64>,
+    /// K_d: N·s/m and N·m·s/rad (pd-gravity), or 1/s (osc, computed-torque).
+    pub kd: Vector6<f64>,
+}
+
+/// What a baseline does with the self-motion: a joint-space vector w that its null-space term
+/// projects (as an acceleration for osc and computed-torque, as a torque for pd-gravity).
+#[derive(Debug, Clone, PartialEq)]
+pub enum NullSpaceInput {
+    /// w = −k θ̇: damps the self-motion.
+    Damping { gain: f64 },
+    /// w = k_p(θ* − θ) − k_d θ̇: robosuite's null-space posture.
+    Posture {
+        target: Vec<f64>,
+        stiffness: f64,
+        damping: f64,
+    },
+    /// w = k_d(h − θ̇) with h = k_s1 α y_a² N∇β of (43): the self-motion follows the sub-task's
+    /// ascent of β, as the adaptive law's u_d does.
+    SubTask { task: SubTask, damping: f64 },
+}
+
+impl NullSpaceInput {
+    /// w at this state, and the sub-task's evaluation when there is one.
+    pub fn evaluate(
+        &self,
+        chain: &Chain,
+        geometry: &Geometry,
+        q: &[f64],
+        qd: &[f64],
+    ) -> (DVector<f64>, Option<SubTaskEvaluation>) {
+        let qd_vec = DVector::from_column_slice(qd);
+        match self {
+            Self::Damping { gain } => (-qd_vec * *gain, None),
+            Self::Posture {
+                target,
+                stiffness,
+                damping,
+            } => {
+                let offset =
+                    DVector::from_iterator(q.len(), target.iter().zip(q).map(|(t, x)| t - x));
+                (offset * *stiffness - qd_vec * *damping, None)
+            }
+            Self::SubTask { task, damping } => {
+                let evaluation = task.evaluate(chain, geometry, q, qd);
+                ((&evaluation.h - qd_vec) * *damping, Some(evaluation))
+            }
+        }
+    }
+
+    pub fn sub_task(&self) -> Option<&SubTask> {
+        match self {
+            Self::SubTask { task, .. } => Some(task),
+            _ => None,
+        }
+    }
+}
+
+/// The task-space quantities of one baseline tick.
+pub(crate) struct TaskSpaceTick {
+    pub geometry: Geometry,
+    pub pose: PoseErrors,
+    /// e = [p_d − p; world-frame rotation to go] (see `TrackingErrors::orientation_to_go`).
+    pub error: Vector6<f64>,
+    /// ė = [ṗ_d − J_pθ̇; ω_d − ω].
+    pub error_rate: Vector6<f64>,
+    /// [p̈_d; ω̇_d].
+    pub feedforward: Vector6<f64>,
+    /// J̇θ̇.
+    pub j_dot_qd: Vector6<f64>,
+}
+
+fn stack(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+impl TaskSpaceTick {
+    pub fn at(
+        chain: &Chain,
+        tracker: &mut PoseErrorTracker,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+    ) -> Result<Self, ControlError> {
+        let geometry =
+            Geometry::at(chain, q, qd).map_err(|source| singular_at(chain, t, q, source))?;
+        let pose = tracker.track(&geometry.kin, desired);
+        let qd_vec = DVector::from_column_slice(qd);
+        let twist: Vector6<f64> = &geometry.kin.jacobian * &qd_vec;
+        let j_dot_qd: Vector6<f64> = &geometry.j_dot * &qd_vec;
+        let velocity = twist.fixed_rows::<3>(0).into_owned();
+        let omega = twist.fixed_rows::<3>(3).into_owned();
+        Ok(Self {
+            error: stack(
+                pose.errors.e_p,
+                pose.errors.orientation_to_go(&desired.rotation),
+            ),
+            error_rate: stack(
+                desired.velocity - velocity,
+                desired.angular_velocity - omega,
+            ),
+            feedforward: stack(desired.acceleration, desired.angular_acceleration),
+            j_dot_qd,
+            geometry,
+            pose,
+        })
+    }
+
+    /// The commanded task-space acceleration ẍ_d + K_d ė + K_p e.
+    pub fn acceleration(&self, gains: &TaskSpaceGains) -> Vector6<f64> {
+        self.feedforward
+            + gains.kd.component_mul(&self.error_rate)
+            + gains.kp.component_mul(&self.error)
+    }
+
+    /// What every controller reports, with this tick's torque and sub-task evaluation.
+    pub fn output(
+        self,
+        torque: DVector<f64>,
+        qd: &[f64],
+        sub_task: Option<SubTaskEvaluation>,
+    ) -> TickOutput {
+        let self_motion = &self.geometry.projector * DVector::from_column_slice(qd);
+        TickOutput {
+            torque,
+            errors: self.pose.errors,
+            position: self.geometry.kin.tip_position,
+            quaternion: self.pose.quaternion,
+            desired_quaternion: self.pose.desired_quaternion,
+            jacobian: self.geometry.kin.jacobian,
+            self_motion,
+            sub_task,
+            filtered_error: None,
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! How a run ended, what it logged as events, and its report against the criteria.
+
+use serde::Serialize;
+
+use super::metrics::Metrics;
+use crate::scenario::Criteria;
+
+/// Things worth a line in the event log.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Event {
+    /// A joint's commanded torque started being clamped at its limit.
+    SaturationStarted { joint: usize },
+    /// A joint exceeded its URDF velocity limit (MuJoCo does not enforce it).
+    VelocityLimitExceeded {
+        joint: usize,
+        velocity: f64,
+        limit: f64,
+    },
+    /// e₀ became negative: the orientation error is on the far side of the double cover.
+    NegativeE0 { e0: f64 },
+    /// σ_min(J) fell below the warning level of Remark 1.
+    LowManipulability { sigma_min: f64 },
+    /// The arm has no redundancy (n = 6): N = 0 and the sub-task cannot act.
+    NoRedundancy,
+    /// ‖J_s(I − J⁺J)‖² fell to δ̄ or below: condition (46) of Theorem 2 fails.
+    Condition46Failed { js_n_norm_sq: f64, delta_bar: f64 },
+    /// Condition (46) holds again.
+    Condition46Restored { js_n_norm_sq: f64 },
+    /// A payload was welded to the end-effector body.
+    PayloadAttached { mass: f64 },
+    /// An external force pulse at the end effector began.
+    ForcePulseStarted { force: [f64; 3], duration: f64 },
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum RunEnd {
+    Completed,
+    Diverged { time: f64, reason: String },
+    Singular { time: f64, reason: String },
+    Interrupted { time: f64 },
+}
+
+impl RunEnd {
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Completed => "completed".into(),
+            Self::Diverged { time, reason } => format!("diverged at t = {time:.4} s: {reason}"),
+            Self::Singular { time, reason } => format!("stopped at t = {time:.4} s: {reason}"),
+            Self::Interrupted { time } => format!("interrupted at t = {time:.4} s"),
+        }
+    }
+}
+
+/// One criterion against its threshold.
+#[derive(Debug, Clone, Serialize)]
+pub struct CriterionResult {
+    pub name: String,
+    pub value: f64,
+    pub threshold: f64,
+    pub passed: bool,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    pub scenario: String,
+    pub end: RunEnd,
+    pub metrics: Metrics,
+    pub criteria: Vec<CriterionResult>,
+    pub passed: bool,
+    /// Distance of the start pose from the trajectory's, m and rad.
+    pub initial_position_error: f64,
+    pub initial_orientation_error: f64,
+    pub wall_time: f64,
+    /// Simulated seconds per wall-clock second.
+    pub real_time_factor: f64,
+    /// The controller's kind ("adaptive", "osc", …).
+    pub controller: String,
+    /// φ̂ at the end (for a law that adapts it), and the plant's true φ (for the summary; the
+    /// controller never saw it).
+    pub final_phi_hat: Option<Vec<f64>>,
+    pub true_phi: Vec<f64>,
+    /// Joint angles at the start and at the end.
+    pub initial_q: Vec<f64>,
+    pub final_q: Vec<f64>,
+}
+
+/// The scenario's criteria against the metrics.
+pub fn evaluate(criteria: &Criteria, m: &Metrics) -> Vec<CriterionResult> {
+    let mut out = Vec::new();
+    let mut check = |name: &str, value: f64, threshold: Option<f64>| {
+        if let Some(threshold) = threshold {
+            out.push(CriterionResult {
+                name: name.to_string(),
+                value,
+                threshold,
+                passed: value.is_finite() && value <= threshold,
+            });
+        }
+    };
+    check(
+        "final-window max ‖e_p‖ (m)",
+        m.position_error.window_max,
+        criteria.max_final_position_error,
+    );
+    check(
+        "final-window max ‖e_v‖",
+        m.orientation_error.window_max,
+        criteria.max_final_orientation_error,
+    );
+    check(
+        "saturated tick fraction",
+        m.saturation_any,
+        criteria.max_saturation,
+    );
+    if let Some(lyapunov) = &m.lyapunov {
+        check(
+            "largest Lyapunov increase",
+            lyapunov.max_increase,
+            criteria.max_lyapunov_increase,
+        );
+    }
+    out
+}

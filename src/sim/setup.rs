@@ -1,0 +1,373 @@
+//! Building a run from a scenario: the plant with its overrides, the controller the scenario
+//! names, the start pose, and the truth the harness keeps for its probes.
+
+use std::sync::Arc;
+
+use nalgebra::{DVector, Vector6};
+
+use super::initial::solve_pose;
+use super::measurement::Measurement;
+use super::run::{Run, SetupError};
+use super::truth::true_parameters;
+use crate::control::{
+    ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
+    OperationalSpaceController, PdGravityController, SubTask, TaskSpaceGains, TrackingController,
+};
+use crate::mujoco::{MujocoPlant, ObjectKind};
+use crate::robot::Chain;
+use crate::robot::parameters::PARAMS_PER_JOINT;
+use crate::scenario::{
+    AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters, Scenario,
+    ScenarioError, SubTaskKind,
+};
+
+/// Γ laid out like φ.
+fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
+    let block = [
+        g.mass,
+        g.first_moment,
+        g.first_moment,
+        g.first_moment,
+        g.inertia,
+        g.inertia,
+        g.inertia,
+        g.inertia,
+        g.inertia,
+        g.inertia,
+        g.viscous,
+        g.armature,
+    ];
+    DVector::from_iterator(PARAMS_PER_JOINT * n, (0..n).flat_map(|_| block))
+}
+
+impl Run {
+    /// Loads the models, applies the plant overrides, places the arm and builds the controller.
+    pub fn prepare(scenario: Scenario) -> Result<Self, SetupError> {
+        let chain = scenario
+            .controller
+            .urdf
+            .load_urdf(scenario.controller.tip.as_deref())?;
+        let n = chain.dof();
+        let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
+
+        let mut model = scenario.plant.model.load_mjcf()?;
+        if model.njnt() != n {
+            return Err(scenario
+                .error_at(
+                    "plant.model",
+                    format!(
+                        "{} has {} joints; the URDF chain has {n}",
+                        model.source_name(),
+                        model.njnt()
+                    ),
+                )
+                .into());
+        }
+        let overrides = &scenario.plant.overrides;
+        if let Some(v) = &overrides.damping {
+            model
+                .dof_damping_mut()
+                .copy_from_slice(&each_joint("plant.damping", v)?);
+        }
+        if let Some(v) = &overrides.frictionloss {
+            model
+                .dof_frictionloss_mut()
+                .copy_from_slice(&each_joint("plant.frictionloss", v)?);
+        }
+        if let Some(v) = &overrides.armature {
+            model
+                .dof_armature_mut()
+                .copy_from_slice(&each_joint("plant.armature", v)?);
+        }
+        let friction = scenario.plant.friction.clone();
+        if let Some(law) = &friction {
+            law.check_size(n)
+                .map_err(|why| scenario.error_at("plant.friction", why))?;
+        }
+        // At most one measurement disturbance (the scenario loader checks); its bias per joint.
+        let measurement = scenario
+            .disturbances
+            .iter()
+            .enumerate()
+            .find_map(|(i, d)| match d {
+                Disturbance::Measurement {
+                    noise_q,
+                    noise_qd,
+                    bias_q,
+                    delay_ticks,
+                    seed,
+                } => Some((i, *noise_q, *noise_qd, bias_q, *delay_ticks, *seed)),
+                _ => None,
+            })
+            .map(|(i, noise_q, noise_qd, bias, delay_ticks, seed)| {
+                let bias = match bias {
+                    Some(b) => each_joint(&format!("disturbance[{i}]"), b)?,
+                    None => vec![0.0; n],
+                };
+                Ok::<_, ScenarioError>(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
+            })
+            .transpose()?;
+        let timestep = model.timestep();
+        let site = model
+            .id(ObjectKind::Site, &scenario.plant.site)
+            .ok_or_else(|| {
+                scenario.error_at(
+                    "plant.site",
+                    format!(
+                        "{} has no site {:?}",
+                        model.source_name(),
+                        scenario.plant.site
+                    ),
+                )
+            })?;
+        let mut plant = MujocoPlant::new(Arc::new(model))?;
+
+        let ratio = 1.0 / (scenario.controller.rate * timestep);
+        let steps_per_tick = ratio.round() as usize;
+        if steps_per_tick == 0 || (ratio - ratio.round()).abs() > 1e-6 {
+            return Err(scenario
+                .error_at(
+                    "controller.rate",
+                    format!(
+                        "the control period must be a whole number of physics steps ({timestep} s)"
+                    ),
+                )
+                .into());
+        }
+
+        // Place the arm.
+        let initial = &scenario.initial;
+        if initial.q.len() != n {
+            return Err(scenario
+                .error_at(
+                    "initial.q",
+                    format!("has {} angles; the arm has {n} joints", initial.q.len()),
+                )
+                .into());
+        }
+        let start = scenario.trajectory.sample(0.0);
+        let q0 = match &initial.offset {
+            None => initial.q.clone(),
+            Some(offset) => {
+                let target_p = start.position + offset.position;
+                let target_r = offset.rotation * start.rotation;
+                let (q, ep, er) = solve_pose(&chain, &initial.q, &target_p, &target_r);
+                if ep > 1e-6 || er > 1e-6 {
+                    return Err(scenario
+                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from initial.q (IK left {ep:.2e} m, {er:.2e} rad)"))
+                        .into());
+                }
+                q
+            }
+        };
+        for (j, (&q, joint)) in q0.iter().zip(chain.joints()).enumerate() {
+            if q < joint.lower || q > joint.upper {
+                return Err(scenario
+                    .error_at(
+                        "initial.q",
+                        format!(
+                            "joint {} starts at {q:.4} rad, outside [{}, {}]",
+                            j + 1,
+                            joint.lower,
+                            joint.upper
+                        ),
+                    )
+                    .into());
+            }
+        }
+        let kin = chain.kinematics(&q0);
+        let initial_position_error = (start.position - kin.tip_position).norm();
+        let initial_orientation_error = nalgebra::Rotation3::from_matrix_unchecked(
+            start.rotation.transpose() * kin.tip_rotation,
+        )
+        .angle();
+
+        let true_phi = true_parameters(plant.data_mut(), &chain)?;
+        plant.set_state(&q0, &initial.qd)?;
+        let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
+        let controller = build_controller(&scenario, chain)?;
+        Ok(Self {
+            scenario,
+            plant,
+            controller,
+            true_phi,
+            site,
+            friction,
+            measurement,
+            steps_per_tick,
+            velocity_limits,
+            initial_position_error,
+            initial_orientation_error,
+        })
+    }
+}
+
+/// `values` for every joint: one value for all, or one per joint.
+fn per_joint(
+    scenario: &Scenario,
+    n: usize,
+    key: &str,
+    values: &[f64],
+) -> Result<Vec<f64>, ScenarioError> {
+    match values.len() {
+        1 => Ok(vec![values[0]; n]),
+        len if len == n => Ok(values.to_vec()),
+        len => Err(scenario.error_at(key, format!("has {len} entries; the arm has {n} joints"))),
+    }
+}
+
+/// The scenario's `[sub_task]` on the controller's chain.
+fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, ScenarioError> {
+    let n = chain.dof();
+    Ok(match &scenario.sub_task {
+        None => None,
+        Some(spec) => Some(SubTask {
+            objective: match &spec.kind {
+                SubTaskKind::Manipulability => Objective::Manipulability,
+                SubTaskKind::JointLimits => Objective::JointLimits,
+                SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
+                    direction: *direction,
+                    nominal: chain.nominal_parameters(),
+                },
+                SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
+                    p_max: *p_max,
+                    nominal: chain.nominal_parameters(),
+                },
+                SubTaskKind::Posture { target } => {
+                    if target.len() != n {
+                        return Err(scenario.error_at(
+                            "sub_task.target",
+                            format!("has {} angles; the arm has {n} joints", target.len()),
+                        ));
+                    }
+                    Objective::Posture {
+                        target: target.clone(),
+                    }
+                }
+            },
+            alpha: spec.alpha,
+            gain: spec.gain,
+            delta_bar: spec.delta_bar,
+            delta_2: spec.delta_2,
+            active: spec.active,
+        }),
+    })
+}
+
+/// The controller `[controller] kind` names, on the URDF chain, with the sub-task if any.
+pub fn build_controller(
+    scenario: &Scenario,
+    chain: Chain,
+) -> Result<Box<dyn Controller>, ScenarioError> {
+    let n = chain.dof();
+    let chain = with_nominal_armature(scenario, chain)?;
+    let sub_task = sub_task_of(scenario, &chain)?;
+    let baseline = |spec: &BaselineSpec, sub_task: Option<SubTask>| {
+        let gains = TaskSpaceGains {
+            kp: Vector6::from_row_slice(&spec.kp),
+            kd: Vector6::from_row_slice(&spec.kd),
+        };
+        let null_space = match (sub_task, &spec.posture) {
+            (Some(task), _) => NullSpaceInput::SubTask {
+                task,
+                damping: spec.null_damping,
+            },
+            (None, Some(posture)) => {
+                if posture.target.len() != n {
+                    return Err(scenario.error_at(
+                        "controller.gains.posture",
+                        format!(
+                            "has {} angles; the arm has {n} joints",
+                            posture.target.len()
+                        ),
+                    ));
+                }
+                NullSpaceInput::Posture {
+                    target: posture.target.clone(),
+                    stiffness: posture.stiffness,
+                    damping: spec.null_damping,
+                }
+            }
+            (None, None) => NullSpaceInput::Damping {
+                gain: spec.null_damping,
+            },
+        };
+        Ok((gains, null_space))
+    };
+    Ok(match &scenario.controller.law {
+        ControlLaw::Adaptive(spec) => Box::new(adaptive(scenario, spec, chain, sub_task)?),
+        ControlLaw::Osc(spec) => {
+            let (gains, null_space) = baseline(spec, sub_task)?;
+            Box::new(OperationalSpaceController::new(chain, gains, null_space))
+        }
+        ControlLaw::ComputedTorque(spec) => {
+            let (gains, null_space) = baseline(spec, sub_task)?;
+            Box::new(ComputedTorqueController::new(chain, gains, null_space))
+        }
+        ControlLaw::PdGravity(spec) => {
+            let (gains, null_space) = baseline(spec, sub_task)?;
+            Box::new(PdGravityController::new(chain, gains, null_space))
+        }
+    })
+}
+
+/// The adaptive law of a scenario with `kind = "adaptive"`, on `chain`, as a concrete type (for
+/// tests that need the law's own methods).
+pub fn adaptive_controller(
+    scenario: &Scenario,
+    chain: Chain,
+) -> Result<TrackingController, ScenarioError> {
+    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
+        return Err(scenario.error_at(
+            "controller.kind",
+            format!(
+                "is \"{}\", not \"adaptive\"",
+                scenario.controller.law.kind()
+            ),
+        ));
+    };
+    let chain = with_nominal_armature(scenario, chain)?;
+    let sub_task = sub_task_of(scenario, &chain)?;
+    adaptive(scenario, spec, chain, sub_task)
+}
+
+/// The chain with `[controller] nominal_armature` in its nominal model, which every law uses.
+fn with_nominal_armature(scenario: &Scenario, mut chain: Chain) -> Result<Chain, ScenarioError> {
+    if let Some(armature) = &scenario.controller.nominal_armature {
+        let n = chain.dof();
+        chain.set_nominal_armature(&per_joint(
+            scenario,
+            n,
+            "controller.nominal_armature",
+            armature,
+        )?);
+    }
+    Ok(chain)
+}
+
+/// The adaptive law with φ̂(0), K₁, K₂, K_r and Γ from the scenario.
+fn adaptive(
+    scenario: &Scenario,
+    spec: &AdaptiveSpec,
+    chain: Chain,
+    sub_task: Option<SubTask>,
+) -> Result<TrackingController, ScenarioError> {
+    let n = chain.dof();
+    let kr = per_joint(scenario, n, "controller.gains.kr", &spec.kr)?;
+    let phi0 = match spec.initial_parameters {
+        InitialParameters::Zero => DVector::zeros(chain.parameter_count()),
+        InitialParameters::Nominal { scale } => chain.nominal_parameters() * scale,
+    };
+    let gains = Gains {
+        k1: spec.k1,
+        k2: spec.k2,
+        kr: DVector::from_vec(kr),
+        gamma: gamma_vector(n, &spec.gamma),
+    };
+    let controller =
+        TrackingController::new(chain, gains, spec.lambda, spec.ud_dot, spec.adapt, phi0);
+    Ok(match sub_task {
+        Some(task) => controller.with_sub_task(task),
+        None => controller,
+    })
+}
