@@ -12,14 +12,16 @@ use std::time::Duration;
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion};
 use mjharness::control::{
-    Gains, LambdaConvention, Objective, SubTask, TrackingController, UdDotMethod,
+    ComputedTorqueController, Controller, Gains, LambdaConvention, NullSpaceInput, Objective,
+    OperationalSpaceController, PdGravityController, SubTask, TaskSpaceGains, TrackingController,
+    UdDotMethod,
 };
 use mjharness::mujoco::{Data, Model};
 use mjharness::record::RerunRecorder;
 use mjharness::robot::{Chain, chain_from_urdf_file, null_space_projector, pseudo_inverse};
 use mjharness::scenario::{ControlLaw, DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::{Observer, Run};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
 const GROUP: &str = "stages";
 const BASELINE: &str = "mj_step";
@@ -231,6 +233,49 @@ fn print_ratios(names: &[&str]) {
     }
 }
 
+/// One tick of each baseline, damping its self-motion, at the same state as `tick`.
+fn bench_baseline_ticks(group: &mut BenchmarkGroup<'_, WallTime>) {
+    let scenario =
+        load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("default scenario");
+    let desired = scenario.trajectory.sample(1.3);
+    let gains = TaskSpaceGains {
+        kp: Vector6::repeat(150.0),
+        kd: Vector6::repeat(2.0 * 150f64.sqrt()),
+    };
+    let null_space = NullSpaceInput::Damping { gain: 10.0 };
+    let controllers: [(&str, Box<dyn Controller>); 3] = [
+        (
+            "tick_osc",
+            Box::new(OperationalSpaceController::new(
+                chain(),
+                gains,
+                null_space.clone(),
+            )),
+        ),
+        (
+            "tick_computed_torque",
+            Box::new(ComputedTorqueController::new(
+                chain(),
+                gains,
+                null_space.clone(),
+            )),
+        ),
+        (
+            "tick_pd_gravity",
+            Box::new(PdGravityController::new(chain(), gains, null_space)),
+        ),
+    ];
+    for (name, mut controller) in controllers {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                controller
+                    .tick(1.3, black_box(&Q), &QD, &desired, 1e-3)
+                    .expect("regular")
+            })
+        });
+    }
+}
+
 fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     {
@@ -238,6 +283,7 @@ fn main() {
         bench_mj_step(&mut group);
         bench_robot_model(&mut group);
         bench_controller_tick(&mut group);
+        bench_baseline_ticks(&mut group);
         group.finish();
     }
     {
@@ -262,6 +308,9 @@ fn main() {
         "tick_impact_force",
         "tick_potential_energy",
         "tick_posture",
+        "tick_osc",
+        "tick_computed_torque",
+        "tick_pd_gravity",
     ]);
     print_real_time(&["scenario_default", "scenario_default_recorded"]);
 }

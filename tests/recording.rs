@@ -188,3 +188,39 @@ fn a_sub_task_run_records_beta_and_ya_beside_the_tracking_errors() {
     assert_eq!(st["objective"], "manipulability");
     assert!(st["beta_final"].as_f64().expect("β") > st["beta_initial"].as_f64().expect("β"));
 }
+
+#[test]
+fn a_baseline_run_records_only_the_signals_its_controller_has() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/osc.toml");
+    let out = mjharness(&["run", path_str(&scenario), "--out", path_str(dir.path())]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(osc controller)"));
+    let contents = read_rrd(&dir.path().join("osc.rrd")).expect("readable recording");
+    assert!(contents.has_blueprint);
+    for series in ["/errors/position", "/errors/orientation", "/torque/applied"] {
+        assert_eq!(contents.rows.get(series), Some(&10_001), "{series}");
+    }
+    // No φ̂, no Lyapunov function, no filtered error r: nothing recorded for them.
+    for absent in [
+        "/errors/filtered",
+        "/adaptation/phi_norm",
+        "/adaptation/link_mass",
+        "/lyapunov/V",
+        "/lyapunov/increase",
+    ] {
+        assert!(!contents.rows.contains_key(absent), "{absent} recorded");
+    }
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert_eq!(summary["report"]["controller"], "osc");
+    assert!(summary["report"]["final_phi_hat"].is_null());
+    assert!(summary["report"]["metrics"]["lyapunov"].is_null());
+}

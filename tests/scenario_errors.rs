@@ -122,6 +122,132 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
     }
 }
 
+/// The `[controller]` table with one law's keys replaced by `controller` and `gains`.
+fn with_controller(controller: &str, gains: &str) -> String {
+    let start = DEFAULT_SCENARIO
+        .find("[controller]")
+        .expect("controller table");
+    let end = DEFAULT_SCENARIO.find("[initial]").expect("initial table");
+    format!(
+        "{}[controller]\n{controller}\n[controller.gains]\n{gains}\n\n{}",
+        &DEFAULT_SCENARIO[..start],
+        &DEFAULT_SCENARIO[end..]
+    )
+}
+
+#[test]
+fn each_controller_kind_takes_its_own_keys_and_refuses_the_others() {
+    let base = "urdf = \"builtin:panda\"\nrate = 1000.0";
+    let adaptive_gains = "k1 = 10.0\nk2 = 10.0\nkr = 40.0\ngamma = { mass = 1.0, first_moment = 1.0, inertia = 1.0, viscous = 1.0, armature = 1.0 }";
+    let cases: Vec<(String, &str, &str, &str)> = vec![
+        (
+            with_controller(&format!("kind = \"osc\"\n{base}"), "k1 = 10.0"),
+            "k1 = 10.0",
+            "applies to kind = \"adaptive\", not to kind = \"osc\"",
+            "controller.gains.k1",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"computed-torque\"\n{base}\nadapt = true"),
+                "",
+            ),
+            "adapt = true",
+            "applies to kind = \"adaptive\"",
+            "controller.adapt",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"adaptive\"\n{base}"),
+                &format!("{adaptive_gains}\nkp = 100.0"),
+            ),
+            "kp = 100.0",
+            "not to kind = \"adaptive\"",
+            "controller.gains.kp",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"adaptive\"\n{base}"),
+                "k2 = 10.0\nkr = 40.0",
+            ),
+            "urdf =",
+            "is required for kind = \"adaptive\"",
+            "controller.gains.gamma",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"pd-gravity\"\n{base}"),
+                "damping_ratio = 1.0",
+            ),
+            "damping_ratio",
+            "give kd",
+            "controller.gains.damping_ratio",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"osc\"\n{base}"),
+                "kp = [1.0, 2.0, 3.0, 4.0]",
+            ),
+            "kp =",
+            "needs 1 gain or 6",
+            "controller.gains.kp",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"osc\"\n{base}"),
+                "kd = 5.0\ndamping_ratio = 1.0",
+            ),
+            "damping_ratio",
+            "either kd or damping_ratio",
+            "controller.gains.damping_ratio",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"computed-torque\"\n{base}"),
+                "posture = [0.0, 0.0, 0.0, -2.0, 0.0, 2.0, 0.8]",
+            ),
+            "posture =",
+            "osc\" only",
+            "controller.gains.posture",
+        ),
+        (
+            with_controller(
+                &format!("kind = \"osc\"\n{base}"),
+                "posture = [0.0, 0.0, 0.0, -2.0, 0.0, 2.0, 0.8]",
+            ) + "\n[sub_task]\nkind = \"manipulability\"\nalpha = 1.0\ngain = 1.0\n",
+            "posture =",
+            "either the posture or the [sub_task]",
+            "controller.gains.posture",
+        ),
+        (
+            with_controller(&format!("kind = \"osc\"\n{base}"), "").replace(
+                "max_saturation = 0.05",
+                "max_saturation = 0.05\nmax_lyapunov_increase = 1e-3",
+            ),
+            "max_lyapunov_increase",
+            "no Lyapunov function",
+            "criteria.max_lyapunov_increase",
+        ),
+    ];
+    for (text, needle, message, key) in cases {
+        let err = load_error(&text);
+        assert_eq!(err.line, Some(line_of(&text, needle)), "{needle}: {err}");
+        assert!(err.message.contains(message), "{needle}: {err}");
+        assert_eq!(err.key, key, "{needle}: {err}");
+    }
+    // An unknown kind lists the kinds there are.
+    let err = load_error(&with_controller(&format!("kind = \"lqr\"\n{base}"), ""));
+    assert!(
+        err.message.contains("adaptive") && err.message.contains("pd-gravity"),
+        "{err}"
+    );
+    // Each baseline loads with its defaults alone.
+    for kind in ["osc", "computed-torque", "pd-gravity"] {
+        let text = with_controller(&format!("kind = \"{kind}\"\n{base}"), "");
+        load_scenario_str("ok.toml", &text, Path::new(""))
+            .unwrap_or_else(|e| panic!("{kind}: {e}"));
+    }
+}
+
 #[test]
 fn size_errors_found_against_the_models_name_the_key_line() {
     let cases = [
