@@ -1,6 +1,6 @@
 //! What a plant is, independent of any engine: the [`Plant`] trait the closed loop drives, its
 //! errors and saturation report, and the friction laws a scenario may apply to the plant only.
-//! `crate::mujoco` implements the trait; `crate::sim` drives it; neither imports the other.
+//! `crate::mujoco` implements the trait without importing `crate::sim`, which drives it.
 
 pub mod friction;
 mod traits;
