@@ -75,6 +75,24 @@ fn bench_robot_model(group: &mut BenchmarkGroup<'_, WallTime>) {
             null_space_projector(&jacobian, &pinv)
         })
     });
+    // The alternatives the Cholesky solve was chosen against (tests/pseudo_inverse.rs).
+    let dense = DMatrix::from_fn(6, 7, |r, c| jacobian[(r, c)]);
+    group.bench_function("pinv_qr", |b| {
+        b.iter(|| {
+            let qr = black_box(&dense).transpose().qr();
+            let r_inv_t = qr.r().transpose().try_inverse().expect("full rank");
+            qr.q() * r_inv_t
+        })
+    });
+    group.bench_function("pinv_svd", |b| {
+        b.iter(|| {
+            black_box(&dense)
+                .clone()
+                .svd(true, true)
+                .pseudo_inverse(0.0)
+                .expect("svd")
+        })
+    });
     group.bench_function("sigma_min", |b| {
         b.iter(|| mjharness::robot::smallest_singular_value(black_box(&jacobian)))
     });
@@ -299,6 +317,8 @@ fn main() {
         BASELINE,
         "fk_jacobian",
         "pinv_projector",
+        "pinv_qr",
+        "pinv_svd",
         "sigma_min",
         "regressor",
         "mass_matrix",

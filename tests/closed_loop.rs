@@ -194,3 +194,35 @@ fn exact_ud_dot_with_a_sub_task_matches_a_central_difference() {
         active: true,
     }));
 }
+
+#[test]
+fn without_a_sub_task_the_self_motion_drifts_and_the_sigma_criterion_says_when() {
+    // Forty seconds of the default circle: the null space is left to itself and σ_min(J) drifts
+    // from 0.196 towards 0.015, below Remark 1's default δ = 0.02.
+    let report = run_default(|s| {
+        s.replace("duration = 10.0\n", "duration = 40.0\n")
+            .replace("duration = 10.0\nposition", "duration = 40.0\nposition")
+    });
+    assert_eq!(report.end, RunEnd::Completed);
+    let sigma = report
+        .criteria
+        .iter()
+        .find(|c| c.name.starts_with("min σ(J)"))
+        .expect("the σ criterion is always checked");
+    assert!(!sigma.passed, "{sigma:?}");
+    assert!(!report.passed);
+    assert_eq!(sigma.threshold, 0.02);
+    assert!(sigma.value < 0.02 && sigma.value > 0.005, "{}", sigma.value);
+    let at = sigma.at.expect("the time it first fell below");
+    assert!(at > 10.0 && at < 40.0, "{at}");
+    assert!(
+        sigma
+            .note
+            .as_deref()
+            .is_some_and(|n| n.contains("sub-task")),
+        "the failure says what is missing: {sigma:?}"
+    );
+    // The default 10 s run stays clear of it.
+    let short = run_default(|s| s);
+    assert!(short.criteria.iter().all(|c| c.passed));
+}

@@ -114,3 +114,55 @@ fn measurement_noise_and_delay_are_seeded_and_felt_by_the_controller() {
             > 2.0 * clean.metrics.filtered_error.expect("‖r‖").window_rms
     );
 }
+
+#[test]
+fn a_sensor_bias_run_reports_and_judges_the_true_error_beside_the_measured_one() {
+    // 5 mrad of bias on joint 2: the controller tracks its own (wrong) view of the arm perfectly
+    // well, while the real flange sits millimetres away.
+    let (biased, _) = run_with(
+        "[[disturbance]]\nkind = \"measurement\"\nbias_q = [0.0, 0.005, 0.0, 0.0, 0.0, 0.0, 0.0]\nseed = 1",
+    );
+    let m = &biased.metrics;
+    let measured = m.position_error.window_max;
+    let truth = m.true_position_error.expect("the true error is reported");
+    assert!(
+        measured < 1e-3,
+        "the controller's view converges: {measured:e}"
+    );
+    assert!(
+        truth.window_max > 2e-3,
+        "the true flange is off by the bias: {:e}",
+        truth.window_max
+    );
+    let failed: Vec<&str> = biased
+        .criteria
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(
+        failed,
+        [
+            "final-window max true ‖e_p‖ (m)",
+            "final-window max true ‖e_v‖"
+        ],
+        "the criteria judge the true end effector: {:?}",
+        biased.criteria
+    );
+    assert!(
+        m.orientation_error.window_max < 1e-3,
+        "the view looks converged"
+    );
+    assert!(!biased.passed);
+    // The Lyapunov probe sees both: V from the controller's view, and from the true state.
+    let view = m.lyapunov.expect("V (measured)");
+    let true_state = m.lyapunov_true_state.expect("V (true state)");
+    assert!(
+        true_state.final_value > view.final_value,
+        "{true_state:?} vs {view:?}"
+    );
+    // Without a measurement disturbance there is nothing to tell apart.
+    let (clean, _) = run_with("");
+    assert!(clean.metrics.true_position_error.is_none());
+    assert!(clean.metrics.lyapunov_true_state.is_none());
+}

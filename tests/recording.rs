@@ -126,6 +126,7 @@ fn ctrl_c_stops_the_run_and_the_recording_is_complete() {
     // A long run, interrupted once it has started.
     let scenario = DEFAULT_SCENARIO
         .replace("duration = 10.0\n\n[plant]", "duration = 600.0\n\n[plant]")
+        .replace("duration = 10.0\nposition", "duration = 600.0\nposition")
         .replace(r#"name = "default""#, r#"name = "long""#);
     let path = dir.path().join("long.toml");
     std::fs::write(&path, scenario).expect("write");

@@ -7,7 +7,8 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use common::{Lcg, panda_chain, panda_model, random_configuration};
-use mjharness::control::{Geometry, Objective, SubTask};
+use mjharness::control::subtask::theorem2::{Theorem2Monitor, decay_rate, optimal_delta_2};
+use mjharness::control::{Geometry, Objective, SubTask, SubTaskEvaluation};
 use mjharness::robot::Chain;
 use mjharness::scenario::load_scenario_str;
 use mjharness::sim::{Event, Observer, Run, RunReport, TickSample, adaptive_controller};
@@ -206,6 +207,8 @@ struct Collect {
     e_v: Vec<Vector3<f64>>,
     y_a: Vec<f64>,
     condition_46: Vec<bool>,
+    /// (t, margin of (45)) while Theorem 2 applies.
+    theorem2_margin: Vec<(f64, f64)>,
     events: Vec<Event>,
 }
 
@@ -216,6 +219,9 @@ impl Observer for Collect {
         if let Some(st) = &s.output.sub_task {
             self.y_a.push(st.y_a);
             self.condition_46.push(st.condition_46);
+        }
+        if let Some(margin) = s.theorem2_margin {
+            self.theorem2_margin.push((s.time, margin));
         }
     }
     fn event(&mut self, _time: f64, event: &Event) {
@@ -451,7 +457,7 @@ fn y_a_decreases_while_conditions_46_and_47_hold() {
         st.y_a_initial,
         st.y_a_final
     );
-    assert!(st.ultimate_bound.is_some());
+    assert!(st.theorem2.gamma > 0.0, "(47) holds: γ = k_s1δ̄ − 1/δ₂ > 0");
 }
 
 #[test]
@@ -530,4 +536,135 @@ fn on_a_six_joint_arm_the_sub_task_has_no_effect_and_the_run_says_so() {
         "N = 0: the sub-task changes nothing ({diff:.3e} m)"
     );
     assert!(with.metrics.self_motion.max < 1e-9);
+}
+
+/// A synthetic tick of a sub-task: y_a, ‖J_sN‖² and the disturbance d = J_s(θ̇ − Nh).
+fn evaluation(y_a: f64, js_n_norm_sq: f64, delta_bar: f64, disturbance: f64) -> SubTaskEvaluation {
+    SubTaskEvaluation {
+        beta: 1.0,
+        y_a,
+        y_a_dot: 0.0,
+        h: DVector::zeros(7),
+        h_dot: DVector::zeros(7),
+        js_n_norm_sq,
+        condition_46: js_n_norm_sq > delta_bar,
+        disturbance,
+    }
+}
+
+#[test]
+fn theorem_2s_bound_is_withheld_exactly_when_46_or_47_fails() {
+    let base = SubTask {
+        objective: Objective::Manipulability,
+        alpha: 1.0,
+        gain: 10.0,
+        delta_bar: 1e-3,
+        delta_2: optimal_delta_2(10.0, 1e-3),
+        active: true,
+    };
+    assert!(base.condition_47() && (decay_rate(&base) - 5e-3).abs() < 1e-15);
+    let feed = |task: &SubTask, fail_at: Option<usize>| {
+        let mut monitor = Theorem2Monitor::new(task, [1.0, 2.0]);
+        for k in 0..=300 {
+            let t = 0.5 + 0.01 * k as f64;
+            let js_n = if Some(k) == fail_at { 1e-4 } else { 1e-2 };
+            monitor.add(t, &evaluation(0.5, js_n, task.delta_bar, 1e-3));
+        }
+        monitor.finish()
+    };
+    // Both hypotheses hold on the window: a bound, d̄/(k_s1δ̄) with the optimal δ₂.
+    let holds = feed(&base, None);
+    assert!(holds.applies, "{}", holds.reason);
+    assert_eq!(holds.window, [1.0, 2.0]);
+    assert_eq!(holds.ticks, 101, "only the window's ticks count");
+    let bound = holds.bound.expect("a bound");
+    assert!(
+        (bound - 1e-3 / (10.0 * 1e-3)).abs() < 1e-12,
+        "bound {bound}"
+    );
+    assert_eq!(holds.violations, 0);
+    // (46) fails on one tick inside the window: no bound.
+    let fails_46 = feed(&base, Some(150));
+    assert!(!fails_46.applies && fails_46.bound.is_none());
+    assert_eq!(fails_46.condition_46_failed_ticks, 1);
+    assert!(
+        fails_46.reason.contains("(46) fails"),
+        "{}",
+        fails_46.reason
+    );
+    assert!(
+        fails_46.reason.contains("as the sub-task succeeds"),
+        "{}",
+        fails_46.reason
+    );
+    // … but outside the window it does not matter.
+    assert!(feed(&base, Some(10)).applies);
+    // (47) fails (k_s1 ≤ 1/(δ̄δ₂)): no bound, whatever (46) does.
+    let weak = SubTask {
+        delta_2: 1.0 / (base.gain * base.delta_bar),
+        ..base.clone()
+    };
+    assert!(!weak.condition_47());
+    let fails_47 = feed(&weak, None);
+    assert!(!fails_47.applies && fails_47.bound.is_none());
+    assert!(
+        fails_47.reason.contains("(47) fails"),
+        "{}",
+        fails_47.reason
+    );
+    // Monitored only (h = 0): the theorem is about the sub-task acting.
+    let monitored = feed(
+        &SubTask {
+            active: false,
+            ..base.clone()
+        },
+        None,
+    );
+    assert!(!monitored.applies && monitored.bound.is_none());
+}
+
+#[test]
+fn theorem_2s_bound_holds_sample_by_sample_where_it_applies() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for name in [
+        "subtask-impact-force",
+        "subtask-potential-energy",
+        "subtask-posture",
+    ] {
+        let text = std::fs::read_to_string(dir.join(format!("{name}.toml"))).expect("scenario");
+        let (report, c) = run(&text, &dir);
+        let t2 = &report.metrics.sub_task.as_ref().expect("sub-task").theorem2;
+        assert!(t2.applies, "{name}: {}", t2.reason);
+        assert_eq!(t2.violations, 0, "{name}");
+        let bound = t2.bound.expect("bound");
+        assert!(
+            bound >= t2.observed_max_y_a,
+            "{name}: {bound} vs {}",
+            t2.observed_max_y_a
+        );
+        // Every tick of the window has its margin, and every margin is positive.
+        assert_eq!(c.theorem2_margin.len(), t2.ticks, "{name}");
+        assert!(
+            c.theorem2_margin
+                .iter()
+                .all(|&(t, m)| m > 0.0 && t >= t2.window[0] - 1e-9),
+            "{name}: a sample above (45)"
+        );
+        let smallest = c
+            .theorem2_margin
+            .iter()
+            .map(|&(_, m)| m)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(t2.min_margin, Some(smallest), "{name}");
+    }
+    // Where (46) fails as β reaches its self-motion maximum, the run says so and gives no bound
+    // for the window.
+    let text = std::fs::read_to_string(dir.join("subtask-manipulability.toml")).expect("scenario");
+    let (report, c) = run(&text, &dir);
+    let t2 = &report.metrics.sub_task.as_ref().expect("sub-task").theorem2;
+    assert!(!t2.applies && t2.bound.is_none(), "{}", t2.reason);
+    assert!(t2.condition_46_failed_ticks > 0);
+    // (45) is valid up to the first failure of (46) in the window, and is only checked there.
+    assert!(c.theorem2_margin.len() < t2.ticks);
+    assert!(c.theorem2_margin.iter().all(|&(_, m)| m > 0.0));
 }

@@ -162,3 +162,81 @@ fn a_sequence_switches_segments_and_holds_the_final_pose() {
     let after = trajectory.sample(10.0);
     assert!((after.position - p1).norm() < 1e-12 && after.velocity.norm() == 0.0);
 }
+
+mod joins {
+    use std::path::Path;
+    use std::sync::atomic::AtomicBool;
+
+    use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
+    use mjharness::sim::{Event, Observer, Run};
+
+    /// The default scenario with the circle cut at 5.5 s (mid-motion) and a hold after it.
+    fn cut_circle(allow: bool) -> String {
+        let hold = "\n[[trajectory]]\nduration = 4.5\nposition = { type = \"hold\", point = [0.35, 0.0, 0.4] }\norientation = { type = \"hold\", rotation = { rpy_deg = [180.0, 0.0, 0.0] } }\n";
+        let text = DEFAULT_SCENARIO
+            .replace(
+                "[[trajectory]]\nduration = 10.0",
+                "[[trajectory]]\nduration = 5.5",
+            )
+            .replace("\n[criteria]", &format!("{hold}\n[criteria]"));
+        if allow {
+            text.replace("duration = 10.0\n", "duration = 10.0\nallow_jumps = true\n")
+        } else {
+            text
+        }
+    }
+
+    #[test]
+    fn a_trajectory_that_jumps_at_a_join_is_refused_naming_the_segment() {
+        let text = cut_circle(false);
+        let err = load_scenario_str("cut.toml", &text, Path::new("")).expect_err("refused");
+        assert_eq!(err.key, "trajectory[1]", "{err}");
+        assert!(err.message.contains("jump"), "{err}");
+        assert!(err.message.contains("allow_jumps"), "{err}");
+        let line = text
+            .lines()
+            .position(|l| l == "duration = 4.5")
+            .expect("hold")
+            + 1;
+        assert_eq!(err.line, Some(line), "{err}");
+        // A run longer than its trajectory that ends moving jumps into the final hold.
+        let long = DEFAULT_SCENARIO.replacen("duration = 10.0\n", "duration = 12.0\n", 1);
+        let err = load_scenario_str("long.toml", &long, Path::new("")).expect_err("refused");
+        assert!(err.message.contains("hold after the last segment"), "{err}");
+        // Smooth joins load: minimum-jerk moves come to rest before their holds.
+        let p2p = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/point-to-point.toml"),
+        )
+        .expect("point-to-point");
+        load_scenario_str("p2p.toml", &p2p, Path::new("")).expect("smooth joins");
+    }
+
+    #[derive(Default)]
+    struct Jumps(Vec<(f64, Event)>);
+
+    impl Observer for Jumps {
+        fn event(&mut self, time: f64, event: &Event) {
+            if matches!(event, Event::TrajectoryJump { .. }) {
+                self.0.push((time, event.clone()));
+            }
+        }
+    }
+
+    #[test]
+    fn an_allowed_jump_is_logged_and_left_out_of_the_lyapunov_probe() {
+        let scenario =
+            load_scenario_str("cut.toml", &cut_circle(true), Path::new("")).expect("allowed");
+        let mut jumps = Jumps::default();
+        let report = Run::prepare(scenario)
+            .expect("setup")
+            .execute(&mut [&mut jumps], &AtomicBool::new(false));
+        assert!(!jumps.0.is_empty(), "the jump is an event");
+        assert!(
+            jumps.0.iter().all(|(t, _)| (*t - 5.5).abs() < 1e-9),
+            "{:?}",
+            jumps.0
+        );
+        let lyapunov = report.metrics.lyapunov.expect("probed");
+        assert_eq!(lyapunov.excluded_ticks, 1, "one tick sees the jump");
+    }
+}

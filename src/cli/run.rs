@@ -157,18 +157,35 @@ fn print_report(report: &RunReport) {
     };
     row("‖e_p‖ (m)", &m.position_error, 1.0);
     row("‖e_v‖", &m.orientation_error, 1.0);
+    if let (Some(p), Some(o)) = (&m.true_position_error, &m.true_orientation_error) {
+        row("true ‖e_p‖ (m)", p, 1.0);
+        row("true ‖e_v‖", o, 1.0);
+    }
     if let Some(r) = &m.filtered_error {
         row("‖r‖ (rad/s)", r, 1.0);
     }
-    let lyapunov = m.lyapunov.map_or_else(
+    let probe = |v: &crate::sim::lyapunov::LyapunovMetrics| {
+        format!(
+            "largest ΔV/V {:.3e} ({:.3e} absolute) on {} increasing ticks{}, V {:.3e} → {:.3e}",
+            v.max_increase,
+            v.max_absolute_increase,
+            v.increases,
+            if v.excluded_ticks > 0 {
+                format!(" ({} jump ticks left out)", v.excluded_ticks)
+            } else {
+                String::new()
+            },
+            v.initial,
+            v.final_value
+        )
+    };
+    let mut lyapunov = m.lyapunov.as_ref().map_or_else(
         || "no Lyapunov function".to_string(),
-        |v| {
-            format!(
-                "Lyapunov: largest increase {:.3e}, V {:.3e} → {:.3e}",
-                v.max_increase, v.initial, v.final_value
-            )
-        },
+        |v| format!("Lyapunov: {}", probe(v)),
     );
+    if let Some(v) = &m.lyapunov_true_state {
+        lyapunov.push_str(&format!("; from the true state: {}", probe(v)));
+    }
     println!(
         "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; {lyapunov}",
         m.saturation_any * 100.0,
@@ -192,14 +209,29 @@ fn print_report(report: &RunReport) {
             println!("  the arm has no redundancy (n = 6): the sub-task cannot act");
         }
         println!(
-            "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂): {}; ultimate bound on |y_a| ≈ {}",
+            "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks of the run (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂) with δ₂ = {:.3e}: {}",
             st.delta_bar,
             st.condition_46_failed_ticks,
             st.min_js_n_norm_sq,
+            st.delta_2,
             if st.condition_47 { "holds" } else { "FAILS" },
-            st.ultimate_bound
-                .map_or_else(|| "n/a (γ ≤ 0)".into(), |b| format!("{b:.3e}"))
         );
+        let t2 = &st.theorem2;
+        println!(
+            "  Theorem 2 over [{:.2}, {:.2}] s: {}",
+            t2.window[0], t2.window[1], t2.reason
+        );
+        if let Some(bound) = t2.bound {
+            println!(
+                "    ultimate bound on |y_a| {bound:.4e} (d̄ = {:.3e}, min ‖J_sN‖² {:.3e}); observed max |y_a| {:.4e}; smallest margin of (45) {}; {} violations",
+                t2.max_disturbance,
+                t2.min_js_n_norm_sq.unwrap_or(f64::NAN),
+                t2.observed_max_y_a,
+                t2.min_margin
+                    .map_or_else(|| "–".into(), |m| format!("{m:.3e}")),
+                t2.violations
+            );
+        }
     }
     println!(
         "joint-limit margin: min {:.3}, final {:.3} (fraction of range)",
@@ -207,11 +239,9 @@ fn print_report(report: &RunReport) {
     );
     for c in &report.criteria {
         println!(
-            "  [{}] {}: {:.4e} (limit {:.4e})",
+            "  [{}] {}",
             if c.passed { "pass" } else { "FAIL" },
-            c.name,
-            c.value,
-            c.threshold
+            c.describe()
         );
     }
     println!("verdict: {}", if report.passed { "PASS" } else { "FAIL" });

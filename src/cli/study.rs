@@ -128,24 +128,25 @@ fn controllers_by_friction(md: &mut String, plots: &Path, cases: &[Case]) -> Res
             format!("friction: {friction}")
         };
         md.push_str(&format!(
-            "### {title}\n\n| controller | sub-task | final-window max ‖e_p‖ (mm) | final-window max ‖e_v‖ | RMS ‖e_p‖ (mm) | torque use (N·m) | β gained | verdict |\n|---|---|---|---|---|---|---|---|\n"
+            "### {title}\n\n| controller | sub-task | final-window max ‖e_p‖ (mm) | final-window max ‖e_v‖ | RMS ‖e_p‖ (mm) | torque use (N·m) | min σ(J) | β gained | verdict |\n|---|---|---|---|---|---|---|---|---|\n"
         ));
         for c in &members {
             let controller = c.variant("controller").unwrap_or("–");
             let sub_task = c.variant("sub_task").unwrap_or("–");
             let Ok(report) = &c.result else {
                 md.push_str(&format!(
-                    "| {controller} | {sub_task} | error | | | | | |\n"
+                    "| {controller} | {sub_task} | error | | | | | | |\n"
                 ));
                 continue;
             };
             let m = &report.metrics;
             md.push_str(&format!(
-                "| {controller} | {sub_task} | {:.3} | {:.2e} | {:.3} | {} | {} | {} |\n",
+                "| {controller} | {sub_task} | {:.3} | {:.2e} | {:.3} | {} | {:.4} | {} | {} |\n",
                 m.position_error.window_max * 1e3,
                 m.orientation_error.window_max,
                 m.position_error.rms * 1e3,
                 fmt(torque_use(c), 2),
+                m.min_sigma,
                 fmt(beta_gained(c, cases), 4),
                 if report.passed { "pass" } else { "FAIL" },
             ));

@@ -190,7 +190,7 @@ fn outcome(case: &Case) -> CaseOutcome {
                 .criteria
                 .iter()
                 .filter(|c| !c.passed)
-                .map(|c| format!("{}: {:.4e} (limit {:.4e})", c.name, c.value, c.threshold))
+                .map(|c| c.describe())
                 .collect();
             if report.end != RunEnd::Completed {
                 details.insert(0, report.end.describe());

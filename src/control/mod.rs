@@ -81,6 +81,17 @@ pub struct LyapunovTerms<'a> {
     pub gamma_inverse: &'a DVector<f64>,
 }
 
+/// The state-dependent plant-free terms of a law's V at a state other than the measured one (the
+/// plant's true state, when the measurements are disturbed); φ̂ and Γ⁻¹ are those of
+/// [`LyapunovTerms`].
+#[derive(Debug, Clone)]
+pub struct LyapunovStateTerms {
+    /// ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v at that state.
+    pub tracking: f64,
+    /// r = u_d − θ̇ at that state.
+    pub r: DVector<f64>,
+}
+
 /// A task-space tracking controller: one tick from (t, measured θ, θ̇, desired state) to τ, plus
 /// what it wants logged. Everything specific to a law (φ̂, its Lyapunov function, its sub-task)
 /// is reached through the optional methods, so the loop holds no law-specific branch.
@@ -117,6 +128,18 @@ pub trait Controller {
     /// The plant-free terms of the law's Lyapunov function at the last tick, for a law whose
     /// stability proof has one.
     fn lyapunov_terms(&self) -> Option<LyapunovTerms<'_>> {
+        None
+    }
+
+    /// [`LyapunovStateTerms`] at (t, θ, θ̇), the end-effector pose (p, R) there, without
+    /// changing the controller; `None` for a law without a V (or where u_d is undefined).
+    fn lyapunov_terms_at(
+        &self,
+        _t: f64,
+        _q: &[f64],
+        _qd: &[f64],
+        _desired: &DesiredState,
+    ) -> Option<LyapunovStateTerms> {
         None
     }
 }

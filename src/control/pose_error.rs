@@ -1,9 +1,8 @@
 //! The end-effector pose errors every task-space controller reports: e_p (19) and the unit
 //! quaternion error (e₀, e_v) (23), on sign-continuous quaternion branches.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
-use crate::robot::Kinematics;
 use crate::robot::quaternion::{Quaternion, QuaternionTracker, quaternion_from_rotation};
 use crate::trajectory::DesiredState;
 
@@ -47,39 +46,45 @@ pub struct PoseErrorTracker {
 }
 
 impl PoseErrorTracker {
-    /// The errors at this tick; the branches advance.
-    pub fn track(&mut self, kin: &Kinematics<f64>, desired: &DesiredState) -> PoseErrors {
+    /// The errors of the end-effector pose (p, R) at this tick; the branches advance.
+    pub fn track(
+        &mut self,
+        position: &Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        desired: &DesiredState,
+    ) -> PoseErrors {
         let desired_quaternion = self
             .desired
             .track(quaternion_from_rotation(&desired.rotation));
         if self.actual.is_unset() {
             self.actual = QuaternionTracker::starting_near(desired_quaternion);
         }
-        let quaternion = self
-            .actual
-            .track(quaternion_from_rotation(&kin.tip_rotation));
+        let quaternion = self.actual.track(quaternion_from_rotation(rotation));
         PoseErrors {
             quaternion,
             desired_quaternion,
-            errors: tracking_errors(kin, &quaternion, desired, &desired_quaternion),
+            errors: tracking_errors(position, &quaternion, desired, &desired_quaternion),
         }
     }
 
-    /// The errors at another state on the current branches, without advancing them.
-    pub fn peek(&self, kin: &Kinematics<f64>, desired: &DesiredState) -> TrackingErrors {
+    /// The errors of another pose on the current branches, without advancing them.
+    pub fn peek(
+        &self,
+        position: &Vector3<f64>,
+        rotation: &Matrix3<f64>,
+        desired: &DesiredState,
+    ) -> TrackingErrors {
         let qd = self
             .desired
             .peek(quaternion_from_rotation(&desired.rotation));
-        let q = self
-            .actual
-            .peek(quaternion_from_rotation(&kin.tip_rotation));
-        tracking_errors(kin, &q, desired, &qd)
+        let q = self.actual.peek(quaternion_from_rotation(rotation));
+        tracking_errors(position, &q, desired, &qd)
     }
 }
 
 /// e_p (19) and e_q (23) from the measured pose and the desired one.
 fn tracking_errors(
-    kin: &Kinematics<f64>,
+    position: &Vector3<f64>,
     q: &Quaternion<f64>,
     desired: &DesiredState,
     qd: &Quaternion<f64>,
@@ -87,7 +92,7 @@ fn tracking_errors(
     let qv = Vector3::new(q[1], q[2], q[3]);
     let qvd = Vector3::new(qd[1], qd[2], qd[3]);
     TrackingErrors {
-        e_p: desired.position - kin.tip_position,
+        e_p: desired.position - position,
         e0: q[0] * qd[0] + qv.dot(&qvd),
         e_v: qv * qd[0] - qvd * q[0] + qv.cross(&qvd),
     }

@@ -101,7 +101,11 @@ impl TaskSpaceTick {
     ) -> Result<Self, ControlError> {
         let geometry =
             Geometry::at(chain, q, qd).map_err(|source| singular_at(chain, t, q, source))?;
-        let pose = tracker.track(&geometry.kin, desired);
+        let pose = tracker.track(
+            &geometry.kin.tip_position,
+            &geometry.kin.tip_rotation,
+            desired,
+        );
         let qd_vec = DVector::from_column_slice(qd);
         let twist: Vector6<f64> = &geometry.kin.jacobian * &qd_vec;
         let j_dot_qd: Vector6<f64> = &geometry.j_dot * &qd_vec;

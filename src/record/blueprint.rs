@@ -20,6 +20,8 @@ pub struct Contents {
     pub adaptation: bool,
     /// The controller has a Lyapunov function the harness probes.
     pub lyapunov: bool,
+    /// The measurements are disturbed: the true errors are recorded beside the measured ones.
+    pub true_errors: bool,
 }
 
 /// The views of every run, plus those of the signals this run has.
@@ -47,6 +49,12 @@ pub fn blueprint(contents: Contents) -> Blueprint {
         series("joint torques τ and limits (N·m)", &["/torque/**"]),
         series("σ_min(J) and self-motion", &["/jacobian/**"]),
     ];
+    if contents.true_errors {
+        views.push(series(
+            "true end-effector errors ‖e_p‖ (m), ‖e_v‖",
+            &["/errors/true"],
+        ));
+    }
     if contents.filtered_error {
         views.push(series("filtered error ‖r‖ (rad/s)", &["/errors/filtered"]));
     }
@@ -73,6 +81,10 @@ pub fn blueprint(contents: Contents) -> Blueprint {
         views.push(series(
             "condition (46): ‖J_s(I − J⁺J)‖² vs δ̄",
             &["/subtask/condition_46"],
+        ));
+        views.push(series(
+            "Theorem 2: (45) bound − |y_a|",
+            &["/subtask/theorem2_margin"],
         ));
     }
     let right = Grid::new(views).with_grid_columns(2);

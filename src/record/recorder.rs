@@ -41,10 +41,12 @@ struct Handles {
     lyapunov: Option<(usize, usize)>,
     sigma_min: usize,
     self_motion: usize,
-    /// β, y_a and (‖J_sN‖², δ̄), when the run has a sub-task.
-    sub_task: Option<(usize, usize, usize)>,
+    /// β, y_a, (‖J_sN‖², δ̄) and Theorem 2's margin, when the run has a sub-task.
+    sub_task: Option<(usize, usize, usize, usize)>,
     /// The plant-side friction torque, when the scenario applies one.
     friction: Option<usize>,
+    /// The true ‖e_p‖ and ‖e_v‖, when the measurements are disturbed.
+    true_errors: Option<usize>,
 }
 
 pub struct RerunRecorder {
@@ -161,6 +163,7 @@ impl RerunRecorder {
             filtered_error: run.controller.has_filtered_error(),
             adaptation: run.controller.parameter_estimate().is_some(),
             lyapunov: run.controller.lyapunov_terms().is_some(),
+            true_errors: run.reports_true_state(),
         };
         blueprint(contents)
             .send(rec, rerun::blueprint::BlueprintActivation::default())
@@ -193,6 +196,12 @@ impl RerunRecorder {
         if contents.filtered_error {
             names("errors/filtered", vec!["‖r‖".into()])?;
         }
+        if contents.true_errors {
+            names(
+                "errors/true",
+                vec!["true ‖e_p‖ (m)".into(), "true ‖e_v‖".into()],
+            )?;
+        }
         if contents.adaptation {
             names("adaptation/phi_norm", vec!["‖φ̂‖".into()])?;
             names(
@@ -224,6 +233,10 @@ impl RerunRecorder {
             names(
                 "subtask/condition_46",
                 vec!["‖J_s(I − J⁺J)‖²".into(), "δ̄".into()],
+            )?;
+            names(
+                "subtask/theorem2_margin",
+                vec!["(45) bound − |y_a| (while Theorem 2 applies)".into()],
             )?;
         }
 
@@ -273,11 +286,13 @@ impl RerunRecorder {
             sigma_min: s.add("jacobian/sigma_min", 1),
             self_motion: s.add("jacobian/self_motion", 1),
             friction: run.friction.as_ref().map(|_| s.add("friction/torque", n)),
+            true_errors: contents.true_errors.then(|| s.add("errors/true", 2)),
             sub_task: run.controller.sub_task().map(|_| {
                 (
                     s.add("subtask/beta", 1),
                     s.add("subtask/y_a", 1),
                     s.add("subtask/condition_46", 2),
+                    s.add("subtask/theorem2_margin", 1),
                 )
             }),
         });
@@ -340,10 +355,15 @@ impl RerunRecorder {
         if let Some(friction) = h.friction {
             b.push(friction, s.friction_torque);
         }
-        if let (Some((beta, y_a, condition)), Some(st)) = (h.sub_task, &s.output.sub_task) {
+        if let (Some(handle), Some(truth)) = (h.true_errors, &s.truth) {
+            b.push(handle, &[truth.position_error, truth.orientation_error]);
+        }
+        if let (Some((beta, y_a, condition, margin)), Some(st)) = (h.sub_task, &s.output.sub_task) {
             b.push(beta, &[st.beta]);
             b.push(y_a, &[st.y_a]);
             b.push(condition, &[st.js_n_norm_sq, self.delta_bar]);
+            // NaN (a gap) outside the window and wherever the theorem does not apply.
+            b.push(margin, &[s.theorem2_margin.unwrap_or(f64::NAN)]);
         }
         b.maybe_flush(&self.rec).map_err(|e| e.to_string())
     }
@@ -428,9 +448,14 @@ impl Observer for RerunRecorder {
                 "WARN",
                 format!("e₀ = {e0:.4} < 0: orientation error beyond 180°"),
             ),
-            Event::LowManipulability { sigma_min } => (
+            Event::LowManipulability {
+                sigma_min,
+                min_sigma,
+            } => (
                 "WARN",
-                format!("σ_min(J) = {sigma_min:.4}: near a singular configuration (Remark 1)"),
+                format!(
+                    "σ_min(J) = {sigma_min:.4} < δ = {min_sigma}: near a singular configuration (Remark 1)"
+                ),
             ),
             Event::PayloadAttached { mass } => (
                 "WARN",
@@ -441,6 +466,17 @@ impl Observer for RerunRecorder {
                 format!(
                     "external force ({:.1}, {:.1}, {:.1}) N at the end effector for {duration} s",
                     force[0], force[1], force[2]
+                ),
+            ),
+            Event::TrajectoryJump {
+                quantity,
+                size,
+                segment,
+            } => (
+                "WARN",
+                format!(
+                    "the desired trajectory's {quantity} jumps by {size:.3e} into segment {segment}: \
+                     u_d jumps, and this tick is left out of the Lyapunov probe"
                 ),
             ),
             Event::NoRedundancy => (
@@ -473,14 +509,7 @@ impl Observer for RerunRecorder {
                 s.log_text(time, "ERROR", report.end.describe())?;
             }
             for c in report.criteria.iter().filter(|c| !c.passed) {
-                s.log_text(
-                    time,
-                    "ERROR",
-                    format!(
-                        "criterion failed: {} = {:.4e} > {:.4e}",
-                        c.name, c.value, c.threshold
-                    ),
-                )?;
+                s.log_text(time, "ERROR", format!("criterion failed: {}", c.describe()))?;
             }
             let verdict = if report.passed { "PASS" } else { "FAIL" };
             s.log_text(

@@ -84,9 +84,15 @@ pub struct BaselineSpec {
     pub kd: [f64; 6],
     /// Damping of the self-motion (or of its following the sub-task's h).
     pub null_damping: f64,
-    /// osc only: a preferred configuration and its stiffness.
+    /// osc only: a preferred configuration and its stiffness. Without one (and without a
+    /// sub-task) osc holds the start configuration with [`OSC_START_POSTURE_STIFFNESS`], as
+    /// robosuite does.
     pub posture: Option<PostureSpec>,
 }
+
+/// The stiffness of osc's posture toward the start configuration, when the scenario gives neither
+/// a posture nor a sub-task (robosuite's kp_null).
+pub const OSC_START_POSTURE_STIFFNESS: f64 = 10.0;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct PostureSpec {

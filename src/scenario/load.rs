@@ -16,6 +16,8 @@ use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 mod controller_table;
 
+use crate::control::subtask::theorem2::optimal_delta_2;
+
 /// `scenarios/default.toml`, embedded: the main job.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/default.toml");
 
@@ -165,6 +167,37 @@ impl Checker<'_> {
         let controller = self.controller(&raw.controller)?;
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
+        if !raw.allow_jumps
+            && let Some(jump) = trajectory.jumps(duration).first()
+        {
+            let segments = raw.trajectory.get_ref();
+            return Err(if jump.segment < segments.len() {
+                self.error(
+                    segments[jump.segment].duration.span(),
+                    &format!("trajectory[{}]", jump.segment),
+                    format!(
+                        "starts at t = {:.4} s with a {} jump of {:.3e} from trajectory[{}]'s end: \
+                         u_d would jump and u̇_d be wrong there (set allow_jumps = true to run it \
+                         anyway, with the jump logged)",
+                        jump.time,
+                        jump.quantity,
+                        jump.size,
+                        jump.segment - 1
+                    ),
+                )
+            } else {
+                self.error(
+                    segments[jump.segment - 1].duration.span(),
+                    &format!("trajectory[{}]", jump.segment - 1),
+                    format!(
+                        "ends at t = {:.4} s with {} {:.3e}, but the run lasts {duration} s and the \
+                         hold after the last segment is at rest (extend the trajectory, or set \
+                         allow_jumps = true)",
+                        jump.time, jump.quantity, jump.size
+                    ),
+                )
+            });
+        }
         let sub_task = raw
             .sub_task
             .as_ref()
@@ -189,6 +222,19 @@ impl Checker<'_> {
             ));
         }
         let criteria = self.criteria(&raw.criteria)?;
+        if let (Some([_, t1]), Some(w)) = (
+            sub_task.as_ref().and_then(|s| s.theorem2_window),
+            raw.sub_task
+                .as_ref()
+                .and_then(|s| s.theorem2_window.as_ref()),
+        ) && t1 > duration
+        {
+            return Err(self.error(
+                w.span(),
+                "sub_task.theorem2_window",
+                format!("ends after the run's duration ({duration} s)"),
+            ));
+        }
         if sub_task.is_none() {
             for (key, value) in [
                 ("criteria.min_final_beta", &raw.criteria.min_final_beta),
@@ -239,6 +285,7 @@ impl Checker<'_> {
             controller,
             initial,
             trajectory,
+            allow_jumps: raw.allow_jumps,
             sub_task,
             disturbances,
             criteria,
@@ -868,17 +915,36 @@ impl Checker<'_> {
                 ));
             }
         }
+        let gain = self.positive("sub_task.gain", &raw.gain)?;
+        let delta_bar = self
+            .optional_positive("sub_task.delta_bar", &raw.delta_bar)?
+            .unwrap_or(1e-6);
+        let theorem2_window = match &raw.theorem2_window {
+            None => None,
+            Some(w) => match w.get_ref().as_slice() {
+                &[t0, t1] if t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 < t1 => {
+                    self.remember("sub_task.theorem2_window", w);
+                    Some([t0, t1])
+                }
+                _ => {
+                    return Err(self.error(
+                        w.span(),
+                        "sub_task.theorem2_window",
+                        "must be [t0, t1] with 0 ≤ t0 < t1 (s)",
+                    ));
+                }
+            },
+        };
         Ok(SubTaskSpec {
             kind,
             active: raw.active,
             alpha: self.positive("sub_task.alpha", &raw.alpha)?,
-            gain: self.positive("sub_task.gain", &raw.gain)?,
-            delta_bar: self
-                .optional_positive("sub_task.delta_bar", &raw.delta_bar)?
-                .unwrap_or(1e-6),
+            gain,
+            delta_bar,
             delta_2: self
                 .optional_positive("sub_task.delta_2", &raw.delta_2)?
-                .unwrap_or(1.0),
+                .unwrap_or_else(|| optimal_delta_2(gain, delta_bar)),
+            theorem2_window,
         })
     }
 
@@ -920,6 +986,9 @@ impl Checker<'_> {
             max_saturation,
             max_lyapunov_increase: self
                 .optional_positive("criteria.max_lyapunov_increase", &raw.max_lyapunov_increase)?,
+            min_sigma: self
+                .optional_positive("criteria.min_sigma", &raw.min_sigma)?
+                .unwrap_or(DEFAULT_MIN_SIGMA),
             min_final_beta: raw
                 .min_final_beta
                 .as_ref()

@@ -14,7 +14,7 @@ use crate::trajectory::Trajectory;
 pub use crate::models::ModelSource;
 pub use controller::{
     AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec, GammaByKind, InitialParameters,
-    PostureSpec,
+    OSC_START_POSTURE_STIFFNESS, PostureSpec,
 };
 pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
 pub use matrix::{expand_scenario_file, expand_scenario_str};
@@ -79,7 +79,10 @@ pub struct SubTaskSpec {
     pub alpha: f64,
     pub gain: f64,
     pub delta_bar: f64,
+    /// δ₂ of (47); by default 2/(k_s1δ̄), which makes Theorem 2's ultimate bound smallest.
     pub delta_2: f64,
+    /// Where Theorem 2's bound (45) is checked, [t₀, t₁] s; `None`: the criteria's final window.
+    pub theorem2_window: Option<[f64; 2]>,
 }
 
 /// A timed disturbance of the plant or of the measurements (sizes checked against the model later).
@@ -105,6 +108,9 @@ pub enum Disturbance {
     },
 }
 
+/// Remark 1's δ when a scenario sets no `[criteria] min_sigma`.
+pub const DEFAULT_MIN_SIGMA: f64 = 0.02;
+
 /// Pass/fail thresholds; a `None` is not checked.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Criteria {
@@ -112,7 +118,10 @@ pub struct Criteria {
     pub max_final_position_error: Option<f64>,
     pub max_final_orientation_error: Option<f64>,
     pub max_saturation: Option<f64>,
+    /// Largest ΔV/V between ticks.
     pub max_lyapunov_increase: Option<f64>,
+    /// Remark 1's δ: smallest σ_min(J) allowed.
+    pub min_sigma: f64,
     pub min_final_beta: Option<f64>,
     pub min_beta_gain: Option<f64>,
 }
@@ -139,6 +148,9 @@ pub struct Scenario {
     pub controller: ControllerSpec,
     pub initial: InitialState,
     pub trajectory: Trajectory,
+    /// The trajectory's jumps were allowed (`allow_jumps = true`); without it a scenario whose
+    /// trajectory jumps before the end of the run is refused.
+    pub allow_jumps: bool,
     pub sub_task: Option<SubTaskSpec>,
     pub disturbances: Vec<Disturbance>,
     pub criteria: Criteria,

@@ -24,6 +24,9 @@ pub struct RawScenario {
     pub controller: RawController,
     pub initial: RawInitial,
     pub trajectory: Spanned<Vec<RawSegment>>,
+    /// Run a trajectory whose segments do not join smoothly (each jump is then an event).
+    #[serde(default)]
+    pub allow_jumps: bool,
     pub sub_task: Option<RawSubTask>,
     #[serde(default)]
     pub disturbance: Vec<Spanned<RawDisturbance>>,
@@ -270,6 +273,8 @@ pub struct RawSubTask {
     pub p_max: Option<Spanned<f64>>,
     /// posture: the preferred configuration, rad.
     pub target: Option<Spanned<Vec<f64>>>,
+    /// [t₀, t₁] where Theorem 2's bound is checked (default: the criteria's final window).
+    pub theorem2_window: Option<Spanned<Vec<f64>>>,
 }
 
 /// Plant-side disturbances and measurement imperfections, each timed.
@@ -318,8 +323,10 @@ pub struct RawCriteria {
     pub max_final_orientation_error: Option<Spanned<f64>>,
     /// Largest fraction of control ticks with any joint saturated.
     pub max_saturation: Option<Spanned<f64>>,
-    /// Largest increase of the Lyapunov function V between two ticks.
+    /// Largest increase of the Lyapunov function V between two ticks, relative to V.
     pub max_lyapunov_increase: Option<Spanned<f64>>,
+    /// Remark 1's δ: σ_min(J) must stay above it (default 0.02).
+    pub min_sigma: Option<Spanned<f64>>,
     /// Smallest final β of the sub-task.
     pub min_final_beta: Option<Spanned<f64>>,
     /// Smallest gain of β over the run (final − initial).

@@ -2,7 +2,10 @@
 
 use serde::Serialize;
 
+use super::lyapunov::{LyapunovAccumulator, LyapunovMetrics};
+use crate::control::subtask::theorem2::{Theorem2Monitor, Theorem2Report};
 use crate::control::{SubTask, SubTaskEvaluation};
+use crate::scenario::Criteria;
 
 /// RMS, maximum and final value of a non-negative signal, overall and over a final window.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -68,12 +71,20 @@ pub struct Metrics {
     /// Largest |θ̇ᵢ| / limit seen.
     pub max_velocity_ratio: f64,
     pub min_sigma: f64,
+    /// When σ_min(J) first fell below the criteria's `min_sigma` (Remark 1's δ), s.
+    pub sigma_below_min_at: Option<f64>,
     /// Ticks with e₀ < 0 (orientation error past 180°, on the far side of the double cover).
     pub negative_e0_ticks: usize,
     /// ‖φ̂‖ at the end, for a law that adapts φ̂.
     pub final_phi_norm: Option<f64>,
-    /// The Lyapunov probe, for a law that has a Lyapunov function.
+    /// The Lyapunov probe, for a law that has a Lyapunov function: V from what the controller
+    /// measured, and (with a measurement disturbance) from the plant's true state.
     pub lyapunov: Option<LyapunovMetrics>,
+    pub lyapunov_true_state: Option<LyapunovMetrics>,
+    /// With a measurement disturbance: the true end-effector errors (position_error and
+    /// orientation_error are what the controller measured).
+    pub true_position_error: Option<SignalStats>,
+    pub true_orientation_error: Option<SignalStats>,
     /// Mean |τ| over ticks, per joint, N·m.
     pub mean_abs_torque: Vec<f64>,
     /// Self-motion speed ‖(I − J⁺J)θ̇‖, rad/s.
@@ -84,17 +95,6 @@ pub struct Metrics {
     pub final_joint_limit_margin: f64,
     /// The sub-task's monitoring, when the scenario has one.
     pub sub_task: Option<SubTaskMetrics>,
-}
-
-/// The Lyapunov probe over a run.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct LyapunovMetrics {
-    /// Largest increase of V between consecutive ticks, and how many ticks increased it by more
-    /// than the probe's tolerance.
-    pub max_increase: f64,
-    pub increases: usize,
-    pub initial: f64,
-    pub final_value: f64,
 }
 
 /// What the sub-task did, and whether Theorem 2's conditions held.
@@ -112,19 +112,19 @@ pub struct SubTaskMetrics {
     pub y_a_initial: f64,
     pub y_a_final: f64,
     pub y_a_max: f64,
-    /// Ticks where ‖J_s(I − J⁺J)‖² ≤ δ̄: condition (46) failed.
+    /// Ticks of the whole run where ‖J_s(I − J⁺J)‖² ≤ δ̄: condition (46) failed.
     pub condition_46_failed_ticks: usize,
     pub min_js_n_norm_sq: f64,
     pub delta_bar: f64,
+    pub delta_2: f64,
     /// k_s1 > 1/(δ̄δ₂), condition (47).
     pub condition_47: bool,
-    /// Largest |J_s(θ̇ − Nh)| seen, and Theorem 2's ultimate bound on |y_a| it gives.
-    pub max_disturbance: f64,
-    pub ultimate_bound: Option<f64>,
+    /// Theorem 2 over its window: whether it applies, and its bound against the y_a seen.
+    pub theorem2: Theorem2Report,
 }
 
 impl SubTaskMetrics {
-    fn new(task: &SubTask, redundancy: usize) -> Self {
+    fn new(task: &SubTask, redundancy: usize, theorem2: &Theorem2Monitor) -> Self {
         Self {
             objective: task.objective.name().to_string(),
             active: task.active,
@@ -139,9 +139,9 @@ impl SubTaskMetrics {
             condition_46_failed_ticks: 0,
             min_js_n_norm_sq: f64::INFINITY,
             delta_bar: task.delta_bar,
+            delta_2: task.delta_2,
             condition_47: task.condition_47(),
-            max_disturbance: 0.0,
-            ultimate_bound: None,
+            theorem2: theorem2.finish(),
         }
     }
 
@@ -157,9 +157,12 @@ impl SubTaskMetrics {
         self.y_a_max = self.y_a_max.max(e.y_a);
         self.condition_46_failed_ticks += usize::from(!e.condition_46);
         self.min_js_n_norm_sq = self.min_js_n_norm_sq.min(e.js_n_norm_sq);
-        self.max_disturbance = self.max_disturbance.max(e.disturbance.abs());
     }
 }
+
+/// Relative increase ΔV/V above which a tick counts as increasing V, when the criteria set no
+/// `max_lyapunov_increase`.
+pub const LYAPUNOV_TOLERANCE: f64 = 1e-6;
 
 /// Builds [`Metrics`] from per-tick samples.
 pub struct MetricsBuilder {
@@ -173,20 +176,40 @@ pub struct MetricsBuilder {
     velocity_violations: Vec<usize>,
     max_velocity_ratio: f64,
     min_sigma: f64,
+    sigma_threshold: f64,
+    sigma_below_min_at: Option<f64>,
     negative_e0: usize,
     ticks: usize,
     last_time: f64,
     last_phi_norm: Option<f64>,
+    lyapunov: Option<LyapunovAccumulator>,
+    lyapunov_true_state: Option<LyapunovAccumulator>,
+    true_position: Option<Accumulator>,
+    true_orientation: Option<Accumulator>,
     lyapunov_tolerance: f64,
-    previous_lyapunov: Option<f64>,
-    first_lyapunov: Option<f64>,
-    max_lyapunov_increase: f64,
-    lyapunov_increases: usize,
     torque_sum: Vec<f64>,
     self_motion: Accumulator,
     min_margin: f64,
     last_margin: f64,
-    sub_task: Option<(SubTask, SubTaskMetrics)>,
+    sub_task: Option<(Theorem2Monitor, SubTaskMetrics)>,
+}
+
+/// What the metrics derive from one tick, for the observers.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TickMetrics {
+    /// The increase of V since the last tick, for a law with a V (and from the true state).
+    pub lyapunov_increase: Option<f64>,
+    pub lyapunov_true_increase: Option<f64>,
+    /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
+    pub theorem2_margin: Option<f64>,
+}
+
+/// The plant's true state at a tick, as the probe sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct TrueStateSample {
+    pub position_error: f64,
+    pub orientation_error: f64,
+    pub lyapunov: Option<f64>,
 }
 
 /// One tick, as the metrics see it.
@@ -202,6 +225,10 @@ pub struct MetricSample<'a> {
     pub sigma_min: f64,
     pub phi_norm: Option<f64>,
     pub lyapunov: Option<f64>,
+    /// With a measurement disturbance: V and the errors from the plant's true state.
+    pub truth: Option<TrueStateSample>,
+    /// The desired trajectory jumps at this tick: V's change is not an increase.
+    pub trajectory_jump: bool,
     pub torque: &'a [f64],
     pub self_motion: f64,
     pub joint_limit_margin: f64,
@@ -209,17 +236,16 @@ pub struct MetricSample<'a> {
 }
 
 impl MetricsBuilder {
-    /// `sub_task` with the arm's redundancy n − 6, when the run has one.
+    /// `sub_task` with the arm's redundancy n − 6 and Theorem 2's window, when the run has one.
     pub fn new(
         n: usize,
         duration: f64,
-        final_window: f64,
-        lyapunov_tolerance: f64,
-        sub_task: Option<(&SubTask, usize)>,
+        criteria: &Criteria,
+        sub_task: Option<(&SubTask, usize, [f64; 2])>,
     ) -> Self {
         Self {
-            window_start: duration - final_window,
-            final_window,
+            window_start: duration - criteria.final_window,
+            final_window: criteria.final_window,
             position: Accumulator::default(),
             orientation: Accumulator::default(),
             filtered: None,
@@ -228,26 +254,32 @@ impl MetricsBuilder {
             velocity_violations: vec![0; n],
             max_velocity_ratio: 0.0,
             min_sigma: f64::INFINITY,
+            sigma_threshold: criteria.min_sigma,
+            sigma_below_min_at: None,
             negative_e0: 0,
             ticks: 0,
             last_time: 0.0,
             last_phi_norm: None,
-            lyapunov_tolerance,
-            previous_lyapunov: None,
-            first_lyapunov: None,
-            max_lyapunov_increase: f64::NEG_INFINITY,
-            lyapunov_increases: 0,
+            lyapunov: None,
+            lyapunov_true_state: None,
+            true_position: None,
+            true_orientation: None,
+            lyapunov_tolerance: criteria.max_lyapunov_increase.unwrap_or(LYAPUNOV_TOLERANCE),
             torque_sum: vec![0.0; n],
             self_motion: Accumulator::default(),
             min_margin: f64::INFINITY,
             last_margin: f64::NAN,
-            sub_task: sub_task.map(|(t, r)| (t.clone(), SubTaskMetrics::new(t, r))),
+            sub_task: sub_task.map(|(task, redundancy, window)| {
+                let monitor = Theorem2Monitor::new(task, window);
+                let metrics = SubTaskMetrics::new(task, redundancy, &monitor);
+                (monitor, metrics)
+            }),
         }
     }
 
-    /// Adds a tick and returns the increase of V since the previous tick (0 for the first), when
-    /// the law has a V.
-    pub fn add(&mut self, s: &MetricSample<'_>) -> Option<f64> {
+    /// Adds a tick; returns the increase of V since the previous tick (0 for the first), when
+    /// the law has a V, and Theorem 2's margin, while it applies.
+    pub fn add(&mut self, s: &MetricSample<'_>) -> TickMetrics {
         let in_window = s.time >= self.window_start - 1e-12;
         self.position.add(s.position_error, in_window);
         self.orientation.add(s.orientation_error, in_window);
@@ -277,25 +309,46 @@ impl MetricsBuilder {
         self.self_motion.add(s.self_motion, in_window);
         self.min_margin = self.min_margin.min(s.joint_limit_margin);
         self.last_margin = s.joint_limit_margin;
-        if let (Some((_, m)), Some(e)) = (self.sub_task.as_mut(), s.sub_task) {
-            m.add(e);
-        }
+        let theorem2_margin = match (self.sub_task.as_mut(), s.sub_task) {
+            (Some((monitor, m)), Some(e)) => {
+                m.add(e);
+                monitor.add(s.time, e)
+            }
+            _ => None,
+        };
         self.min_sigma = self.min_sigma.min(s.sigma_min);
+        if s.sigma_min < self.sigma_threshold && self.sigma_below_min_at.is_none() {
+            self.sigma_below_min_at = Some(s.time);
+        }
         self.negative_e0 += usize::from(s.e0 < 0.0);
         self.ticks += 1;
         self.last_time = s.time;
         self.last_phi_norm = s.phi_norm;
-        let lyapunov = s.lyapunov?;
-        self.first_lyapunov.get_or_insert(lyapunov);
-        let increase = self.previous_lyapunov.map_or(0.0, |v| lyapunov - v);
-        if self.previous_lyapunov.is_some() {
-            self.max_lyapunov_increase = self.max_lyapunov_increase.max(increase);
-            if increase > self.lyapunov_tolerance {
-                self.lyapunov_increases += 1;
-            }
+        let tolerance = self.lyapunov_tolerance;
+        let lyapunov_increase = s.lyapunov.map(|v| {
+            self.lyapunov
+                .get_or_insert_with(|| LyapunovAccumulator::new(tolerance))
+                .add(v, s.trajectory_jump)
+        });
+        let mut lyapunov_true_increase = None;
+        if let Some(truth) = &s.truth {
+            self.true_position
+                .get_or_insert_with(Accumulator::default)
+                .add(truth.position_error, in_window);
+            self.true_orientation
+                .get_or_insert_with(Accumulator::default)
+                .add(truth.orientation_error, in_window);
+            lyapunov_true_increase = truth.lyapunov.map(|v| {
+                self.lyapunov_true_state
+                    .get_or_insert_with(|| LyapunovAccumulator::new(tolerance))
+                    .add(v, s.trajectory_jump)
+            });
         }
-        self.previous_lyapunov = Some(lyapunov);
-        Some(increase)
+        TickMetrics {
+            lyapunov_increase,
+            lyapunov_true_increase,
+            theorem2_margin,
+        }
     }
 
     pub fn finish(&self) -> Metrics {
@@ -318,14 +371,16 @@ impl MetricsBuilder {
             velocity_limit_violations: self.velocity_violations.clone(),
             max_velocity_ratio: self.max_velocity_ratio,
             min_sigma: if self.ticks == 0 { 0.0 } else { self.min_sigma },
+            sigma_below_min_at: self.sigma_below_min_at,
             negative_e0_ticks: self.negative_e0,
             final_phi_norm: self.last_phi_norm,
-            lyapunov: self.first_lyapunov.map(|initial| LyapunovMetrics {
-                max_increase: self.max_lyapunov_increase.max(0.0),
-                increases: self.lyapunov_increases,
-                initial,
-                final_value: self.previous_lyapunov.unwrap_or(initial),
-            }),
+            lyapunov: self.lyapunov.as_ref().and_then(LyapunovAccumulator::finish),
+            lyapunov_true_state: self
+                .lyapunov_true_state
+                .as_ref()
+                .and_then(LyapunovAccumulator::finish),
+            true_position_error: self.true_position.as_ref().map(Accumulator::stats),
+            true_orientation_error: self.true_orientation.as_ref().map(Accumulator::stats),
             mean_abs_torque: self
                 .torque_sum
                 .iter()
@@ -340,8 +395,8 @@ impl MetricsBuilder {
             self_motion: self.self_motion.stats(),
             min_joint_limit_margin: self.min_margin,
             final_joint_limit_margin: self.last_margin,
-            sub_task: self.sub_task.as_ref().map(|(task, m)| SubTaskMetrics {
-                ultimate_bound: task.ultimate_bound(m.max_disturbance),
+            sub_task: self.sub_task.as_ref().map(|(monitor, m)| SubTaskMetrics {
+                theorem2: monitor.finish(),
                 ..m.clone()
             }),
         }

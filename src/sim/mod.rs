@@ -3,6 +3,7 @@
 //! parameters, for the Lyapunov probe).
 
 mod initial;
+pub mod lyapunov;
 mod measurement;
 pub mod metrics;
 pub mod model_check;
@@ -12,5 +13,5 @@ mod setup;
 mod truth;
 
 pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};
-pub use run::{LOW_SIGMA, Observer, Run, SetupError, TickSample};
+pub use run::{Observer, Run, SetupError, TickSample};
 pub use setup::{adaptive_controller, build_controller};

@@ -18,8 +18,8 @@ pub enum Event {
     },
     /// e₀ became negative: the orientation error is on the far side of the double cover.
     NegativeE0 { e0: f64 },
-    /// σ_min(J) fell below the warning level of Remark 1.
-    LowManipulability { sigma_min: f64 },
+    /// σ_min(J) fell below Remark 1's δ (`[criteria] min_sigma`).
+    LowManipulability { sigma_min: f64, min_sigma: f64 },
     /// The arm has no redundancy (n = 6): N = 0 and the sub-task cannot act.
     NoRedundancy,
     /// ‖J_s(I − J⁺J)‖² fell to δ̄ or below: condition (46) of Theorem 2 fails.
@@ -28,6 +28,13 @@ pub enum Event {
     Condition46Restored { js_n_norm_sq: f64 },
     /// A payload was welded to the end-effector body.
     PayloadAttached { mass: f64 },
+    /// The desired trajectory jumps here (`allow_jumps`): into segment `segment`, or into the
+    /// hold at rest after the last one.
+    TrajectoryJump {
+        quantity: &'static str,
+        size: f64,
+        segment: usize,
+    },
     /// An external force pulse at the end effector began.
     ForcePulseStarted { force: [f64; 3], duration: f64 },
 }
@@ -59,7 +66,50 @@ pub struct CriterionResult {
     pub name: String,
     pub value: f64,
     pub threshold: f64,
+    /// "at most" (value ≤ threshold) or "at least".
+    pub bound: &'static str,
     pub passed: bool,
+    /// When the criterion first failed, s, where that is known.
+    pub at: Option<f64>,
+    /// What a failure means, where the harness can say.
+    pub note: Option<String>,
+}
+
+impl CriterionResult {
+    fn at_most(name: &str, value: f64, threshold: f64) -> Self {
+        Self {
+            name: name.to_string(),
+            value,
+            threshold,
+            bound: "at most",
+            passed: value.is_finite() && value <= threshold,
+            at: None,
+            note: None,
+        }
+    }
+
+    fn at_least(name: &str, value: f64, threshold: f64) -> Self {
+        Self {
+            bound: "at least",
+            passed: value.is_finite() && value >= threshold,
+            ..Self::at_most(name, value, threshold)
+        }
+    }
+
+    /// "value (limit threshold)", with the time and the note when there are any.
+    pub fn describe(&self) -> String {
+        let mut text = format!(
+            "{}: {:.4e} ({} {:.4e})",
+            self.name, self.value, self.bound, self.threshold
+        );
+        if let Some(t) = self.at {
+            text.push_str(&format!(", first at t = {t:.3} s"));
+        }
+        if let Some(note) = &self.note {
+            text.push_str(&format!("; {note}"));
+        }
+        text
+    }
 }
 
 /// The outcome of a run.
@@ -88,39 +138,79 @@ pub struct RunReport {
 }
 
 /// The scenario's criteria against the metrics.
-pub fn evaluate(criteria: &Criteria, m: &Metrics) -> Vec<CriterionResult> {
+pub fn evaluate(criteria: &Criteria, m: &Metrics, has_sub_task: bool) -> Vec<CriterionResult> {
     let mut out = Vec::new();
-    let mut check = |name: &str, value: f64, threshold: Option<f64>| {
+    let mut at_most = |name: &str, value: f64, threshold: Option<f64>| {
         if let Some(threshold) = threshold {
-            out.push(CriterionResult {
-                name: name.to_string(),
-                value,
-                threshold,
-                passed: value.is_finite() && value <= threshold,
-            });
+            out.push(CriterionResult::at_most(name, value, threshold));
         }
     };
-    check(
-        "final-window max ‖e_p‖ (m)",
-        m.position_error.window_max,
-        criteria.max_final_position_error,
-    );
-    check(
-        "final-window max ‖e_v‖",
-        m.orientation_error.window_max,
-        criteria.max_final_orientation_error,
-    );
-    check(
+    // With disturbed measurements the criteria judge the true end effector, not the controller's
+    // view of it (which a sensor bias can make look perfect).
+    match (&m.true_position_error, &m.true_orientation_error) {
+        (Some(p), Some(o)) => {
+            at_most(
+                "final-window max true ‖e_p‖ (m)",
+                p.window_max,
+                criteria.max_final_position_error,
+            );
+            at_most(
+                "final-window max true ‖e_v‖",
+                o.window_max,
+                criteria.max_final_orientation_error,
+            );
+        }
+        _ => {
+            at_most(
+                "final-window max ‖e_p‖ (m)",
+                m.position_error.window_max,
+                criteria.max_final_position_error,
+            );
+            at_most(
+                "final-window max ‖e_v‖",
+                m.orientation_error.window_max,
+                criteria.max_final_orientation_error,
+            );
+        }
+    }
+    at_most(
         "saturated tick fraction",
         m.saturation_any,
         criteria.max_saturation,
     );
     if let Some(lyapunov) = &m.lyapunov {
-        check(
-            "largest Lyapunov increase",
+        at_most(
+            "largest relative Lyapunov increase ΔV/V",
             lyapunov.max_increase,
             criteria.max_lyapunov_increase,
         );
+    }
+    let mut sigma =
+        CriterionResult::at_least("min σ(J) (Remark 1)", m.min_sigma, criteria.min_sigma);
+    sigma.at = m.sigma_below_min_at;
+    if !sigma.passed && !has_sub_task {
+        sigma.note = Some(
+            "no sub-task: the self-motion is uncontrolled and drifts; a [sub_task] \
+             (kind = \"posture\" or \"manipulability\") keeps the arm away from singular poses"
+                .into(),
+        );
+    }
+    out.push(sigma);
+    if let Some(st) = &m.sub_task {
+        if let Some(threshold) = criteria.min_final_beta {
+            out.push(CriterionResult::at_least(
+                "final β",
+                st.beta_final,
+                threshold,
+            ));
+        }
+        if let Some(threshold) = criteria.min_beta_gain {
+            out.push(CriterionResult::at_least(
+                "β gained over the run",
+                st.beta_final - st.beta_initial,
+                threshold,
+            ));
+        }
     }
     out
 }

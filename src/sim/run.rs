@@ -5,14 +5,14 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::measurement::Measurement;
-use super::metrics::{MetricSample, MetricsBuilder};
+use super::metrics::{MetricSample, MetricsBuilder, TrueStateSample};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::truth::true_parameters;
 use crate::control::subtask::joint_limit_margin;
-use crate::control::{Controller, LyapunovTerms, TickOutput};
+use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
 use crate::mujoco::{MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
@@ -50,6 +50,10 @@ pub struct TickSample<'a> {
     /// The Lyapunov probe's V and its increase since the last tick, for a law that has a V.
     pub lyapunov: Option<f64>,
     pub lyapunov_increase: Option<f64>,
+    /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
+    pub theorem2_margin: Option<f64>,
+    /// With a measurement disturbance: the errors (and V) from the plant's true state.
+    pub truth: Option<TrueStateSample>,
 }
 
 /// Watches a run: recorders, progress displays.
@@ -64,9 +68,6 @@ pub trait Observer {
     fn finish(&mut self, _report: &RunReport) {}
 }
 
-/// σ_min(J) below which a [`Event::LowManipulability`] is logged.
-pub const LOW_SIGMA: f64 = 0.02;
-
 /// A scenario with its plant and controller built, ready to run.
 pub struct Run {
     pub scenario: Scenario,
@@ -80,6 +81,8 @@ pub struct Run {
     pub friction: Option<FrictionLaw>,
     /// What the controller measures, when the scenario disturbs it.
     pub(super) measurement: Option<Measurement>,
+    /// With a measurement disturbance: the true end-effector's quaternion branches.
+    pub(super) truth: Option<PoseErrorTracker>,
     pub(super) steps_per_tick: usize,
     pub(super) velocity_limits: Vec<f64>,
     pub(super) initial_position_error: f64,
@@ -151,6 +154,48 @@ impl Run {
             + 0.5 * phi_tilde.component_mul(&phi_tilde).dot(terms.gamma_inverse)
     }
 
+    /// Whether the run reports the plant's true errors beside the measured ones (it does when
+    /// the measurements are disturbed).
+    pub fn reports_true_state(&self) -> bool {
+        self.truth.is_some()
+    }
+
+    /// The errors and V from the plant's true state: the site's pose from MuJoCo's own
+    /// kinematics, V from the law's terms at the true θ, θ̇.
+    fn true_state(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+    ) -> Result<TrueStateSample, MujocoError> {
+        let data = self.plant.data_mut();
+        data.kinematics()?;
+        let position = Vector3::from(data.site_position(self.site)?);
+        let rotation = Matrix3::from_row_slice(&data.site_rotation(self.site)?);
+        let tracker = self.truth.as_mut().expect("a truth tracker");
+        let errors = tracker.track(&position, &rotation, desired).errors;
+        let lyapunov = match (
+            self.controller.lyapunov_terms(),
+            self.controller.lyapunov_terms_at(t, q, qd, desired),
+        ) {
+            (Some(terms), Some(state)) => Some(self.lyapunov(
+                q,
+                &LyapunovTerms {
+                    tracking: state.tracking,
+                    r: &state.r,
+                    ..terms
+                },
+            )),
+            _ => None,
+        };
+        Ok(TrueStateSample {
+            position_error: errors.e_p.norm(),
+            orientation_error: errors.e_v.norm(),
+            lyapunov,
+        })
+    }
+
     /// Runs to the scenario's duration, or until divergence, a singular Jacobian or `cancel`.
     pub fn execute(
         mut self,
@@ -164,14 +209,23 @@ impl Run {
         let dt = self.control_period();
         let ticks = (self.scenario.duration / dt).round() as usize;
         let criteria = self.scenario.criteria;
-        let tolerance = criteria.max_lyapunov_increase.unwrap_or(1e-6);
         let redundancy = n.saturating_sub(6);
+        let theorem2_window = self
+            .scenario
+            .sub_task
+            .as_ref()
+            .and_then(|s| s.theorem2_window)
+            .unwrap_or([
+                (self.scenario.duration - criteria.final_window).max(0.0),
+                self.scenario.duration,
+            ]);
         let mut metrics = MetricsBuilder::new(
             n,
             self.scenario.duration,
-            criteria.final_window,
-            tolerance,
-            self.controller.sub_task().map(|t| (t, redundancy)),
+            &criteria,
+            self.controller
+                .sub_task()
+                .map(|t| (t, redundancy, theorem2_window)),
         );
         if self.controller.sub_task().is_some() && redundancy == 0 {
             for o in observers.iter_mut() {
@@ -189,6 +243,10 @@ impl Run {
         let mut was_fast = vec![false; n];
         let mut negative_e0 = false;
         let mut low_sigma = false;
+        // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is an
+        // event, and the tick that first sees it is left out of the Lyapunov probe.
+        let jumps = self.scenario.trajectory.jumps(self.scenario.duration);
+        let mut next_jump = 0;
         let wall = Instant::now();
         let mut end = RunEnd::Completed;
 
@@ -228,6 +286,16 @@ impl Run {
                 None => (q.clone(), qd.clone()),
             };
             let desired = self.scenario.trajectory.sample(t);
+            let jumps_here: Vec<Event> = std::iter::from_fn(|| {
+                let jump = jumps.get(next_jump).filter(|j| j.time <= t + 1e-12)?;
+                next_jump += 1;
+                Some(Event::TrajectoryJump {
+                    quantity: jump.quantity,
+                    size: jump.size,
+                    segment: jump.segment,
+                })
+            })
+            .collect();
             let out = match self.controller.tick(t, &q_seen, &qd_seen, &desired, dt) {
                 Ok(out) => out,
                 Err(err) => {
@@ -242,6 +310,19 @@ impl Run {
                 .controller
                 .lyapunov_terms()
                 .map(|terms| self.lyapunov(&q, &terms));
+            let truth = match self.truth.is_some() {
+                false => None,
+                true => match self.true_state(t, &q, &qd, &desired) {
+                    Ok(sample) => Some(sample),
+                    Err(err) => {
+                        end = RunEnd::Diverged {
+                            time: t,
+                            reason: format!("true state: {err}"),
+                        };
+                        break;
+                    }
+                },
+            };
             let sigma_min = smallest_singular_value(&out.jacobian);
             let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
                 Ok(s) => s,
@@ -257,7 +338,7 @@ impl Run {
                 .zip(&limits)
                 .map(|(t, l)| t.clamp(-l, *l))
                 .collect();
-            let increase = metrics.add(&MetricSample {
+            let derived = metrics.add(&MetricSample {
                 time: t,
                 position_error: out.errors.e_p.norm(),
                 orientation_error: out.errors.e_v.norm(),
@@ -268,6 +349,8 @@ impl Run {
                 velocity_limits: &self.velocity_limits,
                 sigma_min,
                 phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
+                truth,
+                trajectory_jump: !jumps_here.is_empty(),
                 lyapunov,
                 torque: &applied,
                 self_motion: out.self_motion.norm(),
@@ -275,7 +358,7 @@ impl Run {
                 sub_task: out.sub_task.as_ref(),
             });
 
-            let mut events = Vec::new();
+            let mut events = jumps_here;
             for j in 0..n {
                 if saturated[j] && !was_saturated[j] {
                     events.push(Event::SaturationStarted { joint: j });
@@ -295,10 +378,13 @@ impl Run {
                 events.push(Event::NegativeE0 { e0: out.errors.e0 });
             }
             negative_e0 = out.errors.e0 < 0.0;
-            if sigma_min < LOW_SIGMA && !low_sigma {
-                events.push(Event::LowManipulability { sigma_min });
+            if sigma_min < criteria.min_sigma && !low_sigma {
+                events.push(Event::LowManipulability {
+                    sigma_min,
+                    min_sigma: criteria.min_sigma,
+                });
             }
-            low_sigma = sigma_min < LOW_SIGMA;
+            low_sigma = sigma_min < criteria.min_sigma;
             if let Some(st) = &out.sub_task
                 && redundancy > 0
                 && st.condition_46 != condition_46
@@ -328,7 +414,9 @@ impl Run {
                 friction_torque: self.plant.data().qfrc_applied(),
                 sigma_min,
                 lyapunov,
-                lyapunov_increase: increase,
+                lyapunov_increase: derived.lyapunov_increase,
+                truth,
+                theorem2_margin: derived.theorem2_margin,
             };
             for o in observers.iter_mut() {
                 for e in &events {
@@ -382,7 +470,7 @@ impl Run {
         }
         let wall_time = wall.elapsed().as_secs_f64();
         let metrics = metrics.finish();
-        let results = evaluate(&criteria, &metrics);
+        let results = evaluate(&criteria, &metrics, self.controller.sub_task().is_some());
         let passed = end == RunEnd::Completed && results.iter().all(|c| c.passed);
         let report = RunReport {
             scenario: self.scenario.name.clone(),

@@ -11,14 +11,15 @@ use super::run::{Run, SetupError};
 use super::truth::true_parameters;
 use crate::control::{
     ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
-    OperationalSpaceController, PdGravityController, SubTask, TaskSpaceGains, TrackingController,
+    OperationalSpaceController, PdGravityController, PoseErrorTracker, SubTask, TaskSpaceGains,
+    TrackingController,
 };
 use crate::mujoco::{MujocoPlant, ObjectKind};
 use crate::robot::Chain;
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::scenario::{
-    AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters, Scenario,
-    ScenarioError, SubTaskKind,
+    AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters,
+    OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind,
 };
 
 /// Γ laid out like φ.
@@ -185,7 +186,7 @@ impl Run {
         let true_phi = true_parameters(plant.data_mut(), &chain)?;
         plant.set_state(&q0, &initial.qd)?;
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
-        let controller = build_controller(&scenario, chain)?;
+        let controller = build_controller(&scenario, chain, &q0)?;
         Ok(Self {
             scenario,
             plant,
@@ -193,6 +194,7 @@ impl Run {
             true_phi,
             site,
             friction,
+            truth: measurement.as_ref().map(|_| PoseErrorTracker::default()),
             measurement,
             steps_per_tick,
             velocity_limits,
@@ -254,15 +256,17 @@ fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, Sc
     })
 }
 
-/// The controller `[controller] kind` names, on the URDF chain, with the sub-task if any.
+/// The controller `[controller] kind` names, on the URDF chain, with the sub-task if any;
+/// `start` is the configuration the run starts from (osc's default posture).
 pub fn build_controller(
     scenario: &Scenario,
     chain: Chain,
+    start: &[f64],
 ) -> Result<Box<dyn Controller>, ScenarioError> {
     let n = chain.dof();
     let chain = with_nominal_armature(scenario, chain)?;
     let sub_task = sub_task_of(scenario, &chain)?;
-    let baseline = |spec: &BaselineSpec, sub_task: Option<SubTask>| {
+    let baseline = |spec: &BaselineSpec, sub_task: Option<SubTask>, hold_start: bool| {
         let gains = TaskSpaceGains {
             kp: Vector6::from_row_slice(&spec.kp),
             kd: Vector6::from_row_slice(&spec.kd),
@@ -288,6 +292,11 @@ pub fn build_controller(
                     damping: spec.null_damping,
                 }
             }
+            (None, None) if hold_start => NullSpaceInput::Posture {
+                target: start.to_vec(),
+                stiffness: OSC_START_POSTURE_STIFFNESS,
+                damping: spec.null_damping,
+            },
             (None, None) => NullSpaceInput::Damping {
                 gain: spec.null_damping,
             },
@@ -297,15 +306,15 @@ pub fn build_controller(
     Ok(match &scenario.controller.law {
         ControlLaw::Adaptive(spec) => Box::new(adaptive(scenario, spec, chain, sub_task)?),
         ControlLaw::Osc(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task)?;
+            let (gains, null_space) = baseline(spec, sub_task, true)?;
             Box::new(OperationalSpaceController::new(chain, gains, null_space))
         }
         ControlLaw::ComputedTorque(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task)?;
+            let (gains, null_space) = baseline(spec, sub_task, false)?;
             Box::new(ComputedTorqueController::new(chain, gains, null_space))
         }
         ControlLaw::PdGravity(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task)?;
+            let (gains, null_space) = baseline(spec, sub_task, false)?;
             Box::new(PdGravityController::new(chain, gains, null_space))
         }
     })

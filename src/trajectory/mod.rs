@@ -76,6 +76,37 @@ impl Trajectory {
         self.segments.iter().map(|s| s.duration).sum()
     }
 
+    /// Every discontinuity of position, velocity or acceleration (and of their rotational
+    /// counterparts) at the joins before `until`, the end of the run: between segments, and into
+    /// the hold at rest after the last segment when the run lasts longer. u_d jumps there, u̇_d
+    /// is exact only piecewise, and so V jumps.
+    pub fn jumps(&self, until: f64) -> Vec<Jump> {
+        let mut out = Vec::new();
+        let mut time = 0.0;
+        for (i, segment) in self.segments.iter().enumerate() {
+            time += segment.duration;
+            if time >= until - 1e-12 {
+                break;
+            }
+            let end = segment.sample(segment.duration);
+            let next = match self.segments.get(i + 1) {
+                Some(next) => next.sample(0.0),
+                None => self.sample(time),
+            };
+            for ((quantity, tolerance), size) in CONTINUITY.iter().zip(differences(&end, &next)) {
+                if size.is_nan() || size > *tolerance {
+                    out.push(Jump {
+                        time,
+                        segment: i + 1,
+                        quantity,
+                        size,
+                    });
+                }
+            }
+        }
+        out
+    }
+
     /// The desired state at time `t`.
     pub fn sample(&self, t: f64) -> DesiredState {
         let mut start = 0.0;
@@ -95,6 +126,53 @@ impl Trajectory {
             ..end
         }
     }
+}
+
+/// A discontinuity of the desired state in time: where one segment ends and the next begins, or
+/// where the last one ends and the hold at rest begins.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Jump {
+    pub time: f64,
+    /// The segment that begins there (`segments().len()`: the hold after the last one).
+    pub segment: usize,
+    /// What jumps: "position", "velocity", "acceleration", "orientation", "angular velocity" or
+    /// "angular acceleration", and by how much (m, m/s, m/s², rad, rad/s, rad/s²).
+    pub quantity: &'static str,
+    pub size: f64,
+}
+
+/// Largest difference of each quantity that still counts as continuous at a join: far above
+/// rounding, far below anything a controller would notice.
+const CONTINUITY: [(&str, f64); 6] = [
+    ("position", 1e-9),
+    ("velocity", 1e-8),
+    ("acceleration", 1e-6),
+    ("orientation", 1e-9),
+    ("angular velocity", 1e-8),
+    ("angular acceleration", 1e-6),
+];
+
+/// The size of each jump from `a` to `b`, in the order of [`CONTINUITY`].
+fn differences(a: &DesiredState, b: &DesiredState) -> [f64; 6] {
+    // The angle of R_aᵀR_b as atan2(sin, cos): acos of the trace alone loses half the digits
+    // near zero.
+    let turn = a.rotation.transpose() * b.rotation;
+    let sin = 0.5
+        * Vector3::new(
+            turn[(2, 1)] - turn[(1, 2)],
+            turn[(0, 2)] - turn[(2, 0)],
+            turn[(1, 0)] - turn[(0, 1)],
+        )
+        .norm();
+    let cos = 0.5 * (turn.trace() - 1.0);
+    [
+        (b.position - a.position).norm(),
+        (b.velocity - a.velocity).norm(),
+        (b.acceleration - a.acceleration).norm(),
+        sin.atan2(cos),
+        (b.angular_velocity - a.angular_velocity).norm(),
+        (b.angular_acceleration - a.angular_acceleration).norm(),
+    ]
 }
 
 /// The quintic minimum-jerk profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ over `duration`, with ṡ and s̈.

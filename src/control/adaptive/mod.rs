@@ -11,7 +11,7 @@ pub use gains::{Gains, LambdaConvention, UdDotMethod};
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, TrackingErrors};
 use super::subtask::SubTask;
-use super::{ControlError, Controller, LyapunovTerms, TickOutput, singular_at};
+use super::{ControlError, Controller, LyapunovStateTerms, LyapunovTerms, TickOutput, singular_at};
 use crate::robot::quaternion::skew;
 use crate::robot::{Chain, Kinematics};
 use crate::trajectory::DesiredState;
@@ -129,7 +129,11 @@ impl TrackingController {
             Some(s) => (s.h.clone(), s.h_dot.clone()),
             None => (DVector::zeros(n), DVector::zeros(n)),
         };
-        let pose = self.pose.track(&geometry.kin, desired);
+        let pose = self.pose.track(
+            &geometry.kin.tip_position,
+            &geometry.kin.tip_rotation,
+            desired,
+        );
         let errors = pose.errors;
 
         let x = self.task_velocity(desired, &errors);
@@ -157,8 +161,7 @@ impl TrackingController {
         let feedback = self.error_feedback(&geometry.kin, desired, &errors);
         let torque = &self.regressor * &self.phi_hat + self.gains.kr.component_mul(&r) + feedback;
         self.last_phi_hat.copy_from(&self.phi_hat);
-        self.last_tracking_energy =
-            0.5 * errors.e_p.norm_squared() + (1.0 - errors.e0).powi(2) + errors.e_v.norm_squared();
+        self.last_tracking_energy = tracking_energy(&errors);
         if self.adapt {
             let update = (self.regressor.tr_mul(&r)).component_mul(&self.gains.gamma) * dt;
             self.phi_hat += update;
@@ -196,7 +199,11 @@ impl TrackingController {
             Some(s) => s.evaluate(&self.chain, &geometry, q, &zero).h,
             None => DVector::zeros(q.len()),
         };
-        let errors = self.pose.peek(&geometry.kin, desired);
+        let errors = self.pose.peek(
+            &geometry.kin.tip_position,
+            &geometry.kin.tip_rotation,
+            desired,
+        );
         let x = self.task_velocity(desired, &errors);
         Ok(&geometry.pinv * x + &geometry.projector * h)
     }
@@ -271,6 +278,11 @@ impl TrackingController {
     }
 }
 
+/// ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v: the tracking part V_k of the law's Lyapunov function.
+fn tracking_energy(e: &TrackingErrors) -> f64 {
+    0.5 * e.e_p.norm_squared() + (1.0 - e.e0).powi(2) + e.e_v.norm_squared()
+}
+
 impl Controller for TrackingController {
     fn kind(&self) -> &'static str {
         "adaptive"
@@ -311,6 +323,24 @@ impl Controller for TrackingController {
             r: &self.last_r,
             phi_hat: &self.last_phi_hat,
             gamma_inverse: &self.gamma_inverse,
+        })
+    }
+
+    fn lyapunov_terms_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+    ) -> Option<LyapunovStateTerms> {
+        let u_d = self.desired_joint_velocity(t, q, desired).ok()?;
+        let kin = self.chain.kinematics(q);
+        let e = self
+            .pose
+            .peek(&kin.tip_position, &kin.tip_rotation, desired);
+        Some(LyapunovStateTerms {
+            tracking: tracking_energy(&e),
+            r: u_d - DVector::from_column_slice(qd),
         })
     }
 }

@@ -11,6 +11,7 @@ mod joint_limits;
 mod manipulability;
 mod posture;
 mod potential_energy;
+pub mod theorem2;
 
 use nalgebra::{DVector, RealField, Vector3};
 use num_dual::{Dual64, HyperDual64};
@@ -138,18 +139,9 @@ pub struct SubTaskEvaluation {
 }
 
 impl SubTask {
-    /// Whether k_s1 > 1/(δ̄δ₂), condition (47).
+    /// Whether k_s1 > 1/(δ̄δ₂), condition (47): γ = k_s1δ̄ − 1/δ₂ > 0 (see [`theorem2`]).
     pub fn condition_47(&self) -> bool {
-        self.gain > 1.0 / (self.delta_bar * self.delta_2)
-    }
-
-    /// Theorem 2's ultimate bound on |y_a| for a disturbance |J_s(θ̇ − Nh)| ≤ `disturbance`,
-    /// when (46)–(47) hold. With V_a = ½y_a², ẏ_a = −k_s1‖J_sN‖²y_a + d and Young's inequality,
-    /// d(y_a²)/dt ≤ −2γy_a² + 2ε with γ = k_s1δ̄ − 1/(2δ₂) and ε = δ₂d̄²/2, so
-    /// y_a² ≤ y_a²(t₀)e^{−2γt} + ε/γ; the bound is √(ε/γ). `None` when γ ≤ 0.
-    pub fn ultimate_bound(&self, disturbance: f64) -> Option<f64> {
-        let gamma = self.gain * self.delta_bar - 0.5 / self.delta_2;
-        (gamma > 0.0).then(|| (0.5 * self.delta_2 * disturbance * disturbance / gamma).sqrt())
+        theorem2::decay_rate(self) > 0.0
     }
 
     /// β, ∇β and ∇²βθ̇ exactly, by [`Objective::hyper_dual_derivatives`]. The potential energy

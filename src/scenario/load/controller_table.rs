@@ -23,12 +23,13 @@ struct BaselineDefaults {
     null_damping: f64,
 }
 
-/// robosuite's `OSC_POSE` defaults: K_p = 150, critically damped.
+/// robosuite's `OSC_POSE` defaults: K_p = 150, critically damped; its null-space posture has
+/// kp_null = 10 (`OSC_START_POSTURE_STIFFNESS`) and kd_null = 2√10.
 const OSC: BaselineDefaults = BaselineDefaults {
     kp: [150.0; 6],
     damping_ratio: Some(1.0),
     kd: [0.0; 6],
-    null_damping: 10.0,
+    null_damping: 6.324_555_320_336_759,
 };
 
 /// Critically damped at 10 rad/s.
