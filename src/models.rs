@@ -23,12 +23,19 @@ pub enum ModelSource {
 }
 
 impl ModelSource {
-    /// [`BUILTIN_PANDA`], or a path resolved against `base`.
-    pub fn from_spec(spec: &str, base: &Path) -> Self {
+    /// [`BUILTIN_PANDA`], or a path resolved against `base`; another `builtin:` name is an
+    /// error listing the built-ins.
+    pub fn from_spec(spec: &str, base: &Path) -> Result<Self, String> {
         if spec == BUILTIN_PANDA {
-            Self::Builtin
+            Ok(Self::Builtin)
+        } else if spec.starts_with("builtin:") {
+            Err(format!(
+                "{spec:?} is not a built-in model; the built-ins are: {BUILTIN_PANDA}"
+            ))
+        } else if spec.is_empty() {
+            Err("needs a model: a file path or builtin:panda".into())
         } else {
-            Self::File(base.join(spec))
+            Ok(Self::File(base.join(spec)))
         }
     }
 

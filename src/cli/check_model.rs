@@ -27,8 +27,18 @@ pub(super) struct Args {
     samples: usize,
 }
 
+/// Most configurations `--samples` may ask for (about a minute of work).
+const MAX_SAMPLES: usize = 10_000_000;
+
 /// Exit 0 when the two descriptions match, 1 when they differ, 2 on bad input.
 pub(super) fn run(args: &Args) -> CommandResult {
+    if args.samples > MAX_SAMPLES {
+        return Err(format!(
+            "--samples {} is more than {MAX_SAMPLES} configurations; the comparison needs far fewer",
+            args.samples
+        )
+        .into());
+    }
     let model = Arc::new(super::load_model(&args.mjcf)?);
     let chain = super::load_chain(&args.urdf, args.tip.as_deref())?;
     let site = match &args.site {
@@ -44,7 +54,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         }
     };
     let report = check_model(model, &site, &chain, args.samples.max(1), 0x5eed)?;
-    print!("{report}");
+    say_part!("{report}");
     Ok(if report.passes() {
         ExitCode::SUCCESS
     } else {

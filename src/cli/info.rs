@@ -13,6 +13,6 @@ pub(super) struct Args {
 
 pub(super) fn run(args: &Args) -> CommandResult {
     let model = super::load_model(&args.model)?;
-    print!("{}", ModelSummary::of(&model));
+    say_part!("{}", ModelSummary::of(&model));
     Ok(ExitCode::SUCCESS)
 }

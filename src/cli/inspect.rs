@@ -56,7 +56,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let n = chain.dof();
     let sized = |name: &str, v: &Option<Vec<f64>>, default: &[f64]| -> Result<Vec<f64>, String> {
         let v = v.clone().unwrap_or_else(|| default.to_vec());
-        if v.len() == n {
+        if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+            Err(format!(
+                "--{name} has the non-finite value {bad}; every value must be finite"
+            ))
+        } else if v.len() == n {
             Ok(v)
         } else {
             Err(format!(
@@ -102,7 +106,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
             "phi_names": (0..n).flat_map(|i| PARAMETER_NAMES.iter().map(move |p| format!("{}.{p}", i + 1))).collect::<Vec<_>>(),
             "torque": torque.as_slice(),
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        say!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
 
@@ -112,27 +116,27 @@ pub(super) fn run(args: &Args) -> CommandResult {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
+    say!(
         "{} → {} ({n} joints), nominal φ",
         chain.source(),
         chain.tip_link()
     );
-    println!(
+    say!(
         "θ = [{}]\nθ̇ = [{}]\nv = [{}]\na = [{}]",
         vector(&q),
         vector(&qd),
         vector(&v),
         vector(&a)
     );
-    println!("\np = [{}] m", vector(kin.tip_position.as_slice()));
-    println!("q (w, x, y, z) = [{}]", vector(quat.as_slice()));
-    println!("σ_min(J) = {sigma:.6}");
-    println!("\nJ = [J_p; J_ω]{jacobian:.5}");
-    println!("M(θ){mass:.5}");
-    println!("V_m(θ, θ̇){coriolis:.5}");
-    println!("G(θ) = [{}]", vector(gravity.as_slice()));
-    println!("Y(θ, θ̇, v, a) φ = [{}]", vector(torque.as_slice()));
-    println!(
+    say!("\np = [{}] m", vector(kin.tip_position.as_slice()));
+    say!("q (w, x, y, z) = [{}]", vector(quat.as_slice()));
+    say!("σ_min(J) = {sigma:.6}");
+    say!("\nJ = [J_p; J_ω]{jacobian:.5}");
+    say!("M(θ){mass:.5}");
+    say!("V_m(θ, θ̇){coriolis:.5}");
+    say!("G(θ) = [{}]", vector(gravity.as_slice()));
+    say!("Y(θ, θ̇, v, a) φ = [{}]", vector(torque.as_slice()));
+    say!(
         "\nY ({n} × {}), one block of {PARAMS_PER_JOINT} columns per joint ({}):",
         regressor.ncols(),
         PARAMETER_NAMES.join(", ")
@@ -144,7 +148,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         let phi_block = DVector::from_column_slice(
             &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)],
         );
-        println!(
+        say!(
             "joint {} block, φ = [{}]{block:.5}",
             i + 1,
             vector(phi_block.as_slice())

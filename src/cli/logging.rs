@@ -14,7 +14,7 @@ impl log::Log for StderrLogger {
     fn log(&self, record: &Record) {
         if self.enabled(record.metadata()) {
             let level = record.level().as_str().to_lowercase();
-            eprintln!("{level} [{}]: {}", record.target(), record.args());
+            complain!("{level} [{}]: {}", record.target(), record.args());
         }
     }
 

@@ -1,5 +1,46 @@
 //! The `mjharness` command line.
 
+/// `println!` that never panics: output to a closed pipe (`mjharness … | head`) or a full disk is
+/// dropped quietly; the files written and the exit code still tell the outcome.
+macro_rules! say {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock());
+    }};
+    ($($arg:tt)+) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)+);
+    }};
+}
+
+/// `print!` that never panics (see [`say`]).
+macro_rules! say_part {
+    ($($arg:tt)+) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)+);
+    }};
+}
+
+/// `eprintln!` that never panics: a closed stderr loses the message, not the run.
+macro_rules! complain {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock());
+    }};
+    ($($arg:tt)+) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)+);
+    }};
+}
+
+/// `eprint!` that never panics (see [`complain`]).
+macro_rules! complain_part {
+    ($($arg:tt)+) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr().lock(), $($arg)+);
+    }};
+}
+
 mod check_model;
 mod info;
 mod inspect;
@@ -16,8 +57,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use crate::models::ModelSource;
-use crate::mujoco::{Model, MujocoError};
-use crate::robot::{Chain, RobotModelError};
+use crate::mujoco::Model;
+use crate::robot::Chain;
 
 #[derive(Parser)]
 #[command(
@@ -77,9 +118,29 @@ pub fn main() -> ExitCode {
     match outcome {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("error: {err}");
+            complain!("error: {err}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// Most physics steps a run may take unless `--max-steps` says otherwise: about a quarter of an
+/// hour of the default scenario's wall time.
+const DEFAULT_MAX_STEPS: f64 = 1e8;
+
+/// Refuses a run whose work exceeds `max_steps` physics steps, printing the estimate.
+fn check_work(run: &crate::sim::Run, max_steps: f64) -> Result<(), String> {
+    let steps = run.physics_steps();
+    if steps > max_steps {
+        Err(format!(
+            "{}: the run needs {steps:.3e} physics steps ({} s at a {} s timestep), more than \
+             --max-steps {max_steps:.0e}",
+            run.scenario.source,
+            run.scenario.duration,
+            crate::plant::Plant::timestep(&run.plant)
+        ))
+    } else {
+        Ok(())
     }
 }
 
@@ -87,11 +148,11 @@ pub fn main() -> ExitCode {
 type CommandResult = Result<ExitCode, Box<dyn std::error::Error>>;
 
 /// An MJCF path or `builtin:panda`.
-fn load_model(spec: &str) -> Result<Model, MujocoError> {
-    ModelSource::from_spec(spec, Path::new("")).load_mjcf()
+fn load_model(spec: &str) -> Result<Model, Box<dyn std::error::Error>> {
+    Ok(ModelSource::from_spec(spec, Path::new(""))?.load_mjcf()?)
 }
 
 /// A URDF path or `builtin:panda`, with an optional tip link.
-fn load_chain(spec: &str, tip: Option<&str>) -> Result<Chain, RobotModelError> {
-    ModelSource::from_spec(spec, Path::new("")).load_urdf(tip)
+fn load_chain(spec: &str, tip: Option<&str>) -> Result<Chain, Box<dyn std::error::Error>> {
+    Ok(ModelSource::from_spec(spec, Path::new(""))?.load_urdf(tip)?)
 }

@@ -15,7 +15,7 @@ pub(super) struct Args {
 
 pub(super) fn run(args: &Args) -> CommandResult {
     let contents = read_rrd(&args.file)?;
-    println!(
+    say!(
         "{}: {} entities, blueprint {}",
         args.file.display(),
         contents.rows.len(),
@@ -26,7 +26,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         }
     );
     for (entity, rows) in &contents.rows {
-        println!("  {rows:>8}  {entity}");
+        say!("  {rows:>8}  {entity}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -26,9 +26,13 @@ pub(super) struct Args {
     /// Also stream to a Rerun viewer spawned on this machine.
     #[arg(long)]
     spawn: bool,
-    /// Also stream to a running Rerun viewer at this gRPC URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+    /// Also stream to a running Rerun viewer at this gRPC URL (e.g. rerun+http://127.0.0.1:9876/proxy);
+    /// an unreachable viewer is a warning, and the run records to the file only.
     #[arg(long)]
     connect: Option<String>,
+    /// Refuse a run that needs more physics steps than this (duration / timestep).
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    max_steps: f64,
 }
 
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
@@ -50,6 +54,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };
     let run = Run::prepare(scenario)?;
+    super::check_work(&run, args.max_steps)?;
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = cancel.clone();
@@ -65,9 +70,9 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let (report, rrd) = execute(run, &label, &args.out, sink, Some(&mut progress), &cancel)?;
     print_report(&report);
     if let Some(rrd) = rrd {
-        println!("recording: {}", rrd.display());
+        say!("recording: {}", rrd.display());
     }
-    println!("summary:   {}", args.out.join("summary.json").display());
+    say!("summary:   {}", args.out.join("summary.json").display());
     Ok(if report.passed {
         ExitCode::SUCCESS
     } else {
@@ -112,10 +117,12 @@ pub(super) fn execute(
         }
         run.execute(&mut observers, cancel)
     };
+    // The summary first: it is small and may still fit when the recording did not.
+    let summary = write_summary(&out.join("summary.json"), label, &report);
     if let Some(r) = recorder.take() {
         r.close().map_err(|e| e.to_string())?;
     }
-    write_summary(&out.join("summary.json"), label, &report)?;
+    summary?;
     Ok((report, record.map(|_| rrd_path)))
 }
 
@@ -126,13 +133,13 @@ fn run_summary_scenario(path: &Option<PathBuf>) -> String {
 
 fn print_report(report: &RunReport) {
     let m = &report.metrics;
-    println!(
+    say!(
         "\nscenario {} ({} controller) — {}",
         report.scenario,
         report.controller,
         report.end.describe()
     );
-    println!(
+    say!(
         "start {:.1} mm / {:.1}° from the trajectory; {:.2} s simulated in {:.2} s ({:.0}x real time)",
         report.initial_position_error * 1e3,
         report.initial_orientation_error.to_degrees(),
@@ -140,15 +147,15 @@ fn print_report(report: &RunReport) {
         report.wall_time,
         report.real_time_factor
     );
-    println!("{:<28} {:>12} {:>12} {:>12}", "", "RMS", "max", "final");
+    say!("{:<28} {:>12} {:>12} {:>12}", "", "RMS", "max", "final");
     let row = |label: &str, s: &crate::sim::metrics::SignalStats, scale: f64| {
-        println!(
+        say!(
             "{label:<28} {:>12.4e} {:>12.4e} {:>12.4e}",
             s.rms * scale,
             s.max * scale,
             s.final_value * scale
         );
-        println!(
+        say!(
             "{:<28} {:>12.4e} {:>12.4e}",
             format!("  last {:.1} s", m.final_window),
             s.window_rms * scale,
@@ -186,14 +193,14 @@ fn print_report(report: &RunReport) {
     if let Some(v) = &m.lyapunov_true_state {
         lyapunov.push_str(&format!("; from the true state: {}", probe(v)));
     }
-    println!(
+    say!(
         "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; {lyapunov}",
         m.saturation_any * 100.0,
         m.min_sigma,
         m.negative_e0_ticks,
     );
     if let Some(st) = &m.sub_task {
-        println!(
+        say!(
             "sub-task {}{}: β {:.5} → {:.5} (min {:.5}, max {:.5}); y_a {:.5} → {:.5}; self-motion RMS {:.3e} rad/s",
             st.objective,
             if st.active { "" } else { " (monitored only)" },
@@ -206,9 +213,9 @@ fn print_report(report: &RunReport) {
             m.self_motion.rms
         );
         if st.redundancy == 0 {
-            println!("  the arm has no redundancy (n = 6): the sub-task cannot act");
+            say!("  the arm has no redundancy (n = 6): the sub-task cannot act");
         }
-        println!(
+        say!(
             "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks of the run (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂) with δ₂ = {:.3e}: {}",
             st.delta_bar,
             st.condition_46_failed_ticks,
@@ -217,12 +224,14 @@ fn print_report(report: &RunReport) {
             if st.condition_47 { "holds" } else { "FAILS" },
         );
         let t2 = &st.theorem2;
-        println!(
+        say!(
             "  Theorem 2 over [{:.2}, {:.2}] s: {}",
-            t2.window[0], t2.window[1], t2.reason
+            t2.window[0],
+            t2.window[1],
+            t2.reason
         );
         if let Some(bound) = t2.bound {
-            println!(
+            say!(
                 "    ultimate bound on |y_a| {bound:.4e} (d̄ = {:.3e}, min ‖J_sN‖² {:.3e}); observed max |y_a| {:.4e}; smallest margin of (45) {}; {} violations",
                 t2.max_disturbance,
                 t2.min_js_n_norm_sq.unwrap_or(f64::NAN),
@@ -233,18 +242,19 @@ fn print_report(report: &RunReport) {
             );
         }
     }
-    println!(
+    say!(
         "joint-limit margin: min {:.3}, final {:.3} (fraction of range)",
-        m.min_joint_limit_margin, m.final_joint_limit_margin
+        m.min_joint_limit_margin,
+        m.final_joint_limit_margin
     );
     for c in &report.criteria {
-        println!(
+        say!(
             "  [{}] {}",
             if c.passed { "pass" } else { "FAIL" },
             c.describe()
         );
     }
-    println!("verdict: {}", if report.passed { "PASS" } else { "FAIL" });
+    say!("verdict: {}", if report.passed { "PASS" } else { "FAIL" });
 }
 
 /// A progress line on a terminal (stderr), nothing otherwise.
@@ -272,7 +282,7 @@ impl Observer for Progress {
         self.last = Instant::now();
         let fraction = (sample.time / self.duration).clamp(0.0, 1.0);
         let filled = (fraction * 30.0) as usize;
-        eprint!(
+        complain_part!(
             "\r[{}{}] {:5.1}% t = {:.2} s ‖e_p‖ = {:.2e} m",
             "#".repeat(filled),
             " ".repeat(30 - filled),
@@ -285,7 +295,7 @@ impl Observer for Progress {
 
     fn finish(&mut self, _report: &RunReport) {
         if self.enabled {
-            eprintln!();
+            complain!();
         }
     }
 }

@@ -18,6 +18,9 @@ pub(super) struct Args {
     /// Simulated time, s.
     #[arg(long, default_value_t = 2.0)]
     duration: f64,
+    /// Refuse a simulation that needs more physics steps than this.
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    max_steps: f64,
 }
 
 pub(super) fn run(args: &Args) -> CommandResult {
@@ -31,6 +34,17 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let mut model = super::load_model(&args.model)?;
     model.set_energy_enabled(true);
     let model = Arc::new(model);
+    let steps = args.duration / model.timestep();
+    if steps > args.max_steps {
+        return Err(format!(
+            "the simulation needs {steps:.3e} physics steps ({} s at a {} s timestep), more than \
+             --max-steps {:.0e}",
+            args.duration,
+            model.timestep(),
+            args.max_steps
+        )
+        .into());
+    }
     let mut plant = MujocoPlant::new(model.clone())?;
     // Start at mid-range of every limited joint, at rest.
     let start: Vec<f64> = (0..plant.dof())
@@ -47,16 +61,19 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let zero = vec![0.0; plant.dof()];
     plant.apply_torques(&zero)?;
 
-    println!(
+    say!(
         "passive simulation of {} (MuJoCo {}), {} joints, timestep {} s, zero joint torques",
         model.source_name(),
         crate::mujoco::version(),
         plant.dof(),
         plant.timestep()
     );
-    println!(
+    say!(
         "{:>8} {:>12} {:>12} {:>12}",
-        "t (s)", "|qd| rad/s", "E_pot (J)", "E_kin (J)"
+        "t (s)",
+        "|qd| rad/s",
+        "E_pot (J)",
+        "E_kin (J)"
     );
     let steps = (args.duration / plant.timestep()).round() as usize;
     let report_every = (steps / 10).max(1);
@@ -66,7 +83,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
             let data = plant.data_mut();
             let (potential, kinetic) = data.energy()?;
             let speed = data.qvel().iter().map(|v| v * v).sum::<f64>().sqrt();
-            println!(
+            say!(
                 "{:>8.3} {speed:>12.5} {potential:>12.5} {kinetic:>12.5}",
                 data.time()
             );
@@ -76,7 +93,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         }
     }
     let elapsed = wall.elapsed().as_secs_f64();
-    println!(
+    say!(
         "simulated {:.3} s in {:.3} s wall time ({:.0}x real time)",
         plant.time(),
         elapsed,

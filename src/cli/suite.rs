@@ -13,9 +13,11 @@ use super::CommandResult;
 use super::run::{Viewer, execute};
 use super::study::write_study;
 use crate::control::SubTask;
-use crate::record::{CaseOutcome, JunitCase, RunSeries, SeriesCollector, junit_xml};
+use crate::record::{
+    CaseOutcome, JunitCase, RunSeries, SeriesCollector, junit_xml, write_atomically,
+};
 use crate::robot::Chain;
-use crate::scenario::{Scenario, expand_scenario_file};
+use crate::scenario::{DEFAULT_MAX_RUNS, Scenario, expand_scenario_file_within};
 use crate::sim::{Run, RunEnd, RunReport};
 
 #[derive(clap::Args)]
@@ -35,6 +37,12 @@ pub(super) struct Args {
     /// Do not write Rerun recordings.
     #[arg(long)]
     no_record: bool,
+    /// Refuse a matrix that expands into more runs than this.
+    #[arg(long, default_value_t = DEFAULT_MAX_RUNS)]
+    max_runs: usize,
+    /// Refuse a scenario whose run needs more physics steps than this (duration / timestep).
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    max_steps: f64,
 }
 
 /// One scenario's result.
@@ -104,10 +112,10 @@ enum Job {
 }
 
 /// Every file's scenarios (a matrix expands into many), in order.
-fn jobs(files: &[PathBuf]) -> Vec<Job> {
+fn jobs(files: &[PathBuf], max_runs: usize) -> Vec<Job> {
     let mut jobs = Vec::new();
     for file in files {
-        match expand_scenario_file(file) {
+        match expand_scenario_file_within(file, max_runs) {
             Ok(scenarios) => jobs.extend(scenarios.into_iter().map(|s| Job::Run {
                 file: file.clone(),
                 scenario: Box::new(s),
@@ -122,7 +130,7 @@ fn jobs(files: &[PathBuf]) -> Vec<Job> {
 }
 
 /// Prepares and runs one scenario into `out/<scenario name>/`.
-fn run_case(job: &Job, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
+fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &AtomicBool) -> Case {
     let started = Instant::now();
     match job {
         Job::Broken { file, error } => Case {
@@ -148,6 +156,7 @@ fn run_case(job: &Job, out: &Path, record: bool, cancel: &AtomicBool) -> Case {
             let result = Run::prepare((**scenario).clone())
                 .map_err(|e| e.to_string())
                 .and_then(|run| {
+                    super::check_work(&run, max_steps)?;
                     model = Some((
                         run.controller.chain().clone(),
                         run.controller.sub_task().cloned(),
@@ -206,22 +215,78 @@ fn outcome(case: &Case) -> CaseOutcome {
     }
 }
 
+/// Two scenarios of one suite may not share a name: they would write one folder.
+fn check_unique_names(work: &[Job]) -> Result<(), String> {
+    let mut seen: std::collections::HashMap<&str, &Path> = std::collections::HashMap::new();
+    for job in work {
+        if let Job::Run { file, scenario } = job
+            && let Some(first) = seen.insert(scenario.name.as_str(), file)
+        {
+            return Err(format!(
+                "two scenarios are named {:?} ({} and {}): each run writes <out>/<name>/, so names \
+                 must be unique within a suite",
+                scenario.name,
+                first.display(),
+                file.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An exclusive lock on `<out>/.mjharness.lock`, held while the suite runs and released by the
+/// operating system if the process dies.
+fn lock_output_folder(out: &Path) -> Result<std::fs::File, String> {
+    let path = out.join(".mjharness.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(format!(
+            "another mjharness suite is writing to {} (it holds {}); use another --out",
+            out.display(),
+            path.display()
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(format!("cannot lock {}: {e}", path.display())),
+    }
+}
+
 /// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
 pub(super) fn run(args: &Args) -> CommandResult {
     let files = scenario_files(&args.inputs)?;
-    let work = jobs(&files);
+    let work = jobs(&files, args.max_runs);
+    check_unique_names(&work)?;
     let jobs = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, work.len().max(1));
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    // One writer per output folder: a second suite on it would interleave files.
+    let _lock = lock_output_folder(&args.out)?;
+    // Every output path is checked before the first run, so no run's work is lost to a typo.
+    if let Some(path) = &args.junit {
+        let mut probe = path.as_os_str().to_owned();
+        probe.push(".probe");
+        let probe = PathBuf::from(probe);
+        write_atomically(&probe, b"").map_err(|e| {
+            format!(
+                "--junit {}: {e} (checked before running anything)",
+                path.display()
+            )
+        })?;
+        let _ = std::fs::remove_file(&probe);
+    }
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = cancel.clone();
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
     }
-    println!(
+    say!(
         "suite: {} scenarios from {} files, {jobs} at a time",
         work.len(),
         files.len()
@@ -235,13 +300,13 @@ pub(super) fn run(args: &Args) -> CommandResult {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = work.get(i) else { break };
-                    let case = run_case(job, &args.out, !args.no_record, &cancel);
+                    let case = run_case(job, &args.out, !args.no_record, args.max_steps, &cancel);
                     let verdict = match outcome(&case) {
                         CaseOutcome::Passed => "pass".to_string(),
                         CaseOutcome::Failed { message, .. } => format!("FAIL ({message})"),
                         CaseOutcome::Error { message } => format!("ERROR ({message})"),
                     };
-                    println!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                    say!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
                     if let Ok(mut all) = results.lock() {
                         all[i] = Some(case);
                     }
@@ -265,8 +330,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         })
         .collect();
     if let Some(path) = &args.junit {
-        std::fs::write(path, junit_xml("mjharness", &junit))
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        write_atomically(path, junit_xml("mjharness", &junit).as_bytes())?;
     }
     let passed = junit
         .iter()
@@ -288,16 +352,18 @@ pub(super) fn run(args: &Args) -> CommandResult {
     });
     if cases.iter().any(|c| !c.variants.is_empty()) {
         write_study(&args.out, &cases)?;
-        println!(
+        say!(
             "comparison: {} and {}",
             args.out.join("compare.rrd").display(),
             args.out.join("report.md").display()
         );
     }
     let summary_path = args.out.join("summary.json");
-    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)
-        .map_err(|e| format!("cannot write {}: {e}", summary_path.display()))?;
-    println!(
+    write_atomically(
+        &summary_path,
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    say!(
         "suite: {passed} of {} passed in {:.1} s; summary {}",
         cases.len(),
         started.elapsed().as_secs_f64(),

@@ -101,7 +101,11 @@ impl Model {
         if !path.is_file() {
             return Err(MujocoError::Load {
                 source_name,
-                message: "no such file".into(),
+                message: if path.is_dir() {
+                    "is a folder, not an MJCF file".into()
+                } else {
+                    "no such file".into()
+                },
             });
         }
         let c_path =

@@ -13,5 +13,5 @@ mod verify;
 pub use compare::{METRICS, RunSeries, SeriesCollector, svg_plot, write_comparison_rrd};
 pub use junit::{CaseOutcome, JunitCase, junit_xml};
 pub use recorder::{RecordError, RerunRecorder};
-pub use summary::write_summary;
+pub use summary::{write_atomically, write_summary};
 pub use verify::{RrdContents, read_rrd};

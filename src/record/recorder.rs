@@ -25,6 +25,45 @@ pub enum RecordError {
     Write { path: PathBuf, message: String },
 }
 
+/// The longest a recording waits for its sinks when it closes.
+const FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Whether something listens at `host:port`, within two seconds.
+fn viewer_reachable(host: &str, port: u16) -> Result<(), String> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    let addresses = (host, port)
+        .to_socket_addrs()
+        .map_err(|e| format!("cannot resolve {host}: {e}"))?;
+    let mut last = String::from("no address");
+    for address in addresses {
+        match TcpStream::connect_timeout(&address, std::time::Duration::from_secs(2)) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = format!("{address}: {e}"),
+        }
+    }
+    Err(last)
+}
+
+/// Rerun's writer thread reports a failed write only as having stopped; find out whether the
+/// disk is full by writing beside the recording, and say so with the path.
+fn explain_write_failure(path: &Path, message: String) -> String {
+    let folder = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let probe = folder.join(".mjharness-space-probe");
+    let full = std::fs::write(&probe, [0u8; 4096])
+        .err()
+        .is_some_and(|e| e.kind() == std::io::ErrorKind::StorageFull);
+    let _ = std::fs::remove_file(&probe);
+    if full {
+        format!("no space left on device ({message})")
+    } else {
+        message
+    }
+}
+
 /// Seconds of actual end-effector trail shown.
 const TRAIL_SECONDS: f64 = 2.0;
 
@@ -100,7 +139,15 @@ impl RerunRecorder {
             else {
                 return Err(fail(format!("{url} is not a viewer (proxy) URL")));
             };
-            sinks.push(Box::new(GrpcSink::new(uri)));
+            // A viewer that cannot be reached would block the run (gRPC waits for it): check it
+            // answers first, and record to the file only if it does not.
+            match viewer_reachable(&uri.origin.host.to_string(), uri.origin.port) {
+                Ok(()) => sinks.push(Box::new(GrpcSink::new(uri))),
+                Err(why) => log::warn!(
+                    "viewer {url} is not reachable ({why}); recording to {} only",
+                    path.display()
+                ),
+            }
         }
         let rec = RecordingStreamBuilder::new("mjharness")
             .set_sinks(sinks)
@@ -120,17 +167,21 @@ impl RerunRecorder {
         })
     }
 
-    /// Flushes everything to disk. The file is complete after this, whatever the run's outcome.
+    /// Flushes everything to disk. The file is complete after this, whatever the run's outcome;
+    /// a viewer that stops answering gets [`FLUSH_TIMEOUT`], not forever.
     pub fn close(mut self) -> Result<(), RecordError> {
         self.attempt(|s| s.series.flush(&s.rec).map_err(|e| e.to_string()));
-        if let Err(e) = self.rec.flush_blocking() {
+        if let Err(e) = self.rec.flush_with_timeout(FLUSH_TIMEOUT) {
             self.error.get_or_insert(e.to_string());
         }
+        let path = self.path.clone();
+        // Dropping the stream ends the file writer, which writes the footer.
+        drop(self.rec);
         match self.error.take() {
             None => Ok(()),
             Some(message) => Err(RecordError::Write {
-                path: self.path.clone(),
-                message,
+                message: explain_write_failure(&path, message),
+                path,
             }),
         }
     }

@@ -3,6 +3,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use re_log_encoding::rrd::Decodable as _;
+use re_log_encoding::{StreamFooter, StreamHeader};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::external::re_log_types::LogMsg;
 use rerun::log::Chunk;
@@ -15,11 +17,47 @@ pub struct RrdContents {
     pub has_blueprint: bool,
 }
 
-/// Decodes every message of `path`; fails on a truncated or corrupt file.
+/// Whether `bytes` end with the stream footer a finished writer appends (and its RRD footer's
+/// checksum matches): without it the file was cut short — the writer was killed, or the disk
+/// filled — even when every message before the cut decodes.
+fn check_footer(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let incomplete = |why: &str| {
+        format!(
+            "{} is incomplete: {why} (the writer did not finish: the run was killed or the disk \
+             filled)",
+            path.display()
+        )
+    };
+    if bytes.len() < StreamHeader::ENCODED_SIZE_BYTES + StreamFooter::ENCODED_SIZE_BYTES {
+        return Err(incomplete(&format!(
+            "{} bytes, too short for a recording",
+            bytes.len()
+        )));
+    }
+    StreamHeader::from_rrd_bytes(&bytes[..StreamHeader::ENCODED_SIZE_BYTES])
+        .map_err(|e| format!("{} is not a recording: {e}", path.display()))?;
+    let footer =
+        StreamFooter::from_rrd_bytes(&bytes[bytes.len() - StreamFooter::ENCODED_SIZE_BYTES..])
+            .map_err(|_| incomplete("no RRD footer at its end"))?;
+    for entry in &footer.entries {
+        let span = &entry.rrd_footer_byte_span_from_start_excluding_header;
+        let (start, end) = (span.start as usize, (span.start + span.len) as usize);
+        let body = bytes
+            .get(start..end)
+            .ok_or_else(|| incomplete("its footer points outside the file"))?;
+        if StreamFooter::compute_crc(body) != entry.crc_excluding_header {
+            return Err(incomplete("its footer's checksum does not match"));
+        }
+    }
+    Ok(())
+}
+
+/// Decodes every message of `path`; fails on a truncated or corrupt file, and on one without
+/// the footer a completed recording ends with.
 pub fn read_rrd(path: &Path) -> Result<RrdContents, String> {
-    let file =
-        std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-    let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    check_footer(path, &bytes)?;
+    let decoder = DecoderApp::decode_eager(std::io::Cursor::new(bytes))
         .map_err(|e| format!("{} is not a readable recording: {e}", path.display()))?;
     let mut contents = RrdContents::default();
     for msg in decoder {

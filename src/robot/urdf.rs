@@ -23,6 +23,12 @@ pub const MIN_JOINTS: usize = 6;
 /// Reads a URDF file; `tip` names the tip link (default: the single leaf).
 pub fn chain_from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Chain, RobotModelError> {
     let file = path.display().to_string();
+    if path.is_dir() {
+        return Err(RobotModelError::Read {
+            file,
+            message: "is a folder, not a URDF file".into(),
+        });
+    }
     let text = std::fs::read_to_string(path).map_err(|e| RobotModelError::Read {
         file: file.clone(),
         message: e.to_string(),
@@ -96,6 +102,21 @@ impl<'a> ChainBuilder<'a> {
         }
         let mut parent_joint = HashMap::new();
         for (j, joint) in robot.joints.iter().enumerate() {
+            let origin = joint.origin.xyz.0.iter().chain(&joint.origin.rpy.0);
+            if !origin.copied().all(f64::is_finite) {
+                return Err(err(format!(
+                    "joint {:?} has a non-finite <origin> (xyz {:?}, rpy {:?})",
+                    joint.name, joint.origin.xyz.0, joint.origin.rpy.0
+                )));
+            }
+            if let Some(d) = &joint.dynamics
+                && !(d.damping.is_finite() && d.damping >= 0.0)
+            {
+                return Err(err(format!(
+                    "joint {:?} has damping {}; it must be finite and not negative",
+                    joint.name, d.damping
+                )));
+            }
             for end in [&joint.parent.link, &joint.child.link] {
                 if !links.contains_key(end.as_str()) {
                     return Err(err(format!(
@@ -161,6 +182,10 @@ impl<'a> ChainBuilder<'a> {
             )));
         }
 
+        for (link_index, link) in self.robot.links.iter().enumerate() {
+            self.check_inertial(link_index)
+                .map_err(|why| self.error(format!("link {:?}: {why}", link.name)))?;
+        }
         let mut link_inertias = vec![RigidInertia::zero(); joints.len()];
         for (link_index, link) in self.robot.links.iter().enumerate() {
             let (owner, pose) = self.owner(link.name.as_str(), &owner_of_link)?;
@@ -171,6 +196,11 @@ impl<'a> ChainBuilder<'a> {
             link_inertias[owner] = link_inertias[owner].combine(&inertia);
         }
 
+        if link_inertias.iter().map(|l| l.mass).sum::<f64>() <= 0.0 {
+            return Err(self.error(format!(
+                "no link moved by the chain from {root:?} to {tip:?} has mass: the model has no dynamics"
+            )));
+        }
         let n = joints.len();
         Ok(Chain {
             source: self.file.to_string(),
@@ -277,6 +307,54 @@ impl<'a> ChainBuilder<'a> {
             pose = Pose::from_urdf(&joint.origin).then(&pose);
             current = joint.parent.link.as_str();
         }
+    }
+
+    /// A link's `<inertial>`: absent (all zero: a massless frame), or finite with mass > 0 and a
+    /// rotational inertia that is positive definite and satisfies the triangle inequality
+    /// (each principal moment at most the sum of the other two), as a rigid body's must.
+    fn check_inertial(&self, link: usize) -> Result<(), String> {
+        let inertial = &self.robot.links[link].inertial;
+        let i = &inertial.inertia;
+        let moments = [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz];
+        let mass = inertial.mass.value;
+        let origin = inertial.origin.xyz.0.iter().chain(&inertial.origin.rpy.0);
+        if !(mass.is_finite() && moments.iter().chain(origin).all(|x| x.is_finite())) {
+            return Err(format!(
+                "the inertial has a non-finite value (mass {mass}, inertia {moments:?}, origin {:?} {:?})",
+                inertial.origin.xyz.0, inertial.origin.rpy.0
+            ));
+        }
+        if mass == 0.0 && moments.iter().all(|&x| x == 0.0) {
+            return Ok(());
+        }
+        if mass <= 0.0 {
+            return Err(format!(
+                "the inertial's mass is {mass}; it must be positive"
+            ));
+        }
+        let tensor = Matrix3::new(
+            i.ixx, i.ixy, i.ixz, //
+            i.ixy, i.iyy, i.iyz, //
+            i.ixz, i.iyz, i.izz,
+        );
+        let principal = tensor.symmetric_eigenvalues();
+        let scale = principal.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        if principal.iter().any(|&x| x <= 1e-12 * scale) || scale == 0.0 {
+            return Err(format!(
+                "the rotational inertia {moments:?} (ixx, iyy, izz, ixy, ixz, iyz) is not positive \
+                 definite: principal moments {:?}",
+                principal.as_slice()
+            ));
+        }
+        let sum: f64 = principal.iter().sum();
+        if let Some(worst) = principal.iter().find(|&&x| x > sum - x + 1e-9 * scale) {
+            return Err(format!(
+                "the rotational inertia violates the triangle inequality: principal moment {worst} \
+                 exceeds the sum of the other two ({}); no rigid body has it",
+                sum - worst
+            ));
+        }
+        Ok(())
     }
 
     fn inertia_of(&self, link: usize) -> RigidInertia {

@@ -157,8 +157,13 @@ impl Checker<'_> {
         self.number(key, value, |v| v >= 0.0, "zero or positive")
     }
 
-    fn model_source(&self, spec: &str) -> ModelSource {
-        ModelSource::from_spec(spec, self.base)
+    fn model_source(
+        &self,
+        key: &str,
+        spec: &Spanned<String>,
+    ) -> Result<ModelSource, ScenarioError> {
+        ModelSource::from_spec(spec.get_ref(), self.base)
+            .map_err(|why| self.error(spec.span(), key, why))
     }
 
     fn scenario(mut self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
@@ -221,7 +226,11 @@ impl Checker<'_> {
                 "at most one kind = \"measurement\"",
             ));
         }
-        let criteria = self.criteria(&raw.criteria)?;
+        let mut criteria = self.criteria(&raw.criteria)?;
+        if raw.criteria.final_window.is_none() {
+            // The default window, but never longer than the run.
+            criteria.final_window = criteria.final_window.min(duration);
+        }
         if let (Some([_, t1]), Some(w)) = (
             sub_task.as_ref().and_then(|s| s.theorem2_window),
             raw.sub_task
@@ -271,12 +280,30 @@ impl Checker<'_> {
             ));
         }
         let record = self.record(&raw.record)?;
-        Ok(Scenario {
-            name: raw.name.unwrap_or_else(|| {
-                Path::new(self.file)
+        self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
+        let name = match &raw.name {
+            Some(name) => {
+                check_run_name(name.get_ref())
+                    .map_err(|why| self.error(name.span(), "name", why))?;
+                name.get_ref().clone()
+            }
+            None => {
+                let stem = Path::new(self.file)
                     .file_stem()
-                    .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
-            }),
+                    .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+                check_run_name(&stem).map_err(|why| {
+                    ScenarioError::new(
+                        self.file,
+                        None,
+                        "name",
+                        format!("(from the file name) {why}; give the scenario a `name`"),
+                    )
+                })?;
+                stem
+            }
+        };
+        Ok(Scenario {
+            name,
             description: raw.description.unwrap_or_default(),
             source: self.file.to_string(),
             text: self.text.to_string(),
@@ -323,7 +350,7 @@ impl Checker<'_> {
             .map(|f| self.friction(f))
             .transpose()?;
         Ok(PlantSpec {
-            model: self.model_source(raw.model.get_ref()),
+            model: self.model_source("plant.model", &raw.model)?,
             site: raw.site.get_ref().clone(),
             friction,
             overrides: PlantOverrides {
@@ -501,6 +528,13 @@ impl Checker<'_> {
                         "needs as many entries as initial.q",
                     ));
                 }
+                if qd.get_ref().iter().any(|x| !x.is_finite()) {
+                    return Err(self.error(
+                        qd.span(),
+                        "initial.qd",
+                        "needs finite joint velocities",
+                    ));
+                }
                 qd.get_ref().clone()
             }
             None => vec![0.0; raw.q.get_ref().len()],
@@ -611,6 +645,13 @@ impl Checker<'_> {
             }
         };
         let (axis_a, axis_b) = self.plane(key, axis_a, axis_b, span.clone())?;
+        if !phase_deg.is_finite() {
+            return Err(self.error(
+                span,
+                &format!("{key}.phase_deg"),
+                format!("must be a finite angle, got {phase_deg}"),
+            ));
+        }
         Ok(Planar {
             center: self.vector3_at(&format!("{key}.center"), center, span.clone())?,
             size: positive(size_name, size)?,
@@ -719,6 +760,17 @@ impl Checker<'_> {
                     phase_deg,
                 } => {
                     let axis = self.vector3_at(&format!("{okey}.axis"), axis, ospan.clone())?;
+                    for (name, value) in
+                        [("amplitude_deg", amplitude_deg), ("phase_deg", phase_deg)]
+                    {
+                        if !value.is_finite() {
+                            return Err(self.error(
+                                ospan,
+                                &format!("{okey}.{name}"),
+                                format!("must be a finite angle, got {value}"),
+                            ));
+                        }
+                    }
                     if axis.norm() < 1e-9 {
                         return Err(self.error(ospan, &format!("{okey}.axis"), "must be non-zero"));
                     }
@@ -781,6 +833,12 @@ impl Checker<'_> {
                 check(
                     inertia.iter().all(|&x| x > 0.0),
                     "inertia needs three positive principal moments",
+                )?;
+                let sum = inertia.sum();
+                check(
+                    inertia.iter().all(|&x| x <= sum - x),
+                    "inertia violates the triangle inequality (each principal moment at most the \
+                     sum of the other two): no rigid body has it",
                 )?;
                 Disturbance::Payload {
                     time: *time,
@@ -946,6 +1004,64 @@ impl Checker<'_> {
                 .unwrap_or_else(|| optimal_delta_2(gain, delta_bar)),
             theorem2_window,
         })
+    }
+
+    /// The run must have work to judge: at least one control tick, a final window inside the run
+    /// holding at least one tick, and a measurement delay shorter than the run.
+    fn check_work(
+        &self,
+        raw: &RawScenario,
+        duration: f64,
+        controller: &ControllerSpec,
+        criteria: &Criteria,
+        disturbances: &[Disturbance],
+    ) -> Result<(), ScenarioError> {
+        let ticks = (duration * controller.rate).round();
+        if ticks < 1.0 {
+            return Err(self.error(
+                raw.duration.span(),
+                "duration",
+                format!(
+                    "holds no control tick at {} Hz (duration × rate = {:.3e}): nothing would be \
+                     run or judged",
+                    controller.rate,
+                    duration * controller.rate
+                ),
+            ));
+        }
+        if let Some(w) = &raw.criteria.final_window {
+            if criteria.final_window > duration {
+                return Err(self.error(
+                    w.span(),
+                    "criteria.final_window",
+                    format!(
+                        "is longer than the run ({} s > {duration} s)",
+                        criteria.final_window
+                    ),
+                ));
+            }
+            if (criteria.final_window * controller.rate).round() < 1.0 {
+                return Err(self.error(
+                    w.span(),
+                    "criteria.final_window",
+                    format!("holds no control tick at {} Hz", controller.rate),
+                ));
+            }
+        }
+        for (i, d) in disturbances.iter().enumerate() {
+            if let Disturbance::Measurement { delay_ticks, .. } = d
+                && *delay_ticks as f64 >= ticks
+            {
+                return Err(self.error(
+                    raw.disturbance[i].span(),
+                    &format!("disturbance[{i}].delay_ticks"),
+                    format!(
+                        "{delay_ticks} ticks is not shorter than the run ({ticks} control ticks)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn optional_positive(

@@ -20,13 +20,34 @@ use toml::{Table, Value};
 use super::Scenario;
 use super::load::{ScenarioError, load_scenario_str};
 
-/// The scenarios a file stands for: itself, or the expansion of its `[matrix]`.
+/// Most runs a matrix may expand into unless the caller says otherwise (`suite --max-runs`).
+pub const DEFAULT_MAX_RUNS: usize = 10_000;
+
+/// The scenarios a file stands for: itself, or the expansion of its `[matrix]` (at most
+/// [`DEFAULT_MAX_RUNS`] runs).
 pub fn expand_scenario_file(path: &Path) -> Result<Vec<Scenario>, ScenarioError> {
+    expand_scenario_file_within(path, DEFAULT_MAX_RUNS)
+}
+
+/// [`expand_scenario_file`] refusing a matrix of more than `max_runs` combinations, counted
+/// before anything is expanded.
+pub fn expand_scenario_file_within(
+    path: &Path,
+    max_runs: usize,
+) -> Result<Vec<Scenario>, ScenarioError> {
     let file = path.display().to_string();
+    if path.is_dir() {
+        return Err(ScenarioError::new(
+            &file,
+            None,
+            "",
+            "is a folder, not a scenario file",
+        ));
+    }
     let text = std::fs::read_to_string(path)
         .map_err(|e| ScenarioError::new(&file, None, "", format!("cannot read: {e}")))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    expand_scenario_str(&file, &text, &base)
+    expand_scenario_str_within(&file, &text, &base, max_runs)
 }
 
 /// [`expand_scenario_file`] for text; `file` names it in messages, `base` resolves paths.
@@ -34,6 +55,16 @@ pub fn expand_scenario_str(
     file: &str,
     text: &str,
     base: &Path,
+) -> Result<Vec<Scenario>, ScenarioError> {
+    expand_scenario_str_within(file, text, base, DEFAULT_MAX_RUNS)
+}
+
+/// [`expand_scenario_str`] with a bound on the number of runs.
+pub fn expand_scenario_str_within(
+    file: &str,
+    text: &str,
+    base: &Path,
+    max_runs: usize,
 ) -> Result<Vec<Scenario>, ScenarioError> {
     let mut document: Table = toml::from_str(text).map_err(|e| {
         let line = e
@@ -50,6 +81,25 @@ pub fn expand_scenario_str(
             "must be a table of axes, each a table of variants".into(),
         ));
     };
+    // Count before expanding: a small file can describe an astronomically large product.
+    let counts: Vec<(String, usize)> = axes
+        .iter()
+        .map(|(axis, v)| (axis.clone(), v.as_table().map_or(1, |t| t.len().max(1))))
+        .collect();
+    let total = counts
+        .iter()
+        .try_fold(1usize, |acc, (_, n)| acc.checked_mul(*n));
+    if total.is_none_or(|t| t > max_runs) {
+        return Err(invalid(format!(
+            "expands into {} runs ({}), more than the limit of {max_runs} (suite --max-runs)",
+            total.map_or_else(|| "more than 2⁶⁴".to_string(), |t| t.to_string()),
+            counts
+                .iter()
+                .map(|(axis, n)| format!("{n} {axis}"))
+                .collect::<Vec<_>>()
+                .join(" × ")
+        )));
+    }
     let mut combinations: Vec<(Vec<(String, String)>, Table)> = vec![(Vec::new(), document)];
     for (axis, variants) in axes {
         let Value::Table(variants) = variants else {

@@ -17,7 +17,10 @@ pub use controller::{
     OSC_START_POSTURE_STIFFNESS, PostureSpec,
 };
 pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
-pub use matrix::{expand_scenario_file, expand_scenario_str};
+pub use matrix::{
+    DEFAULT_MAX_RUNS, expand_scenario_file, expand_scenario_file_within, expand_scenario_str,
+    expand_scenario_str_within,
+};
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -106,6 +109,29 @@ pub enum Disturbance {
         delay_ticks: usize,
         seed: u64,
     },
+}
+
+/// Why `name` cannot name a run: runs write to `<out>/<name>/` and `<name>.rrd`, so a name is
+/// a single, visible path component: letters, digits, `.`, `_` and `-`, starting with a letter or
+/// digit, at most 200 characters.
+pub fn check_run_name(name: &str) -> Result<(), String> {
+    let mut chars = name.chars();
+    let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphanumeric());
+    let rest_ok = name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if name.is_empty() {
+        Err("must not be empty".into())
+    } else if name.len() > 200 {
+        Err(format!("is {} characters long; at most 200", name.len()))
+    } else if !(first_ok && rest_ok) {
+        Err(format!(
+            "{name:?} cannot name a run's folder and files: use letters, digits, '.', '_' and '-', \
+             starting with a letter or digit"
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// Remark 1's δ when a scenario sets no `[criteria] min_sigma`.

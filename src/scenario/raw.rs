@@ -17,7 +17,7 @@ pub enum ScalarOrList {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawScenario {
-    pub name: Option<String>,
+    pub name: Option<Spanned<String>>,
     pub description: Option<String>,
     pub duration: Spanned<f64>,
     pub plant: RawPlant,

@@ -41,14 +41,23 @@ impl Accumulator {
         }
     }
 
+    /// The statistics; those of an empty run or window are NaN, so that no criterion passes on
+    /// a window that saw nothing.
     fn stats(&self) -> SignalStats {
-        let rms = |s: f64, n: usize| if n == 0 { 0.0 } else { (s / n as f64).sqrt() };
+        let rms = |s: f64, n: usize| {
+            if n == 0 {
+                f64::NAN
+            } else {
+                (s / n as f64).sqrt()
+            }
+        };
+        let seen = |count: usize, value: f64| if count == 0 { f64::NAN } else { value };
         SignalStats {
             rms: rms(self.sum_sq, self.count),
-            max: self.max,
-            final_value: self.last,
+            max: seen(self.count, self.max),
+            final_value: seen(self.count, self.last),
             window_rms: rms(self.window_sum_sq, self.window_count),
-            window_max: self.window_max,
+            window_max: seen(self.window_count, self.window_max),
         }
     }
 }

@@ -136,6 +136,11 @@ impl Run {
         data.xfrc_applied_mut()[6 * body..6 * body + 6].copy_from_slice(&wrench);
     }
 
+    /// The physics steps the run takes to its end: its work, before it starts.
+    pub fn physics_steps(&self) -> f64 {
+        self.scenario.duration / self.plant.timestep()
+    }
+
     /// Control period, s.
     pub fn control_period(&self) -> f64 {
         self.steps_per_tick as f64 * self.plant.timestep()
@@ -427,7 +432,14 @@ impl Run {
                     o.scene(t, &self.plant);
                 }
             }
-            for _ in 0..self.steps_per_tick {
+            for step in 0..self.steps_per_tick {
+                // A long tick (a tiny timestep) still answers an interrupt within ~1000 steps.
+                if step % 1024 == 1023 && cancel.load(Ordering::Relaxed) {
+                    end = RunEnd::Interrupted {
+                        time: self.plant.time(),
+                    };
+                    break 'ticks;
+                }
                 let now = self.plant.time();
                 let pulse = disturbances.iter().find_map(|d| match d {
                     Disturbance::ForcePulse {

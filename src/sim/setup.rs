@@ -44,14 +44,20 @@ fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
     pub fn prepare(scenario: Scenario) -> Result<Self, SetupError> {
+        // Loading errors name the scenario's key and line as well as the model file.
         let chain = scenario
             .controller
             .urdf
-            .load_urdf(scenario.controller.tip.as_deref())?;
+            .load_urdf(scenario.controller.tip.as_deref())
+            .map_err(|e| scenario.error_at("controller.urdf", e.to_string()))?;
         let n = chain.dof();
         let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
 
-        let mut model = scenario.plant.model.load_mjcf()?;
+        let mut model = scenario
+            .plant
+            .model
+            .load_mjcf()
+            .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
         if model.njnt() != n {
             return Err(scenario
                 .error_at(

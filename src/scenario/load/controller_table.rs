@@ -73,7 +73,7 @@ impl Checker<'_> {
             }
         };
         Ok(ControllerSpec {
-            urdf: self.model_source(raw.urdf.get_ref()),
+            urdf: self.model_source("controller.urdf", &raw.urdf)?,
             tip: raw.tip.clone(),
             rate,
             nominal_armature: self
