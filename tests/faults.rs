@@ -1,0 +1,602 @@
+//! Faults and hostile input: one regression test per defect found by trying bad inputs and
+//! faults as a hostile user would. None may panic, hang, lose output or pass silently.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use mjharness::models::PANDA_URDF;
+use mjharness::record::read_rrd;
+use mjharness::robot::chain_from_urdf_str;
+use mjharness::scenario::{
+    DEFAULT_SCENARIO, ScenarioError, expand_scenario_str, load_scenario_str,
+};
+use mjharness::sim::Run;
+
+fn mjharness(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(args)
+        .output()
+        .expect("run mjharness")
+}
+
+fn text(out: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn load_error(text: &str) -> ScenarioError {
+    match load_scenario_str("bad.toml", text, Path::new("")) {
+        Err(e) => e,
+        Ok(_) => panic!("accepted:\n{text}"),
+    }
+}
+
+fn line_of(text: &str, needle: &str) -> Option<usize> {
+    text.lines().position(|l| l.contains(needle)).map(|i| i + 1)
+}
+
+/// The default scenario with `[[disturbance]]` (or anything) inserted before `[criteria]`.
+fn with_before_criteria(extra: &str) -> String {
+    DEFAULT_SCENARIO.replace("[criteria]", &format!("{extra}\n\n[criteria]"))
+}
+
+/// Waits for `child` up to `limit` (a guard against a hang, not a speed test).
+fn wait_with_guard(mut child: std::process::Child, limit: Duration) -> Output {
+    let started = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!("mjharness hung for more than {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn defect_01_a_closed_or_full_stdout_neither_panics_nor_changes_the_verdict() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // stdout on a full device: the run passes, the summary is written, exit 0 (not 101).
+    let full = std::fs::File::create("/dev/full").expect("/dev/full");
+    let out = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["run", "--no-record", "--out", path_str(dir.path())])
+        .stdout(full)
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    assert!(dir.path().join("summary.json").is_file());
+    // A pipe closed by its reader (`suite … | head -1`): every scenario still runs, the JUnit
+    // and the summary are written.
+    let out_dir = dir.path().join("suite");
+    let junit = dir.path().join("junit.xml");
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "suite",
+            path_str(&scenarios.join("default.toml")),
+            path_str(&scenarios.join("osc.toml")),
+            "--no-record",
+            "--out",
+            path_str(&out_dir),
+            "--junit",
+            path_str(&junit),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut first = [0u8; 8];
+    let _ = child.stdout.take().expect("stdout").read(&mut first);
+    // The reader is gone now.
+    let out = wait_with_guard(child, Duration::from_secs(120));
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    assert!(junit.is_file() && out_dir.join("summary.json").is_file());
+}
+
+#[test]
+fn defect_02_a_huge_measurement_delay_is_refused_at_load() {
+    for delay in ["1000000000", "9223372036854775807"] {
+        let text = with_before_criteria(&format!(
+            "[[disturbance]]\nkind = \"measurement\"\ndelay_ticks = {delay}"
+        ));
+        let err = load_error(&text);
+        assert_eq!(err.key, "disturbance[0].delay_ticks", "{err}");
+        assert_eq!(err.line, line_of(&text, "[[disturbance]]"), "{err}");
+        assert!(err.message.contains("not shorter than the run"), "{err}");
+    }
+}
+
+#[test]
+fn defect_03_a_matrix_is_counted_before_it_is_expanded() {
+    let mut text = DEFAULT_SCENARIO.to_string();
+    for axis in 0..6 {
+        for variant in 0..10 {
+            text.push_str(&format!("\n[matrix.a{axis}.v{variant}]\n"));
+        }
+    }
+    let err = match expand_scenario_str("huge.toml", &text, Path::new("")) {
+        Err(e) => e,
+        Ok(s) => panic!("expanded into {} scenarios", s.len()),
+    };
+    assert!(err.message.contains("1000000 runs"), "{err}");
+    assert!(err.message.contains("--max-runs"), "{err}");
+}
+
+#[test]
+fn defect_04_an_unreachable_viewer_is_a_warning_not_a_hang() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let child = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args([
+            "run",
+            "--out",
+            path_str(dir.path()),
+            "--connect",
+            "rerun+http://127.0.0.1:1/proxy",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let out = wait_with_guard(child, Duration::from_secs(120));
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    assert!(text(&out).contains("not reachable"), "{}", text(&out));
+    read_rrd(&dir.path().join("default.rrd")).expect("the file recording is complete");
+    assert!(dir.path().join("summary.json").is_file());
+}
+
+#[test]
+fn defect_05_work_beyond_the_bounds_is_refused_with_its_estimate() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A year of simulated time.
+    let year = DEFAULT_SCENARIO.replace("duration = 10.0", "duration = 1e9");
+    let path = dir.path().join("year.toml");
+    std::fs::write(&path, year).expect("write");
+    let out = mjharness(&[
+        "run",
+        path_str(&path),
+        "--no-record",
+        "--out",
+        path_str(dir.path()),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("physics steps") && text(&out).contains("--max-steps"));
+    // A 1 ns timestep.
+    let mjcf = mjharness::models::PANDA_MJCF.replace(r#"timestep="0.001""#, r#"timestep="1e-9""#);
+    std::fs::write(dir.path().join("fine.xml"), mjcf).expect("write");
+    let fine = DEFAULT_SCENARIO.replace(r#"model = "builtin:panda""#, r#"model = "fine.xml""#);
+    let path = dir.path().join("fine.toml");
+    std::fs::write(&path, fine).expect("write");
+    let out = mjharness(&[
+        "run",
+        path_str(&path),
+        "--no-record",
+        "--out",
+        path_str(dir.path()),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("1.000e10 physics steps"),
+        "{}",
+        text(&out)
+    );
+    // The bound is the user's to raise.
+    let out = mjharness(&["simulate", "--duration", "1e9"]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("physics steps"));
+    let out = mjharness(&[
+        "check-model",
+        "--mjcf",
+        "builtin:panda",
+        "--urdf",
+        "builtin:panda",
+        "--samples",
+        "1000000000000",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("--samples"));
+}
+
+#[test]
+fn defect_06_sigterm_and_sighup_stop_a_run_like_ctrl_c() {
+    for signal in ["-TERM", "-HUP"] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let long = DEFAULT_SCENARIO
+            .replace("duration = 10.0\n\n[plant]", "duration = 600.0\n\n[plant]")
+            .replace("duration = 10.0\nposition", "duration = 600.0\nposition")
+            .replace(r#"name = "default""#, r#"name = "long""#);
+        let path = dir.path().join("long.toml");
+        std::fs::write(&path, long).expect("write");
+        let child = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+            .args(["run", path_str(&path), "--out", path_str(dir.path())])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        let rrd = dir.path().join("long.rrd");
+        let started = Instant::now();
+        while std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0) < 500_000 {
+            assert!(started.elapsed() < Duration::from_secs(60), "no recording");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let status = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(status.success());
+        let out = wait_with_guard(child, Duration::from_secs(60));
+        assert_eq!(out.status.code(), Some(1), "{signal}: {}", text(&out));
+        assert!(text(&out).contains("interrupted at t = "), "{signal}");
+        read_rrd(&rrd).unwrap_or_else(|e| panic!("{signal}: {e}"));
+        let summary = std::fs::read_to_string(dir.path().join("summary.json")).expect("summary");
+        serde_json::from_str::<serde_json::Value>(&summary).expect("a complete summary");
+    }
+}
+
+#[test]
+fn defect_07_one_name_twice_and_two_suites_on_one_folder_are_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    std::fs::write(&a, DEFAULT_SCENARIO).expect("write");
+    std::fs::write(&b, DEFAULT_SCENARIO).expect("write");
+    let out_dir = dir.path().join("out");
+    let out = mjharness(&[
+        "suite",
+        path_str(&a),
+        path_str(&b),
+        "--no-record",
+        "--out",
+        path_str(&out_dir),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("two scenarios are named \"default\""),
+        "{}",
+        text(&out)
+    );
+    assert!(!out_dir.join("default").exists(), "nothing ran");
+    // A second writer on a folder another suite holds.
+    std::fs::create_dir_all(&out_dir).expect("mkdir");
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(out_dir.join(".mjharness.lock"))
+        .expect("lock file");
+    lock.try_lock().expect("the test holds the folder");
+    let out = mjharness(&[
+        "suite",
+        path_str(&a),
+        "--no-record",
+        "--out",
+        path_str(&out_dir),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("another mjharness suite"),
+        "{}",
+        text(&out)
+    );
+    drop(lock);
+    let out = mjharness(&[
+        "suite",
+        path_str(&a),
+        "--no-record",
+        "--out",
+        path_str(&out_dir),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "released: {}", text(&out));
+}
+
+#[test]
+fn defect_08_a_scenario_name_cannot_leave_the_output_folder() {
+    for name in ["../../x", "", ".hidden", "a/b", "name with spaces"] {
+        let text = DEFAULT_SCENARIO.replace(r#"name = "default""#, &format!("name = {name:?}"));
+        let err = load_error(&text);
+        assert_eq!(err.key, "name", "{name:?}: {err}");
+        assert_eq!(err.line, line_of(&text, "name = "), "{name:?}");
+    }
+    // Matrix variants become part of the name.
+    let text = format!("{DEFAULT_SCENARIO}\n[matrix.axis.\"../up\"]\n");
+    let err = match expand_scenario_str("m.toml", &text, Path::new("")) {
+        Err(e) => e,
+        Ok(_) => panic!("accepted a variant that leaves the folder"),
+    };
+    assert_eq!(err.key, "name", "{err}");
+}
+
+#[test]
+fn defect_09_rrd_info_refuses_empty_and_truncated_recordings() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = mjharness(&["run", "--out", path_str(dir.path())]);
+    assert_eq!(out.status.code(), Some(0));
+    let whole = std::fs::read(dir.path().join("default.rrd")).expect("recording");
+    let empty = dir.path().join("empty.rrd");
+    let truncated = dir.path().join("truncated.rrd");
+    std::fs::write(&empty, b"").expect("write");
+    std::fs::write(&truncated, &whole[..whole.len() / 2]).expect("write");
+    for file in [&empty, &truncated] {
+        let out = mjharness(&["rrd-info", path_str(file)]);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+        assert!(text(&out).contains("incomplete"), "{}", text(&out));
+    }
+    let out = mjharness(&["rrd-info", path_str(&dir.path().join("default.rrd"))]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+}
+
+#[test]
+fn defect_10_a_bad_junit_path_is_found_before_any_run() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out_dir = dir.path().join("out");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/default.toml");
+    let out = mjharness(&[
+        "suite",
+        path_str(&scenario),
+        "--no-record",
+        "--out",
+        path_str(&out_dir),
+        "--junit",
+        "/nonexistent-folder/junit.xml",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("--junit"), "{}", text(&out));
+    assert!(!out_dir.join("default").exists(), "no run was wasted");
+}
+
+/// A 1 MiB tmpfs at `dir`, unmounted when dropped.
+struct TinyDisk(PathBuf);
+
+impl TinyDisk {
+    fn mount(dir: &Path) -> Self {
+        std::fs::create_dir_all(dir).expect("mkdir");
+        let status = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", "size=1m", "tmpfs", path_str(dir)])
+            .status()
+            .expect("mount");
+        assert!(
+            status.success(),
+            "the disk-full test mounts a tmpfs (needs root)"
+        );
+        Self(dir.to_path_buf())
+    }
+}
+
+impl Drop for TinyDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn defect_11_a_full_disk_is_named_and_leaves_no_half_written_summary() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let disk = TinyDisk::mount(&dir.path().join("tiny"));
+    let out = mjharness(&["run", "--out", path_str(&disk.0)]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    let message = text(&out);
+    assert!(message.contains("no space left on device"), "{message}");
+    assert!(
+        message.contains("default.rrd"),
+        "the path is named: {message}"
+    );
+    // The summary is complete or absent, never cut.
+    if let Ok(summary) = std::fs::read_to_string(disk.0.join("summary.json")) {
+        serde_json::from_str::<serde_json::Value>(&summary).expect("a complete summary");
+    }
+    assert!(!disk.0.join("summary.json.partial").exists());
+}
+
+#[test]
+fn defect_12_a_run_without_control_ticks_is_refused() {
+    let cases = [
+        DEFAULT_SCENARIO.replacen("duration = 10.0", "duration = 1e-9", 1),
+        DEFAULT_SCENARIO.replace("rate = 1000.0 ", "rate = 0.001 "),
+    ];
+    for text in &cases {
+        let err = load_error(text);
+        assert_eq!(err.key, "duration", "{err}");
+        assert!(err.message.contains("no control tick"), "{err}");
+    }
+    let err = load_error(&DEFAULT_SCENARIO.replace("final_window = 2.0", "final_window = 1e-6"));
+    assert_eq!(err.key, "criteria.final_window", "{err}");
+}
+
+#[test]
+fn defect_13_inspect_refuses_non_finite_values() {
+    for (flag, value) in [("--q", "NaN,0,0,-2,0,1.7,0.8"), ("--qd", "0,0,0,0,0,0,inf")] {
+        let mut args = vec!["inspect", "--urdf", "builtin:panda"];
+        if flag != "--q" {
+            args.extend(["--q", "0,-0.3,0,-2,0,1.7,0.8"]);
+        }
+        args.extend([flag, value]);
+        let out = mjharness(&args);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {}", text(&out));
+        assert!(text(&out).contains("non-finite"), "{}", text(&out));
+    }
+}
+
+/// The Panda URDF with the first occurrence of `from` replaced.
+fn panda_urdf_with(from: &str, to: &str) -> String {
+    assert!(PANDA_URDF.contains(from), "{from}");
+    PANDA_URDF.replacen(from, to, 1)
+}
+
+#[test]
+fn defect_14_impossible_inertias_are_refused_naming_the_link() {
+    let cases = [
+        (
+            panda_urdf_with(r#"<mass value="4.970684"/>"#, r#"<mass value="-4.97"/>"#),
+            "mass is -4.97",
+        ),
+        (
+            panda_urdf_with(
+                r#"ixx="0.70337" iyy="0.70661" izz="0.009117""#,
+                r#"ixx="0.70337" iyy="0.70661" izz="2.0""#,
+            ),
+            "triangle inequality",
+        ),
+        (
+            panda_urdf_with(
+                r#"ixx="0.70337" iyy="0.70661" izz="0.009117""#,
+                r#"ixx="-0.70337" iyy="0.70661" izz="0.009117""#,
+            ),
+            "not positive definite",
+        ),
+    ];
+    for (urdf, message) in &cases {
+        let err = chain_from_urdf_str("bad.urdf", urdf, None).expect_err("refused");
+        let err = err.to_string();
+        assert!(
+            err.contains("bad.urdf") && err.contains("link \"link1\""),
+            "{err}"
+        );
+        assert!(err.contains(message), "{err}");
+    }
+    // Every mass zero: no dynamics to control.
+    let mut massless = PANDA_URDF.to_string();
+    while let Some(start) = massless.find("<inertial>") {
+        let end = massless[start..].find("</inertial>").expect("closed") + start;
+        massless.replace_range(start..end + "</inertial>".len(), "");
+    }
+    let err = chain_from_urdf_str("massless.urdf", &massless, None).expect_err("refused");
+    assert!(err.to_string().contains("has mass"), "{err}");
+    // A payload no rigid body could be.
+    let text = with_before_criteria(
+        "[[disturbance]]\nkind = \"payload\"\ntime = 1.0\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\ninertia = [1.0, 1e-3, 1e-3]",
+    );
+    let err = load_error(&text);
+    assert!(err.message.contains("triangle inequality"), "{err}");
+}
+
+#[test]
+fn defect_15_a_final_window_longer_than_the_run_is_refused() {
+    let text = DEFAULT_SCENARIO.replace("final_window = 2.0", "final_window = 20.0");
+    let err = load_error(&text);
+    assert_eq!(err.key, "criteria.final_window", "{err}");
+    assert_eq!(err.line, line_of(&text, "final_window = 20.0"));
+    assert!(err.message.contains("longer than the run"), "{err}");
+}
+
+#[test]
+fn defect_16_non_finite_trajectory_and_velocity_values_are_refused_at_load() {
+    let cases = [
+        (
+            DEFAULT_SCENARIO.replace("amplitude_deg = 15.0", "amplitude_deg = nan"),
+            "trajectory[0].orientation.amplitude_deg",
+        ),
+        (
+            DEFAULT_SCENARIO.replace(
+                "period = 5.0 }\norientation",
+                "period = 5.0, phase_deg = inf }\norientation",
+            ),
+            "trajectory[0].position.phase_deg",
+        ),
+        (
+            DEFAULT_SCENARIO.replace(
+                "offset_position",
+                "qd = [0.0, 0.0, nan, 0.0, 0.0, 0.0, 0.0]\noffset_position",
+            ),
+            "initial.qd",
+        ),
+    ];
+    for (text, key) in &cases {
+        let err = load_error(text);
+        assert_eq!(err.key, *key, "{err}");
+        assert!(err.line.is_some(), "{err}");
+    }
+}
+
+#[test]
+fn defect_17_bad_urdf_values_are_blamed_on_the_urdf() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cases = [
+        (
+            panda_urdf_with(r#"<mass value="4.970684"/>"#, r#"<mass value="nan"/>"#),
+            "non-finite",
+        ),
+        (
+            panda_urdf_with(
+                r#"<origin xyz="0 0 0.333" rpy="0 0 0"/>"#,
+                r#"<origin xyz="0 0 nan" rpy="0 0 0"/>"#,
+            ),
+            "non-finite <origin>",
+        ),
+    ];
+    for (i, (urdf, message)) in cases.iter().enumerate() {
+        let file = dir.path().join(format!("bad{i}.urdf"));
+        std::fs::write(&file, urdf).expect("write");
+        let text = DEFAULT_SCENARIO.replace(
+            r#"urdf = "builtin:panda""#,
+            &format!("urdf = {:?}", path_str(&file)),
+        );
+        let scenario = load_scenario_str("s.toml", &text, Path::new("")).expect("loads");
+        let err = match Run::prepare(scenario) {
+            Err(e) => e.to_string(),
+            Ok(run) => {
+                let report = run.execute(&mut [], &AtomicBool::new(false));
+                panic!("accepted: {}", report.end.describe())
+            }
+        };
+        assert!(
+            err.contains(&format!("bad{i}.urdf")),
+            "names the URDF: {err}"
+        );
+        assert!(err.contains(message), "{err}");
+        assert!(
+            err.contains("controller.urdf"),
+            "and the scenario's key: {err}"
+        );
+        assert!(
+            !err.contains("diverged") && !err.contains("offset"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn defect_18_model_paths_are_checked_with_the_scenarios_line_and_key() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let missing =
+        DEFAULT_SCENARIO.replace(r#"model = "builtin:panda""#, r#"model = "missing.xml""#);
+    let scenario = load_scenario_str("s.toml", &missing, Path::new("")).expect("loads");
+    let err = Run::prepare(scenario).err().expect("refused").to_string();
+    let line = line_of(&missing, "missing.xml").expect("line");
+    assert!(
+        err.contains(&format!("s.toml:{line}: plant.model")),
+        "{err}"
+    );
+    assert!(err.contains("no such file"), "{err}");
+    // A folder is not "no such file".
+    let folder = DEFAULT_SCENARIO.replace(
+        r#"model = "builtin:panda""#,
+        &format!("model = {:?}", path_str(dir.path())),
+    );
+    let scenario = load_scenario_str("s.toml", &folder, Path::new("")).expect("loads");
+    let err = Run::prepare(scenario).err().expect("refused").to_string();
+    assert!(err.contains("is a folder"), "{err}");
+    // An unknown built-in lists the built-ins, at load.
+    let ur5 = DEFAULT_SCENARIO.replace(r#"model = "builtin:panda""#, r#"model = "builtin:ur5""#);
+    let err = load_error(&ur5);
+    assert_eq!(err.key, "plant.model");
+    assert!(err.message.contains("builtin:panda"), "{err}");
+    let out = mjharness(&["info", "builtin:ur5"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out).contains("the built-ins are: builtin:panda"),
+        "{}",
+        text(&out)
+    );
+}
