@@ -2,7 +2,7 @@
 //! own criteria, and reproduces the numbers recorded in `tests/golden/shipped-scenarios.json`:
 //! final-window errors and the final φ̂ to 1e-9 relative. A change that is not meant to alter
 //! results must leave them as they are; one that is (a new scenario, a retune) re-records them
-//! with `MJHARNESS_BLESS=1 cargo test --release --test shipped_scenarios` and says why.
+//! with `MJHARNESS_BLESS=1 cargo test --release --test it shipped_scenarios` and says why.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;

@@ -1,10 +1,8 @@
 //! The plant's dynamics against MuJoCo's own inverse dynamics and against energy conservation.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::{Lcg, panda_model, panda_model_edited, random_configuration};
+use crate::common::{Lcg, panda_model, panda_model_edited, random_configuration};
 use mjharness::mujoco::{Integrator, MujocoPlant};
 use mjharness::plant::Plant;
 

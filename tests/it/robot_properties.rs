@@ -1,9 +1,7 @@
 //! Exact properties of the controller's model: the skew property (3), the Moore–Penrose and
 //! projector identities (17)–(18), quaternion identities (7)–(12), and linearity in φ (4).
 
-mod common;
-
-use common::{Lcg, max_abs_diff, panda_chain, panda_model, random_configuration};
+use crate::common::{Lcg, max_abs_diff, panda_chain, panda_model, random_configuration};
 use mjharness::robot::quaternion::{
     QuaternionTracker, b_matrix, quaternion_from_rotation, rotation_from_quaternion,
 };

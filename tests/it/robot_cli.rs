@@ -1,11 +1,9 @@
 //! `mjharness check-model` and `mjharness inspect` on real and broken model pairs.
 
-mod common;
-
 use std::process::{Command, Output};
 use std::sync::Arc;
 
-use common::{crate_path, panda_model};
+use crate::common::{crate_path, panda_model};
 use mjharness::mujoco::{Data, ObjectKind};
 
 fn mjharness(args: &[&str]) -> Output {

@@ -1,10 +1,8 @@
 //! The controller's URDF model against MuJoCo's own computations on the same arm.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::{
+use crate::common::{
     Lcg, max_abs_diff, panda_chain, panda_model, panda_model_edited, random_configuration,
     true_parameters,
 };
@@ -158,7 +156,8 @@ fn coriolis_and_gravity_terms_match_mj_rne() {
 /// The Panda with joint 7 frozen: a 6-DOF, non-redundant arm, built from the same two files.
 #[test]
 fn a_six_joint_arm_matches_mujoco_and_has_no_null_space() {
-    let urdf = std::fs::read_to_string(common::crate_path("models/panda.urdf")).expect("urdf");
+    let urdf =
+        std::fs::read_to_string(crate::common::crate_path("models/panda.urdf")).expect("urdf");
     let frozen = urdf.replace(
         r#"<joint name="joint7" type="revolute">"#,
         r#"<joint name="joint7" type="fixed">"#,

@@ -1,12 +1,10 @@
 //! The null-space sub-task controller (39)–(47): exact derivatives, the null-space property,
 //! non-interference with the tracking, and the monitoring of Theorem 2's conditions.
 
-mod common;
-
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use common::{Lcg, panda_chain, panda_model, random_configuration};
+use crate::common::{Lcg, panda_chain, panda_model, random_configuration};
 use mjharness::control::subtask::theorem2::{Theorem2Monitor, decay_rate, optimal_delta_2};
 use mjharness::control::{Geometry, Objective, SubTask, SubTaskEvaluation};
 use mjharness::robot::Chain;
@@ -491,7 +489,8 @@ fn a_symmetric_posture_where_condition_46_fails_is_reported() {
 #[test]
 fn on_a_six_joint_arm_the_sub_task_has_no_effect_and_the_run_says_so() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let urdf = std::fs::read_to_string(common::crate_path("models/panda.urdf")).expect("urdf");
+    let urdf =
+        std::fs::read_to_string(crate::common::crate_path("models/panda.urdf")).expect("urdf");
     std::fs::write(
         dir.path().join("panda6.urdf"),
         urdf.replace(

@@ -1,9 +1,7 @@
 //! Choosing the pseudo-inverse on evidence: J J⁺ = I and the growth of ‖J⁺‖ near a singular pose,
 //! for the Cholesky solve of JJᵀ the controller uses, a QR factorisation of Jᵀ and an SVD.
 
-mod common;
-
-use common::panda_chain;
+use crate::common::panda_chain;
 use mjharness::robot::{Jacobian, pseudo_inverse, smallest_singular_value};
 use nalgebra::DMatrix;
 

@@ -3,13 +3,11 @@
 //! nominal ones; the operational-space identities; exact feedback linearisation of computed
 //! torque with a perfect model; and sub-tasks through the baselines' null-space term.
 
-mod common;
-
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use common::{Lcg, max_abs_diff, panda_chain, panda_model_edited, random_configuration};
+use crate::common::{Lcg, max_abs_diff, panda_chain, panda_model_edited, random_configuration};
 use mjharness::control::osc::{
     dynamically_consistent_inverse, dynamically_consistent_null_space, operational_space_inertia,
 };

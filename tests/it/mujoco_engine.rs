@@ -1,11 +1,9 @@
 //! Engine errors, divergence and warnings: none of them may exit the process, wait on stdin,
 //! silently restart the clock or litter the working directory.
 
-mod common;
-
 use std::sync::{Arc, Mutex};
 
-use common::panda_model;
+use crate::common::panda_model;
 use mjharness::mujoco::{Data, DivergenceReason, Model, MujocoError, MujocoPlant};
 use mjharness::plant::{Plant, PlantError};
 

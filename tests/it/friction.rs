@@ -1,13 +1,11 @@
 //! Plant-side friction: each law applies the torque its formula gives, MuJoCo's Coulomb friction
 //! holds a joint at rest below its level, and a run with unmodelled friction stays bounded.
 
-mod common;
-
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use common::panda_model_edited;
+use crate::common::panda_model_edited;
 use mjharness::mujoco::MujocoPlant;
 use mjharness::plant::Plant;
 use mjharness::plant::friction::{FrictionLaw, PANDA_GAZ};

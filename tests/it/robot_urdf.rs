@@ -1,8 +1,6 @@
 //! Building the chain from URDF: what it folds, and the clear errors for what it cannot use.
 
-mod common;
-
-use common::{crate_path, panda_chain};
+use crate::common::{crate_path, panda_chain};
 use mjharness::robot::{RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
 use nalgebra::{Matrix3, Vector3};
 

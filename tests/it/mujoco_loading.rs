@@ -1,10 +1,8 @@
 //! Loading models: the plant files, and bad input that must come back as a clear error.
 
-mod common;
-
 use std::process::Command;
 
-use common::{crate_path, panda_model};
+use crate::common::{crate_path, panda_model};
 use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF};
 use mjharness::mujoco::{Model, MujocoError, MujocoPlant};
 use mjharness::plant::Plant;

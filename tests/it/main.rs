@@ -1,0 +1,26 @@
+//! The integration tests, one module per area, in a single test binary so that the crate, MuJoCo
+//! and Rerun are linked once (`cargo test --release` runs them all; `cargo test --release --test
+//! it <module>::` runs one area).
+
+mod common;
+
+mod baselines;
+mod closed_loop;
+mod disturbances;
+mod faults;
+mod friction;
+mod fuzz;
+mod mujoco_dynamics;
+mod mujoco_engine;
+mod mujoco_loading;
+mod pseudo_inverse;
+mod recording;
+mod robot_cli;
+mod robot_properties;
+mod robot_urdf;
+mod robot_vs_mujoco;
+mod scenario_errors;
+mod shipped_scenarios;
+mod subtask;
+mod suite;
+mod trajectory;
