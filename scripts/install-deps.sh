@@ -1,10 +1,13 @@
 #!/bin/sh
-# Installs the system packages mjharness builds against (Debian): libmujoco-dev (MuJoCo 2.2.2)
-# and libclang-dev (for bindgen). Does nothing when both are already installed. Run as root.
+# Installs the system packages mjharness builds, runs and tests against (Debian): libmujoco-dev
+# (MuJoCo 2.2.2), libclang-dev (for bindgen), fonts-dejavu-core (the text of the plots),
+# libxml2-utils (xmllint: the JUnit schema test) and chromium (the HTML report's browser test).
+# Does nothing when all are installed. Run as root.
 set -eu
-if dpkg -s libmujoco-dev libclang-dev >/dev/null 2>&1; then
+PACKAGES="libmujoco-dev libclang-dev fonts-dejavu-core libxml2-utils chromium"
+if dpkg -s $PACKAGES >/dev/null 2>&1; then
   exit 0
 fi
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
-apt-get install -y -qq libmujoco-dev libclang-dev
+apt-get install -y -qq --no-install-recommends $PACKAGES

@@ -33,18 +33,11 @@ macro_rules! complain {
     }};
 }
 
-/// `eprint!` that never panics (see [`complain`]).
-macro_rules! complain_part {
-    ($($arg:tt)+) => {{
-        use std::io::Write as _;
-        let _ = write!(std::io::stderr().lock(), $($arg)+);
-    }};
-}
-
 mod check_model;
 mod info;
 mod inspect;
 mod logging;
+mod progress;
 mod rrd_info;
 mod run;
 mod simulate;

@@ -1,17 +1,18 @@
 //! `mjharness run [SCENARIO.toml] [--out DIR] [--no-record]`: one closed-loop run, its recording,
 //! summary and verdict.
 
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 use super::CommandResult;
-use crate::record::{RerunRecorder, write_summary};
+use super::progress::RunProgress;
+use crate::record::{
+    CriterionRow, PageFigure, RerunRecorder, RunPlotCollector, write_run_report, write_summary,
+};
 use crate::scenario::{DEFAULT_SCENARIO, expand_scenario_file, load_scenario_str};
-use crate::sim::{Observer, Run, RunReport, TickSample};
+use crate::sim::{Observer, Run, RunReport};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -33,6 +34,12 @@ pub(super) struct Args {
     /// Refuse a run that needs more physics steps than this (duration / timestep).
     #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
     max_steps: f64,
+    /// Also write `report.html` (with its figures in `plots/`) into the output folder.
+    #[arg(long)]
+    report: bool,
+    /// No progress display.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
@@ -65,10 +72,49 @@ pub(super) fn run(args: &Args) -> CommandResult {
         spawn: args.spawn,
         connect: args.connect.clone(),
     });
-    let mut progress = Progress::new(run.scenario.duration);
+    let mut progress = RunProgress::new(run.scenario.duration, args.quiet);
+    let mut plots = RunPlotCollector::new();
     let label = run_summary_scenario(&args.scenario);
-    let (report, rrd) = execute(run, &label, &args.out, sink, Some(&mut progress), &cancel)?;
-    print_report(&report);
+    let (name, description, text) = (
+        run.scenario.name.clone(),
+        run.scenario.description.clone(),
+        run.scenario.text.clone(),
+    );
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut progress];
+    if args.report {
+        observers.push(&mut plots);
+    }
+    let (report, rrd) = execute(run, &label, &args.out, sink, &mut observers, &cancel)?;
+    say_part!("{}", report_text(&report));
+    if args.report {
+        let page = args.out.join("report.html");
+        let figures: Vec<PageFigure> = plots
+            .write(&args.out.join("plots"))?
+            .into_iter()
+            .map(|(title, files)| PageFigure { title, files })
+            .collect();
+        write_run_report(
+            &page,
+            &name,
+            &description,
+            &report.controller,
+            if report.passed { "pass" } else { "FAIL" },
+            report
+                .criteria
+                .iter()
+                .map(|c| CriterionRow {
+                    text: c.describe(),
+                    passed: c.passed,
+                })
+                .collect(),
+            &figures,
+            &text,
+            rrd.as_ref()
+                .and_then(|p| p.file_name())
+                .map(|n| n.to_string_lossy().into_owned()),
+        )?;
+        say!("report:    {}", page.display());
+    }
     if let Some(rrd) = rrd {
         say!("recording: {}", rrd.display());
     }
@@ -93,7 +139,7 @@ pub(super) fn execute(
     label: &str,
     out: &Path,
     record: Option<Viewer>,
-    progress: Option<&mut dyn Observer>,
+    extra: &mut [&mut dyn Observer],
     cancel: &AtomicBool,
 ) -> Result<(RunReport, Option<PathBuf>), String> {
     std::fs::create_dir_all(out)
@@ -109,8 +155,8 @@ pub(super) fn execute(
     };
     let report = {
         let mut observers: Vec<&mut dyn Observer> = Vec::new();
-        if let Some(p) = progress {
-            observers.push(p);
+        for o in extra.iter_mut() {
+            observers.push(&mut **o);
         }
         if let Some(r) = recorder.as_mut() {
             observers.push(r);
@@ -131,15 +177,20 @@ fn run_summary_scenario(path: &Option<PathBuf>) -> String {
         .map_or_else(|| "builtin:default".into(), |p| p.display().to_string())
 }
 
-fn print_report(report: &RunReport) {
+/// The run's table of metrics, criteria and verdict, as `run` prints it (and the JUnit keeps it).
+pub(super) fn report_text(report: &RunReport) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
     let m = &report.metrics;
-    say!(
+    let _ = writeln!(
+        out,
         "\nscenario {} ({} controller) — {}",
         report.scenario,
         report.controller,
         report.end.describe()
     );
-    say!(
+    let _ = writeln!(
+        out,
         "start {:.1} mm / {:.1}° from the trajectory; {:.2} s simulated in {:.2} s ({:.0}x real time)",
         report.initial_position_error * 1e3,
         report.initial_orientation_error.to_degrees(),
@@ -147,29 +198,35 @@ fn print_report(report: &RunReport) {
         report.wall_time,
         report.real_time_factor
     );
-    say!("{:<28} {:>12} {:>12} {:>12}", "", "RMS", "max", "final");
-    let row = |label: &str, s: &crate::sim::metrics::SignalStats, scale: f64| {
-        say!(
+    let _ = writeln!(
+        out,
+        "{:<28} {:>12} {:>12} {:>12}",
+        "", "RMS", "max", "final"
+    );
+    let row = |out: &mut String, label: &str, s: &crate::sim::metrics::SignalStats, scale: f64| {
+        let _ = writeln!(
+            out,
             "{label:<28} {:>12.4e} {:>12.4e} {:>12.4e}",
             s.rms * scale,
             s.max * scale,
             s.final_value * scale
         );
-        say!(
+        let _ = writeln!(
+            out,
             "{:<28} {:>12.4e} {:>12.4e}",
             format!("  last {:.1} s", m.final_window),
             s.window_rms * scale,
             s.window_max * scale
         );
     };
-    row("‖e_p‖ (m)", &m.position_error, 1.0);
-    row("‖e_v‖", &m.orientation_error, 1.0);
+    row(&mut out, "‖e_p‖ (m)", &m.position_error, 1.0);
+    row(&mut out, "‖e_v‖", &m.orientation_error, 1.0);
     if let (Some(p), Some(o)) = (&m.true_position_error, &m.true_orientation_error) {
-        row("true ‖e_p‖ (m)", p, 1.0);
-        row("true ‖e_v‖", o, 1.0);
+        row(&mut out, "true ‖e_p‖ (m)", p, 1.0);
+        row(&mut out, "true ‖e_v‖", o, 1.0);
     }
     if let Some(r) = &m.filtered_error {
-        row("‖r‖ (rad/s)", r, 1.0);
+        row(&mut out, "‖r‖ (rad/s)", r, 1.0);
     }
     let probe = |v: &crate::sim::lyapunov::LyapunovMetrics| {
         format!(
@@ -193,14 +250,16 @@ fn print_report(report: &RunReport) {
     if let Some(v) = &m.lyapunov_true_state {
         lyapunov.push_str(&format!("; from the true state: {}", probe(v)));
     }
-    say!(
+    let _ = writeln!(
+        out,
         "saturation {:.2} % of ticks; min σ(J) {:.4}; e₀ < 0 on {} ticks; {lyapunov}",
         m.saturation_any * 100.0,
         m.min_sigma,
         m.negative_e0_ticks,
     );
     if let Some(st) = &m.sub_task {
-        say!(
+        let _ = writeln!(
+            out,
             "sub-task {}{}: β {:.5} → {:.5} (min {:.5}, max {:.5}); y_a {:.5} → {:.5}; self-motion RMS {:.3e} rad/s",
             st.objective,
             if st.active { "" } else { " (monitored only)" },
@@ -213,9 +272,13 @@ fn print_report(report: &RunReport) {
             m.self_motion.rms
         );
         if st.redundancy == 0 {
-            say!("  the arm has no redundancy (n = 6): the sub-task cannot act");
+            let _ = writeln!(
+                out,
+                "  the arm has no redundancy (n = 6): the sub-task cannot act"
+            );
         }
-        say!(
+        let _ = writeln!(
+            out,
             "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks of the run (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂) with δ₂ = {:.3e}: {}",
             st.delta_bar,
             st.condition_46_failed_ticks,
@@ -224,14 +287,14 @@ fn print_report(report: &RunReport) {
             if st.condition_47 { "holds" } else { "FAILS" },
         );
         let t2 = &st.theorem2;
-        say!(
+        let _ = writeln!(
+            out,
             "  Theorem 2 over [{:.2}, {:.2}] s: {}",
-            t2.window[0],
-            t2.window[1],
-            t2.reason
+            t2.window[0], t2.window[1], t2.reason
         );
         if let Some(bound) = t2.bound {
-            say!(
+            let _ = writeln!(
+                out,
                 "    ultimate bound on |y_a| {bound:.4e} (d̄ = {:.3e}, min ‖J_sN‖² {:.3e}); observed max |y_a| {:.4e}; smallest margin of (45) {}; {} violations",
                 t2.max_disturbance,
                 t2.min_js_n_norm_sq.unwrap_or(f64::NAN),
@@ -242,60 +305,23 @@ fn print_report(report: &RunReport) {
             );
         }
     }
-    say!(
+    let _ = writeln!(
+        out,
         "joint-limit margin: min {:.3}, final {:.3} (fraction of range)",
-        m.min_joint_limit_margin,
-        m.final_joint_limit_margin
+        m.min_joint_limit_margin, m.final_joint_limit_margin
     );
     for c in &report.criteria {
-        say!(
+        let _ = writeln!(
+            out,
             "  [{}] {}",
             if c.passed { "pass" } else { "FAIL" },
             c.describe()
         );
     }
-    say!("verdict: {}", if report.passed { "PASS" } else { "FAIL" });
-}
-
-/// A progress line on a terminal (stderr), nothing otherwise.
-struct Progress {
-    duration: f64,
-    enabled: bool,
-    last: Instant,
-}
-
-impl Progress {
-    fn new(duration: f64) -> Self {
-        Self {
-            duration,
-            enabled: std::io::stderr().is_terminal(),
-            last: Instant::now(),
-        }
-    }
-}
-
-impl Observer for Progress {
-    fn tick(&mut self, sample: &TickSample<'_>) {
-        if !self.enabled || self.last.elapsed().as_millis() < 100 {
-            return;
-        }
-        self.last = Instant::now();
-        let fraction = (sample.time / self.duration).clamp(0.0, 1.0);
-        let filled = (fraction * 30.0) as usize;
-        complain_part!(
-            "\r[{}{}] {:5.1}% t = {:.2} s ‖e_p‖ = {:.2e} m",
-            "#".repeat(filled),
-            " ".repeat(30 - filled),
-            fraction * 100.0,
-            sample.time,
-            sample.output.errors.e_p.norm()
-        );
-        let _ = std::io::stderr().flush();
-    }
-
-    fn finish(&mut self, _report: &RunReport) {
-        if self.enabled {
-            complain!();
-        }
-    }
+    let _ = writeln!(
+        out,
+        "verdict: {}",
+        if report.passed { "PASS" } else { "FAIL" }
+    );
+    out
 }

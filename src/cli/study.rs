@@ -1,11 +1,14 @@
-//! The report of a matrix suite: `compare.rrd` with every run overlaid per metric, and
+//! The report of a suite: `compare.rrd` with every run overlaid per metric, and
 //! `report.md` with one table and one ‖e_p‖ plot per sub-task and, when the matrix has a
 //! controller axis, the controllers side by side per friction law.
 
 use std::path::Path;
 
 use super::suite::Case;
-use crate::record::{METRICS, RunSeries, svg_plot, write_comparison_rrd};
+use crate::record::{
+    Figure, Line, METRICS, PageFigure, RunSeries, write_atomically, write_comparison_rrd,
+    write_figure,
+};
 
 /// Self-motion below this counts as stalled, rad/s.
 const STALL_SPEED: f64 = 1e-3;
@@ -62,28 +65,47 @@ fn torque_use(c: &Case) -> Option<f64> {
     Some(m.mean_abs_torque.iter().map(|t| t * t).sum::<f64>().sqrt())
 }
 
-/// Writes one SVG plot of ‖e_p‖(t) for `members`, labelled by `label`.
+/// Writes one log-scale plot of ‖e_p‖(t) for `members` (SVG and PNG), labelled by `label`;
+/// adds it to `figures` and returns the SVG's file name.
 fn ep_plot(
     plots: &Path,
-    file: &str,
+    stem: &str,
     title: &str,
     members: &[&Case],
     label: impl Fn(&Case) -> String,
-) -> Result<(), String> {
-    let lines: Vec<(String, &RunSeries)> = members
-        .iter()
-        .filter_map(|c| c.series.as_ref().map(|s| (label(c), s)))
-        .collect();
-    let series: Vec<(&str, &[f64], &[f64])> = lines
-        .iter()
-        .map(|(label, s)| (label.as_str(), s.time.as_slice(), s.values[0].as_slice()))
-        .collect();
-    std::fs::write(plots.join(file), svg_plot(title, &series))
-        .map_err(|e| format!("cannot write {}: {e}", plots.join(file).display()))
+    figures: &mut Vec<PageFigure>,
+) -> Result<String, String> {
+    let figure = Figure {
+        title: title.to_string(),
+        y_label: "‖e_p‖ (m)".into(),
+        log_y: true,
+        lines: members
+            .iter()
+            .filter_map(|c| {
+                c.series.as_ref().map(|s| Line {
+                    label: label(c),
+                    time: &s.time,
+                    values: &s.values[0],
+                    reference: false,
+                })
+            })
+            .collect(),
+    };
+    let files = write_figure(&figure, &plots.join(stem))?;
+    let name = files
+        .svg
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    figures.push(PageFigure {
+        title: figure.title,
+        files,
+    });
+    Ok(name)
 }
 
-/// The matrix's comparison recording and report.
-pub(super) fn write_study(out: &Path, cases: &[Case]) -> Result<(), String> {
+/// The suite's comparison recording and report; returns the figures it drew.
+pub(super) fn write_study(out: &Path, cases: &[Case]) -> Result<Vec<PageFigure>, String> {
+    let mut figures = Vec::new();
     let runs: Vec<RunSeries> = cases.iter().filter_map(|c| c.series.clone()).collect();
     write_comparison_rrd(&out.join("compare.rrd"), &runs)?;
     let plots = out.join("plots");
@@ -103,15 +125,21 @@ pub(super) fn write_study(out: &Path, cases: &[Case]) -> Result<(), String> {
             .join(", ")
     ));
     if cases.iter().any(|c| c.variant("controller").is_some()) {
-        controllers_by_friction(&mut md, &plots, cases)?;
+        controllers_by_friction(&mut md, &plots, cases, &mut figures)?;
     }
-    sub_task_tables(&mut md, &plots, cases)?;
-    std::fs::write(out.join("report.md"), md).map_err(|e| format!("cannot write report: {e}"))
+    sub_task_tables(&mut md, &plots, cases, &mut figures)?;
+    write_atomically(&out.join("report.md"), md.as_bytes())?;
+    Ok(figures)
 }
 
 /// Per friction law, the controllers side by side (every sub-task), and an ‖e_p‖ plot of the
 /// controllers without a sub-task.
-fn controllers_by_friction(md: &mut String, plots: &Path, cases: &[Case]) -> Result<(), String> {
+fn controllers_by_friction(
+    md: &mut String,
+    plots: &Path,
+    cases: &[Case],
+    figures: &mut Vec<PageFigure>,
+) -> Result<(), String> {
     let mut frictions = variants_of(cases, "friction");
     if frictions.is_empty() {
         frictions.push(String::new());
@@ -156,16 +184,17 @@ fn controllers_by_friction(md: &mut String, plots: &Path, cases: &[Case]) -> Res
             .copied()
             .filter(|c| c.variant("sub_task").is_none_or(|v| v == "none"))
             .collect();
-        let file = format!(
-            "ep-controllers-{}.svg",
+        let stem = format!(
+            "ep-controllers-{}",
             if friction.is_empty() { "all" } else { friction }
         );
-        ep_plot(
+        let file = ep_plot(
             plots,
-            &file,
+            &stem,
             &format!("‖e_p‖ (m) by controller, {title}, no sub-task"),
             &without,
             |c| c.variant("controller").unwrap_or(&c.name).to_string(),
+            figures,
         )?;
         md.push_str(&format!(
             "\n![‖e_p‖ by controller, {title}](plots/{file})\n\n"
@@ -175,7 +204,12 @@ fn controllers_by_friction(md: &mut String, plots: &Path, cases: &[Case]) -> Res
 }
 
 /// One table and one ‖e_p‖ plot per sub-task variant, a row per value of the other axes.
-fn sub_task_tables(md: &mut String, plots: &Path, cases: &[Case]) -> Result<(), String> {
+fn sub_task_tables(
+    md: &mut String,
+    plots: &Path,
+    cases: &[Case],
+    figures: &mut Vec<PageFigure>,
+) -> Result<(), String> {
     let mut groups = variants_of(cases, "sub_task");
     if groups.is_empty() {
         groups.push(String::new());
@@ -215,13 +249,21 @@ fn sub_task_tables(md: &mut String, plots: &Path, cases: &[Case]) -> Result<(), 
                 fmt(torque_use(c), 2),
             ));
         }
-        let file = format!("ep-{}.svg", if group.is_empty() { "all" } else { group });
-        ep_plot(
+        let stem = format!("ep-{}", if group.is_empty() { "all" } else { group });
+        let file = ep_plot(
             plots,
-            &file,
+            &stem,
             &format!("‖e_p‖ (m), {title}"),
             &members,
-            others,
+            |c| {
+                let label = others(c);
+                if label.is_empty() {
+                    c.name.clone()
+                } else {
+                    label
+                }
+            },
+            figures,
         )?;
         md.push_str(&format!("\n![‖e_p‖ over time, {title}](plots/{file})\n\n"));
     }

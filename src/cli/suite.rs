@@ -10,11 +10,13 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::CommandResult;
+use super::progress::SuiteProgress;
 use super::run::{Viewer, execute};
 use super::study::write_study;
 use crate::control::SubTask;
 use crate::record::{
-    CaseOutcome, JunitCase, RunSeries, SeriesCollector, junit_xml, write_atomically,
+    CaseOutcome, JunitCase, RunSeries, SeriesCollector, VerdictRow, junit_xml, write_atomically,
+    write_suite_report,
 };
 use crate::robot::Chain;
 use crate::scenario::{DEFAULT_MAX_RUNS, Scenario, expand_scenario_file_within};
@@ -37,6 +39,9 @@ pub(super) struct Args {
     /// Do not write Rerun recordings.
     #[arg(long)]
     no_record: bool,
+    /// No progress display and no per-scenario lines.
+    #[arg(long, short)]
+    quiet: bool,
     /// Refuse a matrix that expands into more runs than this.
     #[arg(long, default_value_t = DEFAULT_MAX_RUNS)]
     max_runs: usize,
@@ -56,6 +61,8 @@ pub(super) struct Case {
     pub series: Option<RunSeries>,
     /// The controller's model and sub-task, to evaluate β at another run's final configuration.
     pub model: Option<(Chain, Option<SubTask>)>,
+    /// The scenario's description.
+    pub description: String,
 }
 
 impl Case {
@@ -143,6 +150,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
             variants: Vec::new(),
             series: None,
             model: None,
+            description: String::new(),
         },
         Job::Run { file, scenario } => {
             let name = scenario.name.clone();
@@ -170,7 +178,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
                         &scenario.source,
                         &out.join(&name),
                         viewer,
-                        Some(&mut collector),
+                        &mut [&mut collector],
                         cancel,
                     )
                     .map(|(report, _)| report)
@@ -183,6 +191,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
                 variants: scenario.variants.clone(),
                 series: Some(collector.series),
                 model,
+                description: scenario.description.clone(),
             }
         }
     }
@@ -213,6 +222,65 @@ fn outcome(case: &Case) -> CaseOutcome {
             }
         }
     }
+}
+
+/// A case as the HTML report's verdict table shows it.
+fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
+    let report = case.result.as_ref().ok();
+    let (verdict, failed) = match &junit.outcome {
+        CaseOutcome::Passed => ("pass", Vec::new()),
+        CaseOutcome::Failed { details, .. } => ("FAIL", details.clone()),
+        CaseOutcome::Error { message } => ("ERROR", vec![message.clone()]),
+    };
+    let rrd = format!("{}/{}.rrd", case.name, case.name);
+    VerdictRow {
+        name: case.name.clone(),
+        file: case.file.display().to_string(),
+        controller: report.map_or_else(String::new, |r| r.controller.clone()),
+        verdict: verdict.to_string(),
+        failed,
+        position_error: report.map(|r| r.metrics.position_error.window_max),
+        orientation_error: report.map(|r| r.metrics.orientation_error.window_max),
+        description: case.description.clone(),
+        variants: case
+            .variants
+            .iter()
+            .map(|(axis, v)| format!("{axis} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        rrd: (recorded && report.is_some()).then_some(rrd),
+    }
+}
+
+/// The metrics a CI dashboard shows beside a case.
+fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
+    let m = &report.metrics;
+    let mut out = vec![
+        ("controller".to_string(), report.controller.clone()),
+        ("end".to_string(), report.end.describe()),
+        (
+            "final_window_max_position_error_m".to_string(),
+            format!("{:e}", m.position_error.window_max),
+        ),
+        (
+            "final_window_max_orientation_error".to_string(),
+            format!("{:e}", m.orientation_error.window_max),
+        ),
+        ("min_sigma".to_string(), format!("{:e}", m.min_sigma)),
+        ("saturation".to_string(), format!("{:e}", m.saturation_any)),
+        (
+            "real_time_factor".to_string(),
+            format!("{:.1}", report.real_time_factor),
+        ),
+    ];
+    if let Some(st) = &m.sub_task {
+        out.push(("beta_final".to_string(), format!("{:e}", st.beta_final)));
+        out.push((
+            "theorem2_applies".to_string(),
+            st.theorem2.applies.to_string(),
+        ));
+    }
+    out
 }
 
 /// Two scenarios of one suite may not share a name: they would write one folder.
@@ -292,6 +360,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         files.len()
     );
     let started = Instant::now();
+    let progress = Mutex::new(SuiteProgress::new(work.len(), args.quiet));
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Case>>> = Mutex::new((0..work.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
@@ -306,7 +375,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
                         CaseOutcome::Failed { message, .. } => format!("FAIL ({message})"),
                         CaseOutcome::Error { message } => format!("ERROR ({message})"),
                     };
-                    say!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                    let failed = !matches!(outcome(&case), CaseOutcome::Passed);
+                    let line = format!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                    if let Ok(mut p) = progress.lock() {
+                        p.finished(&line, failed);
+                    }
                     if let Ok(mut all) = results.lock() {
                         all[i] = Some(case);
                     }
@@ -314,6 +387,9 @@ pub(super) fn run(args: &Args) -> CommandResult {
             });
         }
     });
+    if let Ok(p) = progress.lock() {
+        p.finish();
+    }
     let cases: Vec<Case> = results
         .into_inner()
         .map_err(|_| "a scenario worker panicked")?
@@ -327,10 +403,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
             name: c.name.clone(),
             seconds: c.seconds,
             outcome: outcome(c),
+            properties: c.result.as_ref().map(key_metrics).unwrap_or_default(),
+            system_out: c.result.as_ref().ok().map(super::run::report_text),
         })
         .collect();
     if let Some(path) = &args.junit {
-        write_atomically(path, junit_xml("mjharness", &junit).as_bytes())?;
+        write_atomically(path, junit_xml("mjharness", &junit)?.as_bytes())?;
     }
     let passed = junit
         .iter()
@@ -350,14 +428,23 @@ pub(super) fn run(args: &Args) -> CommandResult {
         "jobs": jobs,
         "wall_time": started.elapsed().as_secs_f64(),
     });
-    if cases.iter().any(|c| !c.variants.is_empty()) {
-        write_study(&args.out, &cases)?;
-        say!(
-            "comparison: {} and {}",
-            args.out.join("compare.rrd").display(),
-            args.out.join("report.md").display()
-        );
-    }
+    let figures = write_study(&args.out, &cases)?;
+    write_suite_report(
+        &args.out.join("report.html"),
+        &format!("mjharness suite: {}", args.out.display()),
+        cases
+            .iter()
+            .zip(&junit)
+            .map(|(c, j)| verdict_row(c, j, !args.no_record))
+            .collect(),
+        &figures,
+    )?;
+    say!(
+        "comparison: {}, {} and {}",
+        args.out.join("compare.rrd").display(),
+        args.out.join("report.md").display(),
+        args.out.join("report.html").display()
+    );
     let summary_path = args.out.join("summary.json");
     write_atomically(
         &summary_path,

@@ -40,6 +40,10 @@ pub fn blueprint(contents: Contents) -> Blueprint {
     ])
     .with_row_shares([3.0, 1.0]);
     let mut views = vec![
+        series(
+            "convergence: log₁₀ ‖e_p‖ (m) and log₁₀ ‖e_v‖",
+            &["/errors/log10"],
+        ),
         series("position error e_p (m)", &["/errors/position"]),
         series(
             "orientation error e_v, e₀",

@@ -1,7 +1,6 @@
 //! Comparing runs: each run's key series (decimated), overlaid per metric in one `.rrd`
-//! (`compare/<metric>/<run>`), and a Markdown report with SVG plots.
+//! (`compare/<metric>/<run>`).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use rerun::blueprint::components::PanelState;
@@ -131,90 +130,4 @@ pub fn write_comparison_rrd(path: &Path, runs: &[RunSeries]) -> Result<(), Strin
         .send(&rec, rerun::blueprint::BlueprintActivation::default())
         .map_err(err)?;
     rec.flush_blocking().map_err(|e| e.to_string())
-}
-
-/// A small SVG line plot of several series (log-scale y, four decades, when all values are
-/// positive).
-#[allow(non_snake_case)]
-pub fn svg_plot(title: &str, series: &[(&str, &[f64], &[f64])]) -> String {
-    let (W, H, L, R, T, B) = (
-        640.0_f64, 360.0_f64, 70.0_f64, 170.0_f64, 30.0_f64, 40.0_f64,
-    );
-    let finite = |v: &&f64| v.is_finite();
-    let xs: Vec<f64> = series
-        .iter()
-        .flat_map(|(_, t, _)| t.iter().copied())
-        .collect();
-    let ys: Vec<f64> = series
-        .iter()
-        .flat_map(|(_, _, y)| y.iter().filter(finite).copied())
-        .collect();
-    let (x0, x1) = (
-        xs.iter().copied().fold(f64::INFINITY, f64::min),
-        xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let log = ys.iter().all(|&y| y > 0.0);
-    let map_y = |y: f64| if log { y.log10() } else { y };
-    let ys_mapped: Vec<f64> = ys.iter().map(|&y| map_y(y)).collect();
-    let (y0, y1) = (
-        ys_mapped.iter().copied().fold(f64::INFINITY, f64::min),
-        ys_mapped.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    );
-    // A log axis spans at most four decades below the largest value.
-    let y0 = if log { y0.max(y1 - 4.0) } else { y0 };
-    let (x1, y1) = (
-        if x1 > x0 { x1 } else { x0 + 1.0 },
-        if y1 > y0 { y1 } else { y0 + 1.0 },
-    );
-    let px = |x: f64| L + (x - x0) / (x1 - x0) * (W - L - R);
-    let py = |y: f64| H - B - (map_y(y).max(y0) - y0) / (y1 - y0) * (H - T - B);
-    let colours = [
-        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
-    ];
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{H}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{L}\" y=\"18\" font-size=\"14\">{title}</text>\n"
-    );
-    let _ = writeln!(
-        svg,
-        "<rect x=\"{L}\" y=\"{T}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
-        W - L - R,
-        H - T - B
-    );
-    for (label, value) in [(y0, y0), (y1, y1)] {
-        let shown = if log { 10f64.powf(label) } else { label };
-        let _ = writeln!(
-            svg,
-            "<text x=\"4\" y=\"{:.1}\">{shown:.2e}</text>",
-            H - B - (value - y0) / (y1 - y0) * (H - T - B) + 4.0
-        );
-    }
-    let _ = writeln!(
-        svg,
-        "<text x=\"{L}\" y=\"{}\">t = {x0:.1} s</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{x1:.1} s</text>",
-        H - 12.0,
-        W - R,
-        H - 12.0
-    );
-    for (i, (name, t, y)) in series.iter().enumerate() {
-        let colour = colours[i % colours.len()];
-        let points: Vec<String> = t
-            .iter()
-            .zip(y.iter())
-            .filter(|(_, y)| y.is_finite() && (!log || **y > 0.0))
-            .map(|(&t, &y)| format!("{:.1},{:.1}", px(t), py(y)))
-            .collect();
-        let _ = writeln!(
-            svg,
-            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.2\" points=\"{}\"/>",
-            points.join(" ")
-        );
-        let _ = writeln!(
-            svg,
-            "<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>",
-            W - R + 8.0,
-            T + 16.0 * (i as f64 + 1.0)
-        );
-    }
-    svg.push_str("</svg>\n");
-    svg
 }

@@ -1,6 +1,10 @@
-//! JUnit XML for CI: one test case per scenario, failures carrying the failed criteria.
+//! JUnit XML for CI through `quick-junit` (schema and escaping done by the crate): one test case
+//! per scenario, failures carrying the failed criteria, properties the key metrics and
+//! system-out the run's table.
 
-use std::fmt::Write as _;
+use std::time::Duration;
+
+use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
 
 /// How one case of a suite ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,73 +28,46 @@ pub struct JunitCase {
     pub name: String,
     pub seconds: f64,
     pub outcome: CaseOutcome,
-}
-
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && !matches!(c, '\n' | '\t' | '\r') => {}
-            c => out.push(c),
-        }
-    }
-    out
+    /// Key metrics as (name, value).
+    pub properties: Vec<(String, String)>,
+    /// The run's table, as `mjharness run` prints it.
+    pub system_out: Option<String>,
 }
 
 /// The XML document for `cases`, in their order.
-pub fn junit_xml(suite: &str, cases: &[JunitCase]) -> String {
-    let failures = cases
-        .iter()
-        .filter(|c| matches!(c.outcome, CaseOutcome::Failed { .. }))
-        .count();
-    let errors = cases
-        .iter()
-        .filter(|c| matches!(c.outcome, CaseOutcome::Error { .. }))
-        .count();
+pub fn junit_xml(suite: &str, cases: &[JunitCase]) -> Result<String, String> {
+    let mut test_suite = TestSuite::new(suite);
     let total: f64 = cases.iter().map(|c| c.seconds).sum();
-    let mut xml = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        xml,
-        "<testsuites name=\"{0}\" tests=\"{1}\" failures=\"{2}\" errors=\"{3}\" time=\"{4:.3}\">\n  <testsuite name=\"{0}\" tests=\"{1}\" failures=\"{2}\" errors=\"{3}\" time=\"{4:.3}\">",
-        escape(suite),
-        cases.len(),
-        failures,
-        errors,
-        total
-    );
+    test_suite.set_time(Duration::from_secs_f64(total.max(0.0)));
     for case in cases {
-        let _ = write!(
-            xml,
-            "    <testcase classname=\"{}\" name=\"{}\" time=\"{:.3}\"",
-            escape(&case.file),
-            escape(&case.name),
-            case.seconds
-        );
-        match &case.outcome {
-            CaseOutcome::Passed => xml.push_str("/>\n"),
+        let status = match &case.outcome {
+            CaseOutcome::Passed => TestCaseStatus::success(),
             CaseOutcome::Failed { message, details } => {
-                let _ = writeln!(
-                    xml,
-                    ">\n      <failure message=\"{}\">{}</failure>\n    </testcase>",
-                    escape(message),
-                    escape(&details.join("\n"))
-                );
+                let mut status = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                status.set_message(message.as_str());
+                status.set_description(details.join("\n"));
+                status
             }
             CaseOutcome::Error { message } => {
-                let _ = writeln!(
-                    xml,
-                    ">\n      <error message=\"{}\">{}</error>\n    </testcase>",
-                    escape(message),
-                    escape(message)
-                );
+                let mut status = TestCaseStatus::non_success(NonSuccessKind::Error);
+                status.set_message(message.as_str());
+                status.set_description(message.as_str());
+                status
             }
+        };
+        let mut test_case = TestCase::new(case.name.as_str(), status);
+        test_case
+            .set_classname(case.file.as_str())
+            .set_time(Duration::from_secs_f64(case.seconds.max(0.0)));
+        for (name, value) in &case.properties {
+            test_case.add_property(Property::new(name.as_str(), value.as_str()));
         }
+        if let Some(out) = &case.system_out {
+            test_case.set_system_out(out.as_str());
+        }
+        test_suite.add_test_case(test_case);
     }
-    xml.push_str("  </testsuite>\n</testsuites>\n");
-    xml
+    let mut report = Report::new(suite);
+    report.add_test_suite(test_suite);
+    report.to_string().map_err(|e| e.to_string())
 }

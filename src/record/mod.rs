@@ -3,15 +3,21 @@
 
 mod blueprint;
 mod compare;
+mod html;
 mod junit;
+mod plots;
 mod recorder;
+mod run_plots;
 mod scene;
 mod series;
 mod summary;
 mod verify;
 
-pub use compare::{METRICS, RunSeries, SeriesCollector, svg_plot, write_comparison_rrd};
+pub use compare::{METRICS, RunSeries, SeriesCollector, write_comparison_rrd};
+pub use html::{CriterionRow, PageFigure, VerdictRow, write_run_report, write_suite_report};
 pub use junit::{CaseOutcome, JunitCase, junit_xml};
+pub use plots::{Figure, FigureFiles, Line, write_figure};
 pub use recorder::{RecordError, RerunRecorder};
+pub use run_plots::RunPlotCollector;
 pub use summary::{write_atomically, write_summary};
 pub use verify::{RrdContents, read_rrd};

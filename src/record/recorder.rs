@@ -70,6 +70,8 @@ const TRAIL_SECONDS: f64 = 2.0;
 /// Handles of the buffered series.
 struct Handles {
     position_error: usize,
+    /// log₁₀ of ‖e_p‖ and ‖e_v‖: convergence over decades, readable without zooming.
+    log_errors: usize,
     orientation_error: usize,
     e0: usize,
     joints: usize,
@@ -239,6 +241,10 @@ impl RerunRecorder {
         names("errors/position", xyz_norm("e_p"))?;
         names("errors/orientation", xyz_norm("e_v"))?;
         names("errors/e0", vec!["e₀".into()])?;
+        names(
+            "errors/log10",
+            vec!["log₁₀ ‖e_p‖ (m)".into(), "log₁₀ ‖e_v‖".into()],
+        )?;
         names("joints/angle", joint_names.clone())?;
         names(
             "torque/applied",
@@ -320,6 +326,7 @@ impl RerunRecorder {
         let s = &mut self.series;
         self.handles = Some(Handles {
             position_error: s.add("errors/position", 4),
+            log_errors: s.add("errors/log10", 2),
             orientation_error: s.add("errors/orientation", 4),
             e0: s.add("errors/e0", 1),
             joints: s.add("joints/angle", n),
@@ -383,6 +390,7 @@ impl RerunRecorder {
             &[e.e_v.x, e.e_v.y, e.e_v.z, e.e_v.norm()],
         );
         b.push(h.e0, &[e.e0]);
+        b.push(h.log_errors, &[e.e_p.norm().log10(), e.e_v.norm().log10()]);
         b.push(h.joints, s.q);
         b.push(h.torque, s.applied_torque);
         if let (Some(handle), Some(r)) = (h.filtered_error, s.output.filtered_error) {

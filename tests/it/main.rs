@@ -15,6 +15,7 @@ mod mujoco_engine;
 mod mujoco_loading;
 mod pseudo_inverse;
 mod recording;
+mod reports;
 mod robot_cli;
 mod robot_properties;
 mod robot_urdf;

@@ -77,7 +77,12 @@ fn the_junit_report_lists_every_case_and_a_failure_fails_the_suite() {
             .copied()
             .unwrap_or_else(|| panic!("no case {name}: {xml}"))
     };
-    assert!(case("passes").children().all(|c| !c.is_element()));
+    assert!(
+        case("passes")
+            .children()
+            .all(|c| !c.has_tag_name("failure") && !c.has_tag_name("error")),
+        "a passing case has no failure or error"
+    );
     let failure = case("fails")
         .children()
         .find(|c| c.has_tag_name("failure"))
@@ -316,11 +321,12 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         let plot = out.join(format!("plots/ep-controllers-{friction}.svg"));
         let svg = std::fs::read_to_string(&plot).expect("plot");
         roxmltree::Document::parse(&svg).expect("valid SVG");
-        assert_eq!(
-            svg.matches("<polyline").count(),
-            4,
-            "one line per controller"
-        );
+        for controller in CONTROLLERS {
+            assert!(
+                svg.contains(&format!("\n{controller}\n</text>")),
+                "{friction}: {controller} in the legend"
+            );
+        }
     }
 
     // `run` refuses a matrix file with a pointer to `suite`.

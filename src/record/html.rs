@@ -1,0 +1,149 @@
+//! `report.html`: a self-contained page (CSS inline, figures embedded as data URIs) that opens
+//! from a CI artifact with no server. Rendered with `minijinja` templates.
+
+use std::path::Path;
+
+use base64::Engine as _;
+use minijinja::{Environment, context};
+use serde::Serialize;
+
+use super::plots::FigureFiles;
+
+/// One figure of a page: its title and the SVG file it is embedded from.
+#[derive(Debug, Clone)]
+pub struct PageFigure {
+    pub title: String,
+    pub files: FigureFiles,
+}
+
+/// One row of a suite's verdict table.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerdictRow {
+    pub name: String,
+    pub file: String,
+    pub controller: String,
+    /// "pass", "FAIL" or "ERROR".
+    pub verdict: String,
+    pub failed: Vec<String>,
+    pub position_error: Option<f64>,
+    pub orientation_error: Option<f64>,
+    pub description: String,
+    pub variants: String,
+    /// The recording, relative to the page, when there is one.
+    pub rrd: Option<String>,
+}
+
+/// One criterion of a run's page.
+#[derive(Debug, Clone, Serialize)]
+pub struct CriterionRow {
+    pub text: String,
+    pub passed: bool,
+}
+
+#[derive(Serialize)]
+struct Embedded {
+    title: String,
+    src: String,
+    svg: String,
+    png: String,
+}
+
+const STYLE: &str = include_str!("report.css");
+const SUITE: &str = include_str!("report_suite.html.j2");
+const RUN: &str = include_str!("report_run.html.j2");
+
+fn environment() -> Result<Environment<'static>, String> {
+    let mut env = Environment::new();
+    env.add_template("suite", SUITE)
+        .map_err(|e| e.to_string())?;
+    env.add_template("run", RUN).map_err(|e| e.to_string())?;
+    Ok(env)
+}
+
+/// The figures as data URIs, with their files' names relative to `page`'s folder.
+fn embed(figures: &[PageFigure], page: &Path) -> Result<Vec<Embedded>, String> {
+    let folder = page.parent().unwrap_or(Path::new(""));
+    let relative = |p: &Path| {
+        p.strip_prefix(folder)
+            .unwrap_or(p)
+            .to_string_lossy()
+            .into_owned()
+    };
+    figures
+        .iter()
+        .map(|f| {
+            let svg = std::fs::read(&f.files.svg)
+                .map_err(|e| format!("cannot read {}: {e}", f.files.svg.display()))?;
+            Ok(Embedded {
+                title: f.title.clone(),
+                src: format!(
+                    "data:image/svg+xml;base64,{}",
+                    base64::engine::general_purpose::STANDARD.encode(svg)
+                ),
+                svg: relative(&f.files.svg),
+                png: relative(&f.files.png),
+            })
+        })
+        .collect()
+}
+
+/// The suite's page: verdicts (failing first), the comparison figures, each run's parameters and
+/// recording.
+pub fn write_suite_report(
+    page: &Path,
+    title: &str,
+    mut rows: Vec<VerdictRow>,
+    figures: &[PageFigure],
+) -> Result<(), String> {
+    rows.sort_by_key(|r| r.verdict == "pass");
+    let passed = rows.iter().filter(|r| r.verdict == "pass").count();
+    let figures = embed(figures, page)?;
+    let html = environment()?
+        .get_template("suite")
+        .and_then(|t| {
+            t.render(context! {
+                title => title,
+                style => STYLE,
+                passed => passed,
+                total => rows.len(),
+                rows => rows,
+                figures => figures,
+            })
+        })
+        .map_err(|e| format!("report template: {e}"))?;
+    super::write_atomically(page, html.as_bytes())
+}
+
+/// One run's page: its verdict and criteria, its figures, its scenario and its recording.
+#[allow(clippy::too_many_arguments)]
+pub fn write_run_report(
+    page: &Path,
+    name: &str,
+    description: &str,
+    controller: &str,
+    verdict: &str,
+    criteria: Vec<CriterionRow>,
+    figures: &[PageFigure],
+    scenario_text: &str,
+    rrd: Option<String>,
+) -> Result<(), String> {
+    let figures = embed(figures, page)?;
+    let html = environment()?
+        .get_template("run")
+        .and_then(|t| {
+            t.render(context! {
+                title => format!("mjharness run: {name}"),
+                style => STYLE,
+                name => name,
+                description => description,
+                controller => controller,
+                verdict => verdict,
+                criteria => criteria,
+                figures => figures,
+                scenario_text => scenario_text,
+                rrd => rrd,
+            })
+        })
+        .map_err(|e| format!("report template: {e}"))?;
+    super::write_atomically(page, html.as_bytes())
+}

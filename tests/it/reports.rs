@@ -1,0 +1,239 @@
+//! Reports people read: the JUnit against the JUnit schema (xmllint), the HTML reports as a
+//! browser shows them (headless Chromium), and the figures with axes, units and a legend.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mjharness(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(args)
+        .output()
+        .expect("run mjharness")
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+/// `xmllint --schema` on `xml`: Ok, or its complaint.
+fn validate(xml: &Path) -> Result<(), String> {
+    let schema = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/it/fixtures/junit.xsd");
+    let out = Command::new("xmllint")
+        .args(["--noout", "--schema", path_str(&schema), path_str(xml)])
+        .output()
+        .map_err(|e| {
+            format!("xmllint (libxml2-utils, installed by scripts/install-deps.sh): {e}")
+        })?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+#[test]
+fn the_junit_report_validates_against_the_junit_schema() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A pass, a failure and an error.
+    let strict = std::fs::read_to_string(scenario("default.toml"))
+        .expect("default")
+        .replace(
+            "max_final_position_error = 1e-3",
+            "max_final_position_error = 1e-9",
+        )
+        .replace(r#"name = "default""#, r#"name = "strict""#);
+    let strict_path = dir.path().join("strict.toml");
+    std::fs::write(&strict_path, strict).expect("write");
+    let broken = dir.path().join("broken.toml");
+    std::fs::write(&broken, "duration = [").expect("write");
+    let junit = dir.path().join("junit.xml");
+    let out = mjharness(&[
+        "suite",
+        path_str(&scenario("default.toml")),
+        path_str(&strict_path),
+        path_str(&broken),
+        "--no-record",
+        "--quiet",
+        "--out",
+        path_str(&dir.path().join("out")),
+        "--junit",
+        path_str(&junit),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    validate(&junit).expect("valid JUnit");
+    let xml = std::fs::read_to_string(&junit).expect("junit");
+    let doc = roxmltree::Document::parse(&xml).expect("XML");
+    let case = |name: &str| {
+        doc.descendants()
+            .find(|n| n.has_tag_name("testcase") && n.attribute("name") == Some(name))
+            .unwrap_or_else(|| panic!("case {name}"))
+    };
+    let passed = case("default");
+    let property = |node: roxmltree::Node<'_, '_>, name: &str| {
+        node.descendants()
+            .find(|p| p.has_tag_name("property") && p.attribute("name") == Some(name))
+            .and_then(|p| p.attribute("value"))
+            .map(str::to_string)
+    };
+    assert_eq!(property(passed, "controller").as_deref(), Some("adaptive"));
+    let error: f64 = property(passed, "final_window_max_position_error_m")
+        .expect("metric")
+        .parse()
+        .expect("number");
+    assert!(error > 0.0 && error < 1e-3);
+    let out_text = passed
+        .descendants()
+        .find(|n| n.has_tag_name("system-out"))
+        .and_then(|n| n.text())
+        .expect("system-out");
+    assert!(out_text.contains("verdict: PASS"), "{out_text}");
+    let failed = case("strict");
+    let failure = failed
+        .descendants()
+        .find(|n| n.has_tag_name("failure"))
+        .expect("failure");
+    assert!(
+        failure
+            .attribute("message")
+            .is_some_and(|m| m.contains("‖e_p‖"))
+    );
+    assert!(
+        doc.descendants().any(|n| n.has_tag_name("error")),
+        "the broken file is an error case"
+    );
+    // The validator is not a rubber stamp.
+    let invalid = dir.path().join("invalid.xml");
+    std::fs::write(
+        &invalid,
+        "<testsuites><testsuite tests=\"x\"/></testsuites>",
+    )
+    .expect("write");
+    assert!(validate(&invalid).is_err());
+}
+
+/// Headless Chromium's DOM of `page` after it loaded (scripts run), and a screenshot of it.
+fn browser(page: &Path, screenshot: &Path) -> String {
+    let url = format!("file://{}", path_str(page));
+    let base = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--hide-scrollbars",
+        "--virtual-time-budget=10000",
+    ];
+    let dom = Command::new("chromium")
+        .args(base)
+        .args(["--dump-dom", &url])
+        .output()
+        .expect("chromium (Debian's, installed by scripts/install-deps.sh)");
+    assert!(
+        dom.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dom.stderr)
+    );
+    let shot = Command::new("chromium")
+        .args(base)
+        .args([
+            "--window-size=1280,2400",
+            &format!("--screenshot={}", path_str(screenshot)),
+            &url,
+        ])
+        .output()
+        .expect("chromium");
+    assert!(
+        shot.status.success(),
+        "{}",
+        String::from_utf8_lossy(&shot.stderr)
+    );
+    assert!(std::fs::metadata(screenshot).is_ok_and(|m| m.len() > 10_000));
+    String::from_utf8_lossy(&dom.stdout).into_owned()
+}
+
+/// The "images loaded: k of n" line the page's script writes once every image has loaded.
+fn images_loaded(dom: &str) -> (usize, usize) {
+    let start = dom
+        .find("images loaded: ")
+        .expect("the page's image check ran")
+        + 15;
+    let text: String = dom[start..].chars().take_while(|c| *c != '<').collect();
+    let numbers: Vec<usize> = text
+        .split(" of ")
+        .map(|n| n.trim().parse().expect("count"))
+        .collect();
+    (numbers[0], numbers[1])
+}
+
+/// Where a test leaves what a person would look at.
+fn output_folder() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reports");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    dir
+}
+
+#[test]
+fn the_friction_study_report_opens_in_a_browser_with_every_figure() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("study");
+    let result = mjharness(&[
+        "suite",
+        path_str(&scenario("friction-study.toml")),
+        "--no-record",
+        "--quiet",
+        "--out",
+        path_str(&out),
+    ]);
+    assert_eq!(result.status.code(), Some(0));
+    let page = out.join("report.html");
+    let dom = browser(&page, &output_folder().join("friction-study-report.png"));
+    assert!(dom.contains("<title>mjharness suite"), "the title");
+    // The verdict table: one row per run (the DOM is HTML, counted as text).
+    let table = &dom[dom.find("id=\"verdicts\"").expect("verdict table")..];
+    let table = &table[..table.find("</table>").expect("closed")];
+    assert_eq!(table.matches("<tr class=").count(), 96, "a row per run");
+    // Every figure: 4 friction laws × controllers, 6 sub-tasks; all loaded.
+    let (loaded, total) = images_loaded(&dom);
+    assert_eq!(total, 10, "the study's figures");
+    assert_eq!(loaded, total, "every image loads");
+    // Each figure has axis titles with units and a legend.
+    let svg = std::fs::read_to_string(out.join("plots/ep-controllers-coulomb.svg")).expect("svg");
+    for text in [
+        "t (s)",
+        "‖e_p‖ (m)",
+        "adaptive",
+        "osc",
+        "computed-torque",
+        "pd-gravity",
+    ] {
+        assert!(svg.contains(text), "{text} in the figure");
+    }
+    assert!(out.join("plots/ep-controllers-coulomb.png").is_file());
+}
+
+#[test]
+fn a_run_report_shows_the_runs_figures_and_only_the_controllers_signals() {
+    for (file, figures) in [("default.toml", 5), ("osc.toml", 3)] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let result = mjharness(&[
+            "run",
+            path_str(&scenario(file)),
+            "--report",
+            "--quiet",
+            "--out",
+            path_str(dir.path()),
+        ]);
+        assert_eq!(result.status.code(), Some(0), "{file}");
+        let page = dir.path().join("report.html");
+        let shot = output_folder().join(format!("run-{file}.png"));
+        let dom = browser(&page, &shot);
+        let (loaded, total) = images_loaded(&dom);
+        assert_eq!((loaded, total), (figures, figures), "{file}");
+        assert!(dom.contains("rerun "), "the command to open the recording");
+        assert!(dom.contains("id=\"criteria\""));
+    }
+}
