@@ -2,67 +2,37 @@
 //!
 //! a = J⁺(ẍ_d + K_d ė + K_p e − J̇θ̇) + N w,  τ = M̂ a + V̂_m θ̇ + Ĝ + F̂_d θ̇,
 //!
-//! with N = I − J⁺J and w from [`NullSpaceInput`] (damping of the self-motion, or a sub-task).
-//! With a perfect model the end effector obeys ë + K_d ė + K_p e = 0 exactly (J N = 0).
+//! with N = I − J⁺J and w from [`super::NullSpaceInput`] (damping of the self-motion, or a
+//! sub-task). With a perfect model the end effector obeys ë + K_d ė + K_p e = 0 exactly (J N = 0).
 
 use nalgebra::DVector;
 
-use super::pose_error::PoseErrorTracker;
-use super::subtask::SubTask;
-use super::task_space::{NullSpaceInput, TaskSpaceGains, TaskSpaceTick};
-use super::{ControlError, Controller, TickOutput};
-use crate::robot::Chain;
-use crate::trajectory::DesiredState;
+use super::ControlError;
+use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
 
-/// The computed-torque controller with its nominal model φ₀.
-pub struct ComputedTorqueController {
-    chain: Chain,
-    nominal: DVector<f64>,
-    gains: TaskSpaceGains,
-    null_space: NullSpaceInput,
-    pose: PoseErrorTracker,
-}
+/// The computed-torque law.
+#[derive(Debug, Default)]
+pub struct ComputedTorque;
 
-impl ComputedTorqueController {
-    pub fn new(chain: Chain, gains: TaskSpaceGains, null_space: NullSpaceInput) -> Self {
-        Self {
-            nominal: chain.nominal_parameters(),
-            chain,
-            gains,
-            null_space,
-            pose: PoseErrorTracker::default(),
-        }
-    }
-}
+/// Computed torque with its nominal model.
+pub type ComputedTorqueController = Baseline<ComputedTorque>;
 
-impl Controller for ComputedTorqueController {
-    fn kind(&self) -> &'static str {
-        "computed-torque"
-    }
+impl TaskSpaceLaw for ComputedTorque {
+    const KIND: &'static str = "computed-torque";
 
-    fn chain(&self) -> &Chain {
-        &self.chain
-    }
-
-    fn sub_task(&self) -> Option<&SubTask> {
-        self.null_space.sub_task()
-    }
-
-    fn tick(
-        &mut self,
-        t: f64,
+    fn torque(
+        &self,
+        model: &NominalModel,
+        task: &TaskSpaceTick,
+        _t: f64,
         q: &[f64],
         qd: &[f64],
-        desired: &DesiredState,
-        _dt: f64,
-    ) -> Result<TickOutput, ControlError> {
-        let task = TaskSpaceTick::at(&self.chain, &mut self.pose, t, q, qd, desired)?;
-        let (w, sub_task) = self.null_space.evaluate(&self.chain, &task.geometry, q, qd);
-        let acceleration = &task.geometry.pinv * (task.acceleration(&self.gains) - task.j_dot_qd)
+        w: DVector<f64>,
+    ) -> Result<DVector<f64>, ControlError> {
+        let acceleration = &task.geometry.pinv * (task.acceleration(&model.gains) - task.j_dot_qd)
             + &task.geometry.projector * w;
-        let torque = self
+        Ok(model
             .chain
-            .inverse_dynamics(q, qd, qd, acceleration.as_slice(), &self.nominal);
-        Ok(task.output(torque, qd, sub_task))
+            .inverse_dynamics(q, qd, qd, acceleration.as_slice(), &model.nominal))
     }
 }

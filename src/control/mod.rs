@@ -31,7 +31,9 @@ pub use osc::OperationalSpaceController;
 pub use pd_gravity::PdGravityController;
 pub use pose_error::{PoseErrorTracker, PoseErrors, TrackingErrors};
 pub use subtask::{Objective, SubTask, SubTaskEvaluation};
-pub use task_space::{NullSpaceInput, TaskSpaceGains};
+pub use task_space::{
+    Baseline, NominalModel, NullSpaceInput, TaskSpaceGains, TaskSpaceLaw, TaskSpaceTick,
+};
 
 /// Why a control tick could not produce a torque.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -6,16 +6,13 @@
 //!
 //! with b̂ = V̂_m θ̇ + Ĝ + F̂_d θ̇ the nominal bias. This is Khatib's Jᵀ(Λ_x a + μ + p) +
 //! (I − JᵀJ̄ᵀ)τ₀ with τ₀ = M̂w + b̂: the whole bias is compensated, and the null-space torque
-//! M̂w (w from [`NullSpaceInput`]) cannot accelerate the end effector, since J M̂⁻¹(I − JᵀJ̄ᵀ) = 0.
+//! M̂w (w from [`super::NullSpaceInput`]) cannot accelerate the end effector, since J M̂⁻¹(I − JᵀJ̄ᵀ) = 0.
 
 use nalgebra::{DMatrix, DVector, Dyn, Matrix6, OMatrix, U6};
 
-use super::pose_error::PoseErrorTracker;
-use super::subtask::SubTask;
-use super::task_space::{NullSpaceInput, TaskSpaceGains, TaskSpaceTick};
-use super::{ControlError, Controller, TickOutput, singular_at};
-use crate::robot::{Chain, Jacobian, SingularJacobian};
-use crate::trajectory::DesiredState;
+use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
+use super::{ControlError, singular_at};
+use crate::robot::{Jacobian, SingularJacobian};
 
 /// Λ_x = (J M⁻¹ Jᵀ)⁻¹, the operational-space inertia (Khatib 1987), from M⁻¹.
 pub fn operational_space_inertia(
@@ -44,51 +41,27 @@ pub fn dynamically_consistent_null_space(
     DMatrix::identity(n, n) - jacobian.transpose() * j_bar.transpose()
 }
 
-/// The operational-space controller with its nominal model φ₀.
-pub struct OperationalSpaceController {
-    chain: Chain,
-    nominal: DVector<f64>,
-    gains: TaskSpaceGains,
-    null_space: NullSpaceInput,
-    pose: PoseErrorTracker,
-}
+/// The operational-space law.
+#[derive(Debug, Default)]
+pub struct OperationalSpace;
 
-impl OperationalSpaceController {
-    pub fn new(chain: Chain, gains: TaskSpaceGains, null_space: NullSpaceInput) -> Self {
-        Self {
-            nominal: chain.nominal_parameters(),
-            chain,
-            gains,
-            null_space,
-            pose: PoseErrorTracker::default(),
-        }
-    }
-}
+/// Operational-space control with its nominal model.
+pub type OperationalSpaceController = Baseline<OperationalSpace>;
 
-impl Controller for OperationalSpaceController {
-    fn kind(&self) -> &'static str {
-        "osc"
-    }
+impl TaskSpaceLaw for OperationalSpace {
+    const KIND: &'static str = "osc";
 
-    fn chain(&self) -> &Chain {
-        &self.chain
-    }
-
-    fn sub_task(&self) -> Option<&SubTask> {
-        self.null_space.sub_task()
-    }
-
-    fn tick(
-        &mut self,
+    fn torque(
+        &self,
+        model: &NominalModel,
+        task: &TaskSpaceTick,
         t: f64,
         q: &[f64],
         qd: &[f64],
-        desired: &DesiredState,
-        _dt: f64,
-    ) -> Result<TickOutput, ControlError> {
-        let task = TaskSpaceTick::at(&self.chain, &mut self.pose, t, q, qd, desired)?;
-        let singular = |source| singular_at(&self.chain, t, q, source);
-        let mass = self.chain.mass_matrix(q, &self.nominal);
+        w: DVector<f64>,
+    ) -> Result<DVector<f64>, ControlError> {
+        let singular = |source| singular_at(&model.chain, t, q, source);
+        let mass = model.chain.mass_matrix(q, &model.nominal);
         let mass_inverse = mass
             .clone()
             .cholesky()
@@ -97,13 +70,11 @@ impl Controller for OperationalSpaceController {
         let jacobian = &task.geometry.kin.jacobian;
         let lambda = operational_space_inertia(jacobian, &mass_inverse).map_err(singular)?;
         let j_bar = dynamically_consistent_inverse(jacobian, &mass_inverse, &lambda);
-        let force = lambda * (task.acceleration(&self.gains) - task.j_dot_qd);
-        let (w, sub_task) = self.null_space.evaluate(&self.chain, &task.geometry, q, qd);
+        let force = lambda * (task.acceleration(&model.gains) - task.j_dot_qd);
         let null_torque = dynamically_consistent_null_space(jacobian, &j_bar) * (&mass * w);
-        let bias = self
+        let bias = model
             .chain
-            .inverse_dynamics(q, qd, qd, &vec![0.0; q.len()], &self.nominal);
-        let torque = jacobian.tr_mul(&force) + null_torque + bias;
-        Ok(task.output(torque, qd, sub_task))
+            .inverse_dynamics(q, qd, qd, &vec![0.0; q.len()], &model.nominal);
+        Ok(jacobian.tr_mul(&force) + null_torque + bias)
     }
 }

@@ -2,67 +2,38 @@
 //!
 //! τ = Jᵀ(K_p e + K_d ė) + Ĝ + N w,
 //!
-//! with N = I − J⁺J and w from [`NullSpaceInput`] read as a torque (damping of the self-motion,
-//! or a sub-task). No model of inertia, Coriolis or friction: what the others have to beat.
+//! with N = I − J⁺J and w from [`super::NullSpaceInput`] read as a torque (damping of the
+//! self-motion, or a sub-task). No model of inertia, Coriolis or friction: what the others have
+//! to beat.
 
 use nalgebra::DVector;
 
-use super::pose_error::PoseErrorTracker;
-use super::subtask::SubTask;
-use super::task_space::{NullSpaceInput, TaskSpaceGains, TaskSpaceTick};
-use super::{ControlError, Controller, TickOutput};
-use crate::robot::Chain;
-use crate::trajectory::DesiredState;
+use super::ControlError;
+use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
 
-/// The PD-plus-gravity controller with its nominal model φ₀ (for Ĝ only).
-pub struct PdGravityController {
-    chain: Chain,
-    nominal: DVector<f64>,
-    gains: TaskSpaceGains,
-    null_space: NullSpaceInput,
-    pose: PoseErrorTracker,
-}
+/// The PD-plus-gravity law.
+#[derive(Debug, Default)]
+pub struct PdGravity;
 
-impl PdGravityController {
-    pub fn new(chain: Chain, gains: TaskSpaceGains, null_space: NullSpaceInput) -> Self {
-        Self {
-            nominal: chain.nominal_parameters(),
-            chain,
-            gains,
-            null_space,
-            pose: PoseErrorTracker::default(),
-        }
-    }
-}
+/// PD plus gravity with its nominal model (for Ĝ only).
+pub type PdGravityController = Baseline<PdGravity>;
 
-impl Controller for PdGravityController {
-    fn kind(&self) -> &'static str {
-        "pd-gravity"
-    }
+impl TaskSpaceLaw for PdGravity {
+    const KIND: &'static str = "pd-gravity";
 
-    fn chain(&self) -> &Chain {
-        &self.chain
-    }
-
-    fn sub_task(&self) -> Option<&SubTask> {
-        self.null_space.sub_task()
-    }
-
-    fn tick(
-        &mut self,
-        t: f64,
+    fn torque(
+        &self,
+        model: &NominalModel,
+        task: &TaskSpaceTick,
+        _t: f64,
         q: &[f64],
-        qd: &[f64],
-        desired: &DesiredState,
-        _dt: f64,
-    ) -> Result<TickOutput, ControlError> {
-        let task = TaskSpaceTick::at(&self.chain, &mut self.pose, t, q, qd, desired)?;
-        let (w, sub_task) = self.null_space.evaluate(&self.chain, &task.geometry, q, qd);
-        let wrench = self.gains.kp.component_mul(&task.error)
-            + self.gains.kd.component_mul(&task.error_rate);
-        let torque = task.geometry.kin.jacobian.tr_mul(&wrench)
-            + self.chain.gravity_torque(q, &self.nominal)
-            + &task.geometry.projector * w;
-        Ok(task.output(torque, qd, sub_task))
+        _qd: &[f64],
+        w: DVector<f64>,
+    ) -> Result<DVector<f64>, ControlError> {
+        let wrench = model.gains.kp.component_mul(&task.error)
+            + model.gains.kd.component_mul(&task.error_rate);
+        Ok(task.geometry.kin.jacobian.tr_mul(&wrench)
+            + model.chain.gravity_torque(q, &model.nominal)
+            + &task.geometry.projector * w)
     }
 }

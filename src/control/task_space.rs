@@ -6,7 +6,7 @@ use nalgebra::{DVector, Vector3, Vector6};
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, PoseErrors};
 use super::subtask::{SubTask, SubTaskEvaluation};
-use super::{ControlError, TickOutput, singular_at};
+use super::{ControlError, Controller, TickOutput, singular_at};
 use crate::robot::Chain;
 use crate::trajectory::DesiredState;
 
@@ -73,7 +73,7 @@ impl NullSpaceInput {
 }
 
 /// The task-space quantities of one baseline tick.
-pub(crate) struct TaskSpaceTick {
+pub struct TaskSpaceTick {
     pub geometry: Geometry,
     pub pose: PoseErrors,
     /// e = [p_d − p; world-frame rotation to go] (see `TrackingErrors::orientation_to_go`).
@@ -153,5 +153,81 @@ impl TaskSpaceTick {
             sub_task,
             filtered_error: None,
         }
+    }
+}
+
+/// What a baseline needs of the arm: the URDF chain, its nominal φ₀ and the PD gains.
+pub struct NominalModel {
+    pub chain: Chain,
+    pub nominal: DVector<f64>,
+    pub gains: TaskSpaceGains,
+}
+
+/// A baseline's law: τ from the task-space quantities of the tick and the null-space input w.
+pub trait TaskSpaceLaw {
+    /// The kind as scenarios name it.
+    const KIND: &'static str;
+
+    fn torque(
+        &self,
+        model: &NominalModel,
+        task: &TaskSpaceTick,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        w: DVector<f64>,
+    ) -> Result<DVector<f64>, ControlError>;
+}
+
+/// A baseline controller: a [`TaskSpaceLaw`] on the nominal model, with a null-space input.
+pub struct Baseline<L> {
+    model: NominalModel,
+    null_space: NullSpaceInput,
+    pose: PoseErrorTracker,
+    law: L,
+}
+
+impl<L: TaskSpaceLaw + Default> Baseline<L> {
+    /// The law on `chain`'s nominal model (its URDF inertias, damping and nominal armature).
+    pub fn new(chain: Chain, gains: TaskSpaceGains, null_space: NullSpaceInput) -> Self {
+        Self {
+            model: NominalModel {
+                nominal: chain.nominal_parameters(),
+                chain,
+                gains,
+            },
+            null_space,
+            pose: PoseErrorTracker::default(),
+            law: L::default(),
+        }
+    }
+}
+
+impl<L: TaskSpaceLaw> Controller for Baseline<L> {
+    fn kind(&self) -> &'static str {
+        L::KIND
+    }
+
+    fn chain(&self) -> &Chain {
+        &self.model.chain
+    }
+
+    fn sub_task(&self) -> Option<&SubTask> {
+        self.null_space.sub_task()
+    }
+
+    fn tick(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        desired: &DesiredState,
+        _dt: f64,
+    ) -> Result<TickOutput, ControlError> {
+        let chain = &self.model.chain;
+        let task = TaskSpaceTick::at(chain, &mut self.pose, t, q, qd, desired)?;
+        let (w, sub_task) = self.null_space.evaluate(chain, &task.geometry, q, qd);
+        let torque = self.law.torque(&self.model, &task, t, q, qd, w)?;
+        Ok(task.output(torque, qd, sub_task))
     }
 }
