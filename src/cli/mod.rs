@@ -69,7 +69,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario: the adaptive controller on the plant, with a recording, summary and verdict.
+    /// Run a scenario: its controller on the plant, with a recording, summary and verdict.
     Run(run::Args),
     /// Run many scenarios in parallel, with a JUnit XML and an overall summary.
     Suite(suite::Args),
