@@ -9,7 +9,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use super::CommandResult;
 use super::progress::RunProgress;
 use crate::record::{
-    CriterionRow, PageFigure, RerunRecorder, RunPlotCollector, write_run_report, write_summary,
+    CriterionRow, PageFigure, RerunRecorder, RunPage, RunPlotCollector, write_run_report,
+    write_summary,
 };
 use crate::scenario::{DEFAULT_SCENARIO, expand_scenario_file, load_scenario_str};
 use crate::sim::{Observer, Run, RunReport};
@@ -95,23 +96,26 @@ pub(super) fn run(args: &Args) -> CommandResult {
             .collect();
         write_run_report(
             &page,
-            &name,
-            &description,
-            &report.controller,
-            if report.passed { "pass" } else { "FAIL" },
-            report
-                .criteria
-                .iter()
-                .map(|c| CriterionRow {
-                    text: c.describe(),
-                    passed: c.passed,
-                })
-                .collect(),
-            &figures,
-            &text,
-            rrd.as_ref()
-                .and_then(|p| p.file_name())
-                .map(|n| n.to_string_lossy().into_owned()),
+            RunPage {
+                name: &name,
+                description: &description,
+                controller: &report.controller,
+                verdict: if report.passed { "pass" } else { "FAIL" },
+                criteria: report
+                    .criteria
+                    .iter()
+                    .map(|c| CriterionRow {
+                        text: c.describe(),
+                        passed: c.passed,
+                    })
+                    .collect(),
+                figures: &figures,
+                scenario_text: &text,
+                rrd: rrd
+                    .as_ref()
+                    .and_then(|p| p.file_name())
+                    .map(|n| n.to_string_lossy().into_owned()),
+            },
         )?;
         say!("report:    {}", page.display());
     }

@@ -133,8 +133,8 @@ pub trait Controller {
         None
     }
 
-    /// [`LyapunovStateTerms`] at (t, θ, θ̇), the end-effector pose (p, R) there, without
-    /// changing the controller; `None` for a law without a V (or where u_d is undefined).
+    /// [`LyapunovStateTerms`] at (t, θ, θ̇), without changing the controller; `None` for a law
+    /// without a V (or where u_d is undefined there).
     fn lyapunov_terms_at(
         &self,
         _t: f64,

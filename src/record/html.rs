@@ -114,34 +114,38 @@ pub fn write_suite_report(
     super::write_atomically(page, html.as_bytes())
 }
 
+/// What one run's page shows.
+#[derive(Debug, Clone)]
+pub struct RunPage<'a> {
+    pub name: &'a str,
+    pub description: &'a str,
+    pub controller: &'a str,
+    /// "pass" or "FAIL".
+    pub verdict: &'a str,
+    pub criteria: Vec<CriterionRow>,
+    pub figures: &'a [PageFigure],
+    pub scenario_text: &'a str,
+    /// The recording, relative to the page, when there is one.
+    pub rrd: Option<String>,
+}
+
 /// One run's page: its verdict and criteria, its figures, its scenario and its recording.
-#[allow(clippy::too_many_arguments)]
-pub fn write_run_report(
-    page: &Path,
-    name: &str,
-    description: &str,
-    controller: &str,
-    verdict: &str,
-    criteria: Vec<CriterionRow>,
-    figures: &[PageFigure],
-    scenario_text: &str,
-    rrd: Option<String>,
-) -> Result<(), String> {
-    let figures = embed(figures, page)?;
+pub fn write_run_report(page: &Path, run: RunPage<'_>) -> Result<(), String> {
+    let figures = embed(run.figures, page)?;
     let html = environment()?
         .get_template("run")
         .and_then(|t| {
             t.render(context! {
-                title => format!("mjharness run: {name}"),
+                title => format!("mjharness run: {}", run.name),
                 style => STYLE,
-                name => name,
-                description => description,
-                controller => controller,
-                verdict => verdict,
-                criteria => criteria,
+                name => run.name,
+                description => run.description,
+                controller => run.controller,
+                verdict => run.verdict,
+                criteria => run.criteria,
                 figures => figures,
-                scenario_text => scenario_text,
-                rrd => rrd,
+                scenario_text => run.scenario_text,
+                rrd => run.rrd,
             })
         })
         .map_err(|e| format!("report template: {e}"))?;

@@ -14,7 +14,9 @@ mod summary;
 mod verify;
 
 pub use compare::{METRICS, RunSeries, SeriesCollector, write_comparison_rrd};
-pub use html::{CriterionRow, PageFigure, VerdictRow, write_run_report, write_suite_report};
+pub use html::{
+    CriterionRow, PageFigure, RunPage, VerdictRow, write_run_report, write_suite_report,
+};
 pub use junit::{CaseOutcome, JunitCase, junit_xml};
 pub use plots::{Figure, FigureFiles, Line, write_figure};
 pub use recorder::{RecordError, RerunRecorder};
