@@ -3,8 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::mujoco::{Model, MujocoError};
-use crate::robot::{Chain, RobotModelError, chain_from_urdf_file, chain_from_urdf_str};
+use crate::mujoco::{Integrator, Model, MujocoError};
+use crate::robot::{
+    Chain, JointLocks, RobotModelError, chain_from_urdf_file_locked, chain_from_urdf_str_locked,
+};
 
 /// How scenarios and the command line name the embedded Panda plant.
 pub const BUILTIN_PANDA: &str = "builtin:panda";
@@ -47,11 +49,29 @@ impl ModelSource {
         }
     }
 
-    /// The controller's URDF chain, to `tip` (default: the single leaf).
-    pub fn load_urdf(&self, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+    /// The plant's MJCF with `integrator` instead of the one it names (which may be one that
+    /// MuJoCo 2.2.2 cannot parse, such as `implicitfast`); the file is not changed.
+    pub fn load_mjcf_with_integrator(&self, integrator: Integrator) -> Result<Model, MujocoError> {
         match self {
-            Self::Builtin => chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, tip),
-            Self::File(path) => chain_from_urdf_file(path, tip),
+            Self::Builtin => {
+                let mut model = self.load_mjcf()?;
+                model.set_integrator(integrator);
+                Ok(model)
+            }
+            Self::File(path) => Model::from_file_with_integrator(path, integrator),
+        }
+    }
+
+    /// The controller's URDF chain, to `tip` (default: the single leaf), with the joints off it
+    /// locked at `locks` where given (defaults otherwise).
+    pub fn load_urdf(
+        &self,
+        tip: Option<&str>,
+        locks: &JointLocks,
+    ) -> Result<Chain, RobotModelError> {
+        match self {
+            Self::Builtin => chain_from_urdf_str_locked(BUILTIN_PANDA, PANDA_URDF, tip, locks),
+            Self::File(path) => chain_from_urdf_file_locked(path, tip, locks),
         }
     }
 }

@@ -1,11 +1,12 @@
-//! `mjharness check-model --mjcf F.xml --urdf F.urdf [--site NAME] [--tip LINK]`
+//! `mjharness check-model --mjcf F.xml --urdf F.urdf [--site NAME | --body NAME] [--tip LINK]
+//! [--lock JOINT=VALUE] [--keyframe NAME] [--integrator NAME]`
 
 use std::process::ExitCode;
 use std::sync::Arc;
 
 use super::CommandResult;
 use crate::models::BUILTIN_PANDA;
-use crate::mujoco::ObjectKind;
+use crate::mujoco::EndEffectorName;
 use crate::sim::model_check::check_model;
 
 #[derive(clap::Args)]
@@ -13,15 +14,28 @@ pub(super) struct Args {
     /// The plant: an MJCF file, or `builtin:panda`.
     #[arg(long, default_value = BUILTIN_PANDA)]
     mjcf: String,
+    /// Load the MJCF with this integrator instead of the one it names (Euler, RK4, implicit):
+    /// for a model written for a newer MuJoCo (`implicitfast`). The file is not changed.
+    #[arg(long)]
+    integrator: Option<String>,
     /// The controller's model: a URDF file, or `builtin:panda`.
     #[arg(long, default_value = BUILTIN_PANDA)]
     urdf: String,
-    /// The MJCF site at the end effector (default: the model's only site).
-    #[arg(long)]
+    /// The MJCF site at the end effector (default: the model's only site, or its only leaf body).
+    #[arg(long, conflicts_with = "body")]
     site: Option<String>,
+    /// The MJCF body whose frame is the end effector (instead of a site).
+    #[arg(long)]
+    body: Option<String>,
+    /// Place the plant's joints off the arm (a gripper's fingers) as this MJCF keyframe does.
+    #[arg(long)]
+    keyframe: Option<String>,
     /// The URDF tip link (default: the single leaf).
     #[arg(long)]
     tip: Option<String>,
+    /// Lock a URDF joint off the chain (a finger) at VALUE (m or rad); repeatable.
+    #[arg(long = "lock", value_name = "NAME=VALUE", value_parser = super::parse_lock)]
+    locks: Vec<(String, f64)>,
     /// Random configurations to compare.
     #[arg(long, default_value_t = 1000)]
     samples: usize,
@@ -39,21 +53,25 @@ pub(super) fn run(args: &Args) -> CommandResult {
         )
         .into());
     }
-    let model = Arc::new(super::load_model(&args.mjcf)?);
-    let chain = super::load_chain(&args.urdf, args.tip.as_deref())?;
-    let site = match &args.site {
-        Some(site) => site.clone(),
-        None if model.nsite() == 1 => model.name(ObjectKind::Site, 0),
-        None => {
-            return Err(format!(
-                "{} has {} sites; name the end-effector site with --site",
-                model.source_name(),
-                model.nsite()
-            )
-            .into());
-        }
+    let model = Arc::new(super::load_model(&args.mjcf, args.integrator.as_deref())?);
+    let chain = super::load_chain(&args.urdf, args.tip.as_deref(), &args.locks)?;
+    let end_effector = match (&args.site, &args.body) {
+        (Some(site), _) => EndEffectorName::Site(site.clone()),
+        (None, Some(body)) => EndEffectorName::Body(body.clone()),
+        (None, None) => EndEffectorName::Only,
     };
-    let report = check_model(model, &site, &chain, args.samples.max(1), 0x5eed)?;
+    let report = check_model(
+        model,
+        &end_effector,
+        args.keyframe.as_deref(),
+        &chain,
+        args.samples.max(1),
+        0x5eed,
+    )?;
+    for line in super::reduction_lines(&chain) {
+        say!("{line}");
+    }
+    say!();
     say_part!("{report}");
     Ok(if report.passes() {
         ExitCode::SUCCESS

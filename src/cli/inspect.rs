@@ -20,6 +20,10 @@ pub(super) struct Args {
     /// The URDF tip link (default: the single leaf).
     #[arg(long)]
     tip: Option<String>,
+    /// Lock a joint off the chain (a finger, another branch) at VALUE (m or rad) instead of its
+    /// default (0, or its lower limit when 0 is out of range); repeatable.
+    #[arg(long = "lock", value_name = "NAME=VALUE", value_parser = super::parse_lock)]
+    locks: Vec<(String, f64)>,
     /// Joint angles θ, rad (comma-separated, one per joint).
     #[arg(
         long,
@@ -52,7 +56,7 @@ fn rows(m: &DMatrix<f64>) -> Value {
 }
 
 pub(super) fn run(args: &Args) -> CommandResult {
-    let chain = super::load_chain(&args.urdf, args.tip.as_deref())?;
+    let chain = super::load_chain(&args.urdf, args.tip.as_deref(), &args.locks)?;
     let n = chain.dof();
     let sized = |name: &str, v: &Option<Vec<f64>>, default: &[f64]| -> Result<Vec<f64>, String> {
         let v = v.clone().unwrap_or_else(|| default.to_vec());
@@ -92,6 +96,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
             "urdf": chain.source(),
             "tip": chain.tip_link(),
             "joints": chain.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>(),
+            "locked": chain.locked_joints().iter().map(|j| json!({
+                "joint": j.name, "type": j.kind, "value": j.value, "reason": j.reason.to_string(),
+            })).collect::<Vec<_>>(),
+            "merged": chain.merged_links().iter().map(|m| json!({
+                "link": m.link, "into": m.into, "mass": m.mass, "on_chain": m.on_chain,
+            })).collect::<Vec<_>>(),
             "q": q, "qd": qd, "v": v, "a": a,
             "p": kin.tip_position.as_slice(),
             "quat_wxyz": quat.as_slice(),
@@ -121,6 +131,9 @@ pub(super) fn run(args: &Args) -> CommandResult {
         chain.source(),
         chain.tip_link()
     );
+    for line in super::reduction_lines(&chain) {
+        say!("{line}");
+    }
     say!(
         "θ = [{}]\nθ̇ = [{}]\nv = [{}]\na = [{}]",
         vector(&q),

@@ -50,8 +50,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use crate::models::ModelSource;
-use crate::mujoco::Model;
-use crate::robot::Chain;
+use crate::mujoco::{Integrator, Model};
+use crate::robot::{Chain, JointLocks};
 
 #[derive(Parser)]
 #[command(
@@ -140,12 +140,81 @@ fn check_work(run: &crate::sim::Run, max_steps: f64) -> Result<(), String> {
 /// What a subcommand returns: its exit code, or an error printed as `error: ...` with exit code 2.
 type CommandResult = Result<ExitCode, Box<dyn std::error::Error>>;
 
-/// An MJCF path or `builtin:panda`.
-fn load_model(spec: &str) -> Result<Model, Box<dyn std::error::Error>> {
-    Ok(ModelSource::from_spec(spec, Path::new(""))?.load_mjcf()?)
+/// An MJCF path or `builtin:panda`, with `--integrator` in place of the file's if given.
+fn load_model(spec: &str, integrator: Option<&str>) -> Result<Model, Box<dyn std::error::Error>> {
+    let source = ModelSource::from_spec(spec, Path::new(""))?;
+    Ok(match integrator {
+        None => source.load_mjcf()?,
+        Some(name) => source.load_mjcf_with_integrator(parse_integrator(name)?)?,
+    })
 }
 
-/// A URDF path or `builtin:panda`, with an optional tip link.
-fn load_chain(spec: &str, tip: Option<&str>) -> Result<Chain, Box<dyn std::error::Error>> {
-    Ok(ModelSource::from_spec(spec, Path::new(""))?.load_urdf(tip)?)
+/// `--integrator NAME`: one of MuJoCo 2.2.2's.
+fn parse_integrator(name: &str) -> Result<Integrator, String> {
+    Integrator::from_name(name).ok_or_else(|| {
+        let all: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
+        format!(
+            "--integrator {name:?} is not an integrator of libmujoco 2.2.2; it has {}",
+            all.join(", ")
+        )
+    })
+}
+
+/// A URDF path or `builtin:panda`, with an optional tip link and `NAME=VALUE` joint locks.
+fn load_chain(
+    spec: &str,
+    tip: Option<&str>,
+    locks: &[(String, f64)],
+) -> Result<Chain, Box<dyn std::error::Error>> {
+    let locks: JointLocks = locks.iter().cloned().collect();
+    Ok(ModelSource::from_spec(spec, Path::new(""))?.load_urdf(tip, &locks)?)
+}
+
+/// Parses `--lock NAME=VALUE`.
+fn parse_lock(text: &str) -> Result<(String, f64), String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("{text:?} is not NAME=VALUE"))?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?}: {value:?} is not a number"))?;
+    if !value.is_finite() {
+        return Err(format!("{text:?}: the value must be finite"));
+    }
+    Ok((name.trim().to_string(), value))
+}
+
+/// What the URDF reduction did: the joints locked off the chain and the links merged into it.
+fn reduction_lines(chain: &Chain) -> Vec<String> {
+    let mut out = Vec::new();
+    if chain.locked_joints().is_empty() {
+        out.push("locked joints: none".to_string());
+    } else {
+        out.push("locked joints (off the chain to the tip):".to_string());
+        for j in chain.locked_joints() {
+            let unit = if j.kind == "prismatic" { "m" } else { "rad" };
+            out.push(format!(
+                "  {:<24} {:<10} at {:>9.4} {unit:<3} ({})",
+                j.name, j.kind, j.value, j.reason
+            ));
+        }
+    }
+    if chain.merged_links().is_empty() {
+        out.push("merged links: none".to_string());
+    } else {
+        out.push("merged links (inertia added to the chain link they ride on):".to_string());
+        for m in chain.merged_links() {
+            let how = if m.on_chain {
+                "fixed on the chain"
+            } else {
+                "branch"
+            };
+            out.push(format!(
+                "  {:<24} → {:<16} {:>8.4} kg  ({how})",
+                m.link, m.into, m.mass
+            ));
+        }
+    }
+    out
 }

@@ -15,6 +15,9 @@ pub(super) struct Args {
     /// MJCF file, or `builtin:panda` for the embedded plant.
     #[arg(long, default_value = BUILTIN_PANDA)]
     model: String,
+    /// Load the file with this integrator instead of the one it names (Euler, RK4, implicit).
+    #[arg(long)]
+    integrator: Option<String>,
     /// Simulated time, s.
     #[arg(long, default_value_t = 2.0)]
     duration: f64,
@@ -31,7 +34,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         )
         .into());
     }
-    let mut model = super::load_model(&args.model)?;
+    let mut model = super::load_model(&args.model, args.integrator.as_deref())?;
     model.set_energy_enabled(true);
     let model = Arc::new(model);
     let steps = args.duration / model.timestep();
@@ -47,8 +50,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
     }
     let mut plant = MujocoPlant::new(model.clone())?;
     // Start at mid-range of every limited joint, at rest.
-    let start: Vec<f64> = (0..plant.dof())
-        .map(|j| {
+    let start: Vec<f64> = plant
+        .arm()
+        .joints
+        .iter()
+        .map(|&j| {
             let r = &model.jnt_range()[2 * j..2 * j + 2];
             if model.jnt_limited()[j] != 0 {
                 0.5 * (r[0] + r[1])

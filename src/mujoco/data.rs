@@ -4,6 +4,7 @@ use std::ffi::{c_char, c_int};
 use std::ptr::NonNull;
 use std::sync::Arc;
 
+use super::arm::EndEffector;
 use super::error::{DivergenceReason, MujocoError};
 use super::ffi;
 use super::handlers::{self, ERROR_BUFFER_LEN};
@@ -276,6 +277,72 @@ impl Data {
         let mut out = [0.0; 9];
         out.copy_from_slice(&all[9 * id..9 * id + 9]);
         Ok(out)
+    }
+
+    /// World position and rotation (row-major 3×3) of an end-effector frame, from the last
+    /// kinematics pass.
+    pub fn frame_pose(&self, frame: &EndEffector) -> Result<([f64; 3], [f64; 9]), MujocoError> {
+        match *frame {
+            EndEffector::Site(s) => Ok((self.site_position(s)?, self.site_rotation(s)?)),
+            EndEffector::Body(b) => self.body_pose(b),
+        }
+    }
+
+    /// Translational and rotational Jacobians (each 3×nv, row-major, world frame) of an
+    /// end-effector frame: `mj_jacSite`, or `mj_jacBody` at a body's origin. Needs `kinematics`.
+    pub fn frame_jacobian(&self, frame: &EndEffector) -> Result<(Vec<f64>, Vec<f64>), MujocoError> {
+        match *frame {
+            EndEffector::Site(s) => self.site_jacobian(s),
+            EndEffector::Body(b) => {
+                let nb = self.model.nbody();
+                if b >= nb {
+                    return Err(MujocoError::InvalidArgument(format!(
+                        "body {b} out of range (model has {nb})"
+                    )));
+                }
+                let nv = self.model.nv();
+                let (mut jacp, mut jacr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+                // SAFETY: valid body id; each output has 3·nv entries; allocates nothing.
+                unsafe {
+                    ffi::mj_jacBody(
+                        self.model.as_ptr(),
+                        self.raw.as_ptr(),
+                        jacp.as_mut_ptr(),
+                        jacr.as_mut_ptr(),
+                        b as c_int,
+                    )
+                };
+                Ok((jacp, jacr))
+            }
+        }
+    }
+
+    /// Resets to keyframe `key` (`mj_resetDataKeyframe`: time, qpos, qvel, act, ctrl) and clears
+    /// the poisoned flag.
+    pub fn reset_to_keyframe(&mut self, key: usize) -> Result<(), MujocoError> {
+        let nkey = self.model.nkey();
+        let Ok(id) = c_int::try_from(key) else {
+            return Err(MujocoError::InvalidArgument(format!(
+                "keyframe {key} out of range"
+            )));
+        };
+        if key >= nkey {
+            return Err(MujocoError::InvalidArgument(format!(
+                "keyframe {key} out of range (model has {nkey})"
+            )));
+        }
+        // SAFETY: the key id is in range, so MuJoCo raises no error; it only writes `raw`'s arrays.
+        unsafe { ffi::mj_resetDataKeyframe(self.model.as_ptr(), self.raw.as_ptr(), id) };
+        self.poisoned = false;
+        self.forward()
+    }
+
+    /// Actuator moments (nu × nv, row-major, dense in MuJoCo 2.2.2), from the last `forward`.
+    pub fn actuator_moment(&self) -> &[f64] {
+        self.array(
+            self.raw().actuator_moment,
+            self.model.nu() * self.model.nv(),
+        )
     }
 
     /// World position and rotation (row-major 3×3) of a body frame, from the last kinematics pass.

@@ -2,6 +2,7 @@
 //! process-wide error/warning handlers, and the [`MujocoPlant`] implementation of
 //! [`crate::plant::Plant`].
 
+mod arm;
 mod data;
 mod error;
 mod ffi;
@@ -10,11 +11,12 @@ mod info;
 mod model;
 mod plant;
 
+pub use arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 pub use data::Data;
 pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
 pub use model::{GeomShape, Integrator, Model, ObjectKind};
-pub use plant::MujocoPlant;
+pub use plant::{ActuatorMode, MujocoPlant, PlantOptions};
 
 /// The MuJoCo library version linked at run time, e.g. "2.2.2".
 pub fn version() -> String {

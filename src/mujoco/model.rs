@@ -37,6 +37,7 @@ pub enum ObjectKind {
     Joint,
     Actuator,
     Site,
+    Key,
 }
 
 /// The geom shapes the harness draws.
@@ -47,7 +48,9 @@ pub enum GeomShape {
     Capsule,
     Cylinder,
     Box,
-    /// Anything else (meshes, height fields, ellipsoids), not drawn.
+    /// A mesh, drawn from the compiled model's vertices and faces.
+    Mesh,
+    /// Anything else (height fields, ellipsoids), not drawn.
     Other,
 }
 
@@ -60,6 +63,7 @@ impl GeomShape {
             x if x == mjGEOM_CAPSULE as i32 => Self::Capsule,
             x if x == mjGEOM_CYLINDER as i32 => Self::Cylinder,
             x if x == mjGEOM_BOX as i32 => Self::Box,
+            x if x == mjGEOM_MESH as i32 => Self::Mesh,
             _ => Self::Other,
         }
     }
@@ -72,6 +76,7 @@ impl ObjectKind {
             Self::Joint => ffi::mjtObj::mjOBJ_JOINT,
             Self::Actuator => ffi::mjtObj::mjOBJ_ACTUATOR,
             Self::Site => ffi::mjtObj::mjOBJ_SITE,
+            Self::Key => ffi::mjtObj::mjOBJ_KEY,
         }) as c_int
     }
 }
@@ -85,12 +90,80 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// Every integrator MuJoCo 2.2.2 has.
+    pub const ALL: [Self; 3] = [Self::Euler, Self::Rk4, Self::Implicit];
+
+    /// The name, as MJCF's `integrator` attribute spells it.
     pub fn name(self) -> &'static str {
         match self {
             Self::Euler => "Euler",
             Self::Rk4 => "RK4",
             Self::Implicit => "implicit",
         }
+    }
+
+    /// The integrator MJCF spells `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|i| i.name() == name)
+    }
+}
+
+/// "Euler, RK4 and implicit".
+fn integrator_list() -> String {
+    let names: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
+    format!(
+        "{} and {}",
+        names[..names.len() - 1].join(", "),
+        names[names.len() - 1]
+    )
+}
+
+/// MuJoCo's "invalid keyword" parse error made specific: the file, the line, the attribute, the
+/// keyword and, for `integrator`, the ones 2.2.2 has. Other messages pass unchanged.
+fn explain_load_error(text: Option<&str>, message: String) -> String {
+    let Some(keyword) = message
+        .split("invalid keyword: '")
+        .nth(1)
+        .and_then(|rest| rest.split('\'').next())
+    else {
+        return message;
+    };
+    let line: Option<usize> = message
+        .split(", line ")
+        .nth(1)
+        .and_then(|rest| rest.trim().split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok());
+    let attribute = line
+        .and_then(|l| text?.lines().nth(l.checked_sub(1)?))
+        .and_then(|source_line| {
+            [format!("=\"{keyword}\""), format!("='{keyword}'")]
+                .iter()
+                .find_map(|pattern| {
+                    let at = source_line.find(pattern.as_str())?;
+                    source_line[..at]
+                        .rsplit(|c: char| c.is_whitespace() || c == '<')
+                        .next()
+                        .map(str::to_string)
+                })
+        });
+    let at = match line {
+        Some(l) => format!("line {l}"),
+        None => "in the file".to_string(),
+    };
+    match attribute.as_deref() {
+        Some("integrator") => format!(
+            "{at}: integrator=\"{keyword}\" is not an integrator of libmujoco 2.2.2, which has \
+             {} (implicitfast arrived in MuJoCo 2.3.3). A scenario can load the file unchanged \
+             with one of them: [plant] integrator = \"implicit\" (MuJoCo's message: {})",
+            integrator_list(),
+            message.trim().replace('\n', "; ")
+        ),
+        Some(attribute) => format!(
+            "{at}: {attribute}=\"{keyword}\" is not a value libmujoco 2.2.2 knows for {attribute} \
+             (MuJoCo's message: {})",
+            message.trim().replace('\n', "; ")
+        ),
+        None => message,
     }
 }
 
@@ -113,7 +186,51 @@ impl Model {
                 source_name: source_name.clone(),
                 message: "the path contains a NUL byte".into(),
             })?;
-        load(&c_path, std::ptr::null(), source_name)
+        load(&c_path, std::ptr::null(), source_name.clone()).map_err(|err| match err {
+            MujocoError::Load {
+                source_name,
+                message,
+            } => {
+                let text = std::fs::read_to_string(path).ok();
+                MujocoError::Load {
+                    message: explain_load_error(text.as_deref(), message),
+                    source_name,
+                }
+            }
+            other => other,
+        })
+    }
+
+    /// Loads an MJCF file with `integrator` in place of the one it names: the file's `integrator`
+    /// attribute is replaced in memory (the file is not touched), so that a model written for a
+    /// newer MuJoCo (`implicitfast`) loads unchanged on 2.2.2. Meshes and includes are still read
+    /// from beside the file.
+    pub fn from_file_with_integrator(
+        path: &Path,
+        integrator: Integrator,
+    ) -> Result<Self, MujocoError> {
+        let source_name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| MujocoError::Load {
+            source_name: source_name.clone(),
+            message: e.to_string(),
+        })?;
+        let mut model = Self::from_text_at(path, &replace_integrator(&text, integrator))?;
+        model.set_integrator(integrator);
+        Ok(model)
+    }
+
+    /// Compiles `text` as if it were the file at `path` (its folder resolves meshes and
+    /// includes), through MuJoCo's virtual file system.
+    fn from_text_at(path: &Path, text: &str) -> Result<Self, MujocoError> {
+        let source_name = path.display().to_string();
+        let load_error = |message: &str| MujocoError::Load {
+            source_name: source_name.clone(),
+            message: message.to_string(),
+        };
+        let c_path = CString::new(path.as_os_str().as_encoded_bytes())
+            .map_err(|_| load_error("the path contains a NUL byte"))?;
+        let vfs = Vfs::with_file(&c_path, text).map_err(|m| load_error(&m))?;
+        load(&c_path, vfs.0, source_name.clone())
     }
 
     /// Loads and compiles MJCF text held in memory (e.g. the model embedded in the binary), through
@@ -130,24 +247,7 @@ impl Model {
             .filter(|f| !f.is_empty())
             .unwrap_or_else(|| "model.xml".into());
         let c_name = CString::new(file_name).map_err(|_| load_error("name contains a NUL"))?;
-        let size = c_int::try_from(xml.len()).map_err(|_| load_error("model text too large"))?;
-        handlers::install();
-        let vfs = Vfs::new();
-        // SAFETY: `vfs` is a valid, default-initialised mjVFS; the new slot's buffer has `size`
-        // bytes, into which exactly `size` bytes are copied.
-        unsafe {
-            match ffi::mj_makeEmptyFileVFS(vfs.0, c_name.as_ptr(), size) {
-                0 => {}
-                1 => return Err(load_error("MuJoCo's virtual file system is full")),
-                _ => return Err(load_error("duplicate virtual file name")),
-            }
-            let slot = usize::try_from((*vfs.0).nfile - 1).expect("a file was just added");
-            std::ptr::copy_nonoverlapping(
-                xml.as_ptr(),
-                (*vfs.0).filedata[slot].cast::<u8>(),
-                xml.len(),
-            );
-        }
+        let vfs = Vfs::with_file(&c_name, xml).map_err(|m| load_error(&m))?;
         load(&c_name, vfs.0, name.to_string())
     }
 
@@ -191,6 +291,18 @@ impl Model {
     }
     pub fn nsite(&self) -> usize {
         count(self.raw().nsite)
+    }
+    pub fn nkey(&self) -> usize {
+        count(self.raw().nkey)
+    }
+    pub fn nmesh(&self) -> usize {
+        count(self.raw().nmesh)
+    }
+    pub fn neq(&self) -> usize {
+        count(self.raw().neq)
+    }
+    pub fn nmat(&self) -> usize {
+        count(self.raw().nmat)
     }
 
     pub fn timestep(&self) -> f64 {
@@ -402,6 +514,106 @@ impl Model {
         self.array(self.raw().site_bodyid, self.nsite())
     }
 
+    /// Keyframe `key`'s joint positions (nq).
+    pub fn key_qpos(&self, key: usize) -> &[f64] {
+        let nq = self.nq();
+        &self.array(self.raw().key_qpos, nq * self.nkey())[nq * key..nq * (key + 1)]
+    }
+    /// Keyframe `key`'s controls (nu).
+    pub fn key_ctrl(&self, key: usize) -> &[f64] {
+        let nu = self.nu();
+        &self.array(self.raw().key_ctrl, nu * self.nkey())[nu * key..nu * (key + 1)]
+    }
+    /// Id of the mesh (or height field) of each geom, −1 for none.
+    pub fn geom_dataid(&self) -> &[i32] {
+        self.array(self.raw().geom_dataid, self.ngeom())
+    }
+    /// Material of each geom, −1 for none.
+    pub fn geom_matid(&self) -> &[i32] {
+        self.array(self.raw().geom_matid, self.ngeom())
+    }
+    /// Material colour (r, g, b, a), 4 per material.
+    pub fn mat_rgba(&self) -> &[f32] {
+        self.array(self.raw().mat_rgba, 4 * self.nmat())
+    }
+    /// Visibility group of each geom (MuJoCo's viewer shows groups 0–2 by default).
+    pub fn geom_group(&self) -> &[i32] {
+        self.array(self.raw().geom_group, self.ngeom())
+    }
+    /// Mesh `mesh` as MuJoCo compiled it (in the mesh frame; geom_pos/quat place it in the body):
+    /// vertices (x, y, z), vertex normals (x, y, z) and triangles as indices into the vertices.
+    pub fn mesh(&self, mesh: usize) -> (&[f32], &[f32], &[i32]) {
+        let raw = self.raw();
+        let nmesh = self.nmesh();
+        let vert_adr = self.array(raw.mesh_vertadr, nmesh)[mesh] as usize;
+        let vert_num = self.array(raw.mesh_vertnum, nmesh)[mesh] as usize;
+        let face_adr = self.array(raw.mesh_faceadr, nmesh)[mesh] as usize;
+        let face_num = self.array(raw.mesh_facenum, nmesh)[mesh] as usize;
+        let verts = self.array(raw.mesh_vert, 3 * count(raw.nmeshvert));
+        let normals = self.array(raw.mesh_normal, 3 * count(raw.nmeshvert));
+        let faces = self.array(raw.mesh_face, 3 * count(raw.nmeshface));
+        (
+            &verts[3 * vert_adr..3 * (vert_adr + vert_num)],
+            &normals[3 * vert_adr..3 * (vert_adr + vert_num)],
+            &faces[3 * face_adr..3 * (face_adr + face_num)],
+        )
+    }
+    /// Equality constraint types (`mjtEq`) and their two objects' ids.
+    pub fn eq_type(&self) -> &[i32] {
+        self.array(self.raw().eq_type, self.neq())
+    }
+    pub fn eq_obj1id(&self) -> &[i32] {
+        self.array(self.raw().eq_obj1id, self.neq())
+    }
+    pub fn eq_obj2id(&self) -> &[i32] {
+        self.array(self.raw().eq_obj2id, self.neq())
+    }
+
+    /// Makes actuator `a` a pure joint-torque motor on its joint: gain 1, no bias, no activation
+    /// dynamics, gear 1, control and force limited to ±`limit` N·m. The actuator keeps its
+    /// transmission target. (In MuJoCo 2.2.2 an actuator's activation slot is found by counting,
+    /// not by address, so dropping its dynamics leaves the other actuators' slots in place.)
+    pub(crate) fn make_torque_motor(&mut self, a: usize, limit: f64) {
+        let nu = self.nu();
+        let raw = self.raw();
+        let (dyn_type, gain_type, bias_type) = (
+            raw.actuator_dyntype,
+            raw.actuator_gaintype,
+            raw.actuator_biastype,
+        );
+        let (dynprm, gainprm, biasprm) = (
+            raw.actuator_dynprm,
+            raw.actuator_gainprm,
+            raw.actuator_biasprm,
+        );
+        let (gear, ctrllimited, forcelimited) = (
+            raw.actuator_gear,
+            raw.actuator_ctrllimited,
+            raw.actuator_forcelimited,
+        );
+        let (ctrlrange, forcerange) = (raw.actuator_ctrlrange, raw.actuator_forcerange);
+        let (ndyn, ngain, nbias) = (
+            ffi::mjNDYN as usize,
+            ffi::mjNGAIN as usize,
+            ffi::mjNBIAS as usize,
+        );
+        self.array_mut(dyn_type, nu)[a] = ffi::mjtDyn::mjDYN_NONE as i32;
+        self.array_mut(gain_type, nu)[a] = ffi::mjtGain::mjGAIN_FIXED as i32;
+        self.array_mut(bias_type, nu)[a] = ffi::mjtBias::mjBIAS_NONE as i32;
+        self.array_mut(dynprm, ndyn * nu)[ndyn * a..ndyn * (a + 1)].fill(0.0);
+        let gains = &mut self.array_mut(gainprm, ngain * nu)[ngain * a..ngain * (a + 1)];
+        gains.fill(0.0);
+        gains[0] = 1.0;
+        self.array_mut(biasprm, nbias * nu)[nbias * a..nbias * (a + 1)].fill(0.0);
+        let gear = &mut self.array_mut(gear, 6 * nu)[6 * a..6 * (a + 1)];
+        gear.fill(0.0);
+        gear[0] = 1.0;
+        self.array_mut(ctrllimited, nu)[a] = 1;
+        self.array_mut(forcelimited, nu)[a] = 1;
+        self.array_mut(ctrlrange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
+        self.array_mut(forcerange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
+    }
+
     fn array<T>(&self, ptr: *const T, len: usize) -> &[T] {
         if len == 0 || ptr.is_null() {
             return &[];
@@ -467,6 +679,58 @@ impl Vfs {
         unsafe { ffi::mj_defaultVFS(vfs) };
         Self(vfs)
     }
+
+    /// A file system holding one file, `name` (MuJoCo keeps its base name), with `text`.
+    fn with_file(name: &CStr, text: &str) -> Result<Self, String> {
+        let size = c_int::try_from(text.len()).map_err(|_| "model text too large".to_string())?;
+        handlers::install();
+        let vfs = Self::new();
+        // SAFETY: `vfs` is a valid, default-initialised mjVFS; the new slot's buffer has `size`
+        // bytes, into which exactly `size` bytes are copied.
+        unsafe {
+            match ffi::mj_makeEmptyFileVFS(vfs.0, name.as_ptr(), size) {
+                0 => {}
+                1 => return Err("MuJoCo's virtual file system is full".into()),
+                _ => return Err("duplicate virtual file name".into()),
+            }
+            let slot = usize::try_from((*vfs.0).nfile - 1).expect("a file was just added");
+            std::ptr::copy_nonoverlapping(
+                text.as_ptr(),
+                (*vfs.0).filedata[slot].cast::<u8>(),
+                text.len(),
+            );
+        }
+        Ok(vfs)
+    }
+}
+
+/// `text` with the value of every `integrator="…"` attribute replaced by `integrator`'s name.
+fn replace_integrator(text: &str, integrator: Integrator) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("integrator") {
+        let (before, after) = rest.split_at(at + "integrator".len());
+        out.push_str(before);
+        let trimmed = after.trim_start();
+        let value = trimmed
+            .strip_prefix('=')
+            .map(str::trim_start)
+            .and_then(|v| {
+                let quote = v.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+                let end = v[1..].find(quote)?;
+                Some((quote, &v[1 + end + 1..]))
+            });
+        let word_before = before[..at].chars().next_back();
+        match value {
+            Some((quote, tail)) if word_before.is_some_and(char::is_whitespace) => {
+                out.push_str(&format!("={quote}{}{quote}", integrator.name()));
+                rest = tail;
+            }
+            _ => rest = after,
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 impl Drop for Vfs {

@@ -1,41 +1,101 @@
-//! `MujocoPlant`: a MuJoCo model of a fixed-base serial arm driven by joint torque motors.
+//! `MujocoPlant`: the arm of a MuJoCo model, driven by joint torque motors. The arm is the chain
+//! of hinge joints from the world to the end-effector frame; every other joint and actuator (a
+//! gripper with its tendon, equality and servo) is simulated as the model says.
 
 use std::sync::Arc;
 
+use super::arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 use super::data::Data;
 use super::error::MujocoError;
 use super::ffi;
-use super::info::joint_kind;
 use super::model::{Model, ObjectKind};
 use crate::plant::{Plant, PlantError, SaturatedJoints};
 
-/// The plant: hinge joints in one chain, one motor per joint, torques clamped to the model's
-/// limits. MuJoCo accepts much that such an arm cannot be (free or slide joints, position servos,
-/// several chains, a negative timestep); [`MujocoPlant::new`] refuses those with a clear reason.
+/// What drives the arm's joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub enum ActuatorMode {
+    /// The model's own actuators, which must be torque motors.
+    #[default]
+    AsModelled,
+    /// Each arm joint's actuator replaced by a pure torque motor (gain 1, no bias, no activation
+    /// dynamics) limited at the actuator's force range.
+    Torque,
+}
+
+/// How to find the arm in a model and what drives it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlantOptions {
+    pub end_effector: EndEffectorName,
+    pub actuators: ActuatorMode,
+}
+
+impl Default for PlantOptions {
+    fn default() -> Self {
+        Self {
+            end_effector: EndEffectorName::Only,
+            actuators: ActuatorMode::AsModelled,
+        }
+    }
+}
+
+/// The plant: the arm's hinge joints, one torque motor each, torques clamped to the model's
+/// limits. MuJoCo accepts much that such an arm cannot be (free or slide joints on the arm, position
+/// servos, an actuator or equality coupling arm joints, a negative timestep); the constructors refuse
+/// those with a clear reason.
 pub struct MujocoPlant {
     data: Data,
-    /// Actuator driving joint `j` (joints and dofs coincide: every joint is a hinge).
+    arm: Arm,
+    /// Actuator driving arm joint `j`.
     actuator_of_joint: Vec<usize>,
     /// Gear of that actuator: joint torque = gear · ctrl.
     gear: Vec<f64>,
     torque_limits: Vec<f64>,
+    /// The arm's joint angles and velocities, gathered from `qpos`/`qvel` after every change.
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
 }
 
 impl MujocoPlant {
-    /// Checks that `model` is a torque-driven serial hinge arm and allocates its state.
+    /// A plant on the model's only site (or only leaf body), with the model's own actuators.
     pub fn new(model: Arc<Model>) -> Result<Self, MujocoError> {
-        let layout = ArmLayout::of(&model).map_err(|reason| MujocoError::Unsupported {
-            source_name: model.source_name().to_string(),
-            reason,
-        })?;
-        let mut data = Data::new(model)?;
+        let end_effector = EndEffector::resolve(&model, &EndEffectorName::Only)
+            .map_err(|reason| unsupported(&model, reason))?;
+        Self::build(model, end_effector)
+    }
+
+    /// A plant on the frame `options` names, converting the arm's actuators first if asked.
+    pub fn with_options(mut model: Model, options: &PlantOptions) -> Result<Self, MujocoError> {
+        let end_effector = EndEffector::resolve(&model, &options.end_effector)
+            .map_err(|reason| unsupported(&model, reason))?;
+        if options.actuators == ActuatorMode::Torque {
+            let arm =
+                Arm::of(&model, end_effector).map_err(|reason| unsupported(&model, reason))?;
+            convert_to_torque_motors(&mut model, &arm)
+                .map_err(|reason| unsupported(&model, reason))?;
+        }
+        Self::build(Arc::new(model), end_effector)
+    }
+
+    fn build(model: Arc<Model>, end_effector: EndEffector) -> Result<Self, MujocoError> {
+        let (arm, layout) = Arm::of(&model, end_effector)
+            .and_then(|arm| ArmLayout::of(&model, &arm).map(|layout| (arm, layout)))
+            .map_err(|reason| unsupported(&model, reason))?;
+        let mut data = Data::new(model.clone())?;
         data.forward()?;
-        Ok(Self {
+        check_no_coupling(&model, &data, &arm, &layout.actuator_of_joint)
+            .map_err(|reason| unsupported(&model, reason))?;
+        let n = arm.dof();
+        let mut plant = Self {
             data,
+            arm,
             actuator_of_joint: layout.actuator_of_joint,
             gear: layout.gear,
             torque_limits: layout.torque_limits,
-        })
+            positions: vec![0.0; n],
+            velocities: vec![0.0; n],
+        };
+        plant.gather_state();
+        Ok(plant)
     }
 
     pub fn model(&self) -> &Arc<Model> {
@@ -47,23 +107,132 @@ impl MujocoPlant {
         &self.data
     }
 
+    /// Mutable MuJoCo state. A caller that moves the arm's `qpos`/`qvel` through it must finish
+    /// with [`MujocoPlant::set_state`] so that [`Plant::positions`] follows.
     pub fn data_mut(&mut self) -> &mut Data {
         &mut self.data
     }
 
-    /// Sets joint angles and velocities and recomputes the derived quantities.
+    /// Which joints are the arm, and the end-effector frame.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// The actuator driving each arm joint.
+    pub fn arm_actuators(&self) -> &[usize] {
+        &self.actuator_of_joint
+    }
+
+    /// Sets the arm's joint angles and velocities (the other joints keep theirs) and recomputes
+    /// the derived quantities.
     pub fn set_state(&mut self, positions: &[f64], velocities: &[f64]) -> Result<(), MujocoError> {
         let n = self.dof();
         if positions.len() != n || velocities.len() != n {
             return Err(MujocoError::InvalidArgument(format!(
-                "state has {} positions and {} velocities, the plant has {n} joints",
+                "state has {} positions and {} velocities, the arm has {n} joints",
                 positions.len(),
                 velocities.len()
             )));
         }
-        self.data.qpos_mut().copy_from_slice(positions);
-        self.data.qvel_mut().copy_from_slice(velocities);
-        self.data.forward()
+        self.write_arm_positions(positions);
+        let qvel = self.data.qvel_mut();
+        for (&adr, &v) in self.arm.dofs.iter().zip(velocities) {
+            qvel[adr] = v;
+        }
+        let forward = self.data.forward();
+        self.gather_state();
+        forward
+    }
+
+    /// Writes the arm's angles into `qpos` without recomputing anything (the caller runs the
+    /// kinematics it needs, and [`MujocoPlant::set_state`] afterwards).
+    pub fn write_arm_positions(&mut self, positions: &[f64]) {
+        let qpos = self.data.qpos_mut();
+        for (&adr, &q) in self.arm.qpos.iter().zip(positions) {
+            qpos[adr] = q;
+        }
+    }
+
+    /// Sets the generalised forces `qfrc_applied` on the arm's joints (N·m, one per arm joint).
+    pub fn apply_joint_forces(&mut self, forces: &[f64]) {
+        let out = self.data.qfrc_applied_mut();
+        for (&adr, &f) in self.arm.dofs.iter().zip(forces) {
+            out[adr] = f;
+        }
+    }
+
+    /// Starts from keyframe `name` (every joint, control and activation it holds); the caller
+    /// then sets the arm's state.
+    pub fn reset_to_keyframe(&mut self, name: &str) -> Result<(), MujocoError> {
+        let model = self.data.model().clone();
+        let key = model.id(ObjectKind::Key, name).ok_or_else(|| {
+            MujocoError::InvalidArgument(format!(
+                "{} has no keyframe {name:?}{}",
+                model.source_name(),
+                keyframe_list(&model)
+            ))
+        })?;
+        self.data.reset_to_keyframe(key)?;
+        self.gather_state();
+        Ok(())
+    }
+
+    /// Sets the control of an actuator that does not drive the arm (a gripper's servo).
+    pub fn set_other_control(&mut self, name: &str, value: f64) -> Result<(), MujocoError> {
+        let model = self.data.model().clone();
+        let invalid = |m: String| MujocoError::InvalidArgument(m);
+        let a = model
+            .id(ObjectKind::Actuator, name)
+            .ok_or_else(|| invalid(format!("{} has no actuator {name:?}", model.source_name())))?;
+        if let Some(j) = self.actuator_of_joint.iter().position(|&x| x == a) {
+            return Err(invalid(format!(
+                "actuator {name:?} drives arm joint {}: the controller sets its control",
+                joint_name(&model, self.arm.joints[j])
+            )));
+        }
+        if !value.is_finite() {
+            return Err(invalid(format!("actuator {name:?} needs a finite control")));
+        }
+        self.data.ctrl_mut()[a] = value;
+        Ok(())
+    }
+
+    /// The arm's angles in keyframe `name`.
+    pub fn keyframe_arm_positions(&self, name: &str) -> Option<Vec<f64>> {
+        let model = self.data.model();
+        let key = model.id(ObjectKind::Key, name)?;
+        let qpos = model.key_qpos(key);
+        Some(self.arm.qpos.iter().map(|&adr| qpos[adr]).collect())
+    }
+
+    fn gather_state(&mut self) {
+        let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
+        for (out, &adr) in self.positions.iter_mut().zip(&self.arm.qpos) {
+            *out = qpos[adr];
+        }
+        for (out, &adr) in self.velocities.iter_mut().zip(&self.arm.dofs) {
+            *out = qvel[adr];
+        }
+    }
+}
+
+fn unsupported(model: &Model, reason: String) -> MujocoError {
+    MujocoError::Unsupported {
+        source_name: model.source_name().to_string(),
+        reason,
+    }
+}
+
+/// "; it has: a, b" or "; it has none".
+fn keyframe_list(model: &Model) -> String {
+    let names: Vec<String> = (0..model.nkey())
+        .map(|k| model.name(ObjectKind::Key, k))
+        .filter(|n| !n.is_empty())
+        .collect();
+    if names.is_empty() {
+        "; it has no named keyframes".into()
+    } else {
+        format!("; it has: {}", names.join(", "))
     }
 }
 
@@ -73,11 +242,11 @@ impl Plant for MujocoPlant {
     }
 
     fn positions(&self) -> &[f64] {
-        self.data.qpos()
+        &self.positions
     }
 
     fn velocities(&self) -> &[f64] {
-        self.data.qvel()
+        &self.velocities
     }
 
     fn torque_limits(&self) -> &[f64] {
@@ -100,24 +269,19 @@ impl Plant for MujocoPlant {
             });
         }
         let mut saturated = SaturatedJoints::default();
-        let ctrl: Vec<f64> = (0..n)
-            .map(|j| {
-                let limit = self.torque_limits[j];
-                if torques[j].abs() > limit {
-                    saturated.insert(j);
-                }
-                torques[j].clamp(-limit, limit) / self.gear[j]
-            })
-            .collect();
-        let out = self.data.ctrl_mut();
-        for (j, &actuator) in self.actuator_of_joint.iter().enumerate() {
-            out[actuator] = ctrl[j];
+        let ctrl = self.data.ctrl_mut();
+        for j in 0..n {
+            let limit = self.torque_limits[j];
+            if torques[j].abs() > limit {
+                saturated.insert(j);
+            }
+            ctrl[self.actuator_of_joint[j]] = torques[j].clamp(-limit, limit) / self.gear[j];
         }
         Ok(saturated)
     }
 
     fn step(&mut self) -> Result<(), PlantError> {
-        self.data.step().map_err(|err| match err {
+        let stepped = self.data.step().map_err(|err| match err {
             MujocoError::Diverged { time, reason } => PlantError::Diverged {
                 time,
                 reason: reason.to_string(),
@@ -126,7 +290,9 @@ impl Plant for MujocoPlant {
                 time: self.data.time(),
                 message: other.to_string(),
             },
-        })
+        });
+        self.gather_state();
+        stepped
     }
 
     fn time(&self) -> f64 {
@@ -138,87 +304,63 @@ impl Plant for MujocoPlant {
     }
 }
 
-/// How the model's joints and actuators map onto a serial arm.
+/// How the arm's joints map onto actuators.
 struct ArmLayout {
     actuator_of_joint: Vec<usize>,
     gear: Vec<f64>,
     torque_limits: Vec<f64>,
 }
 
+/// The actuators whose transmission is arm joint `joint`.
+fn actuators_on_joint(model: &Model, joint: usize) -> Vec<usize> {
+    let joint_transmission = |a: usize| {
+        let t = model.actuator_trntype()[a];
+        t == ffi::mjtTrn::mjTRN_JOINT as i32 || t == ffi::mjtTrn::mjTRN_JOINTINPARENT as i32
+    };
+    (0..model.nu())
+        .filter(|&a| joint_transmission(a) && model.actuator_trnid()[2 * a] as usize == joint)
+        .collect()
+}
+
 impl ArmLayout {
-    fn of(model: &Model) -> Result<Self, String> {
+    fn of(model: &Model, arm: &Arm) -> Result<Self, String> {
         let timestep = model.timestep();
         if !(timestep.is_finite() && timestep > 0.0) {
             return Err(format!("timestep {timestep} must be positive"));
         }
-        let n = model.njnt();
-        if n == 0 {
-            return Err("it has no joints".into());
-        }
-        if model.nq() != n || model.nv() != n {
-            return Err(format!(
-                "nq = {}, nv = {} but {n} joints: only hinge joints are supported",
-                model.nq(),
-                model.nv()
-            ));
-        }
-        let joint_name = |j: usize| {
-            let name = model.name(ObjectKind::Joint, j);
-            if name.is_empty() {
-                format!("#{j}")
-            } else {
-                name
-            }
-        };
-        for j in 0..n {
-            if model.jnt_type()[j] != ffi::mjtJoint::mjJNT_HINGE as i32 {
-                return Err(format!(
-                    "joint {} is a {} joint; only hinge joints are supported",
-                    joint_name(j),
-                    joint_kind(model.jnt_type()[j])
-                ));
-            }
-        }
-        check_serial_chain(model, &joint_name)?;
-
-        if model.nu() != n {
-            return Err(format!(
-                "it has {} actuators for {n} joints; one torque motor per joint is required",
-                model.nu()
-            ));
-        }
-        let mut actuator_of_joint = vec![usize::MAX; n];
-        let mut gear = vec![0.0; n];
-        let mut torque_limits = vec![0.0; n];
-        for a in 0..n {
-            let actuator_name = {
-                let name = model.name(ObjectKind::Actuator, a);
-                if name.is_empty() {
-                    format!("#{a}")
-                } else {
-                    name
+        let n = arm.dof();
+        let mut actuator_of_joint = Vec::with_capacity(n);
+        let mut gear = Vec::with_capacity(n);
+        let mut torque_limits = Vec::with_capacity(n);
+        for &joint in &arm.joints {
+            let a = match actuators_on_joint(model, joint).as_slice() {
+                [a] => *a,
+                [] => {
+                    return Err(format!(
+                        "arm joint {} has no actuator; one torque motor per arm joint is required",
+                        joint_name(model, joint)
+                    ));
+                }
+                [a, b, ..] => {
+                    return Err(format!(
+                        "arm joint {} is driven by two actuators ({} and {})",
+                        joint_name(model, joint),
+                        actuator_name(model, *a),
+                        actuator_name(model, *b)
+                    ));
                 }
             };
-            check_motor(model, a).map_err(|why| format!("actuator {actuator_name} {why}"))?;
-            let joint = usize::try_from(model.actuator_trnid()[2 * a])
-                .ok()
-                .filter(|&j| j < n)
-                .ok_or_else(|| format!("actuator {actuator_name} drives no joint"))?;
-            if actuator_of_joint[joint] != usize::MAX {
-                return Err(format!(
-                    "joint {} is driven by two actuators",
-                    joint_name(joint)
-                ));
-            }
+            let name = actuator_name(model, a);
+            check_motor(model, a).map_err(|why| format!("actuator {name} {why}"))?;
             let g =
                 model.actuator_gear()[6 * a] * model.actuator_gainprm()[ffi::mjNGAIN as usize * a];
             if !(g.is_finite() && g != 0.0) {
-                return Err(format!("actuator {actuator_name} has zero gear or gain"));
+                return Err(format!("actuator {name} has zero gear or gain"));
             }
-            actuator_of_joint[joint] = a;
-            gear[joint] = g;
-            torque_limits[joint] = torque_limit(model, a, g)
-                .map_err(|why| format!("actuator {actuator_name} {why}"))?;
+            actuator_of_joint.push(a);
+            gear.push(g);
+            torque_limits
+                .push(torque_limit(model, a, g).map_err(|why| format!("actuator {name} {why}"))?);
         }
         Ok(Self {
             actuator_of_joint,
@@ -228,27 +370,71 @@ impl ArmLayout {
     }
 }
 
-/// Joints must form one unbranched chain from the fixed base: each joint's body is a descendant
-/// of the previous joint's body.
-fn check_serial_chain(model: &Model, joint_name: &dyn Fn(usize) -> String) -> Result<(), String> {
-    let parents = model.body_parentid();
-    let bodies = model.jnt_bodyid();
-    let is_descendant = |mut body: usize, ancestor: usize| {
-        while body != 0 {
-            if body == ancestor {
-                return true;
+/// `[plant] actuators = "torque"`: each arm joint's actuator becomes a pure torque motor whose
+/// limit is its force range (times its gear, as MuJoCo applies the range before the gear).
+fn convert_to_torque_motors(model: &mut Model, arm: &Arm) -> Result<(), String> {
+    for &joint in &arm.joints {
+        for a in actuators_on_joint(model, joint) {
+            let name = actuator_name(model, a);
+            if model.actuator_forcelimited()[a] == 0 {
+                return Err(format!(
+                    "actuator {name} (arm joint {}) has no forcerange, so the torque motor that \
+                     replaces it would have no limit; libmujoco 2.2.2 has no joint \
+                     actuatorfrcrange to take it from",
+                    joint_name(model, joint)
+                ));
             }
-            body = parents[body] as usize;
+            let range = &model.actuator_forcerange()[2 * a..2 * a + 2];
+            let scale = model.actuator_gear()[6 * a].abs();
+            let (lo, hi) = (range[0] * scale, range[1] * scale);
+            if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
+                return Err(format!(
+                    "actuator {name} has force range [{lo}, {hi}] (times its gear); a torque \
+                     motor needs one symmetric about 0"
+                ));
+            }
+            model.make_torque_motor(a, hi);
         }
-        ancestor == 0
-    };
-    for j in 1..bodies.len() {
-        if !is_descendant(bodies[j] as usize, bodies[j - 1] as usize) {
+    }
+    Ok(())
+}
+
+/// Nothing but its own actuator may move an arm joint: no other actuator (through a tendon, say)
+/// and no equality constraint on an arm joint, or the controller's model would be wrong by
+/// construction. Actuator moments are read after `mj_forward`.
+fn check_no_coupling(
+    model: &Model,
+    data: &Data,
+    arm: &Arm,
+    arm_actuators: &[usize],
+) -> Result<(), String> {
+    let nv = model.nv();
+    let moment = data.actuator_moment();
+    for a in (0..model.nu()).filter(|a| !arm_actuators.contains(a)) {
+        if let Some(i) = arm.dofs.iter().position(|&d| moment[a * nv + d] != 0.0) {
             return Err(format!(
-                "joint {} is not below joint {}: the joints form more than one kinematic chain",
-                joint_name(j),
-                joint_name(j - 1)
+                "actuator {} moves arm joint {} (it is not that joint's own actuator); only the \
+                 arm's own motors may act on its joints",
+                actuator_name(model, a),
+                joint_name(model, arm.joints[i])
             ));
+        }
+    }
+    for e in 0..model.neq() {
+        if model.eq_type()[e] != ffi::mjtEq::mjEQ_JOINT as i32 {
+            continue;
+        }
+        for obj in [model.eq_obj1id()[e], model.eq_obj2id()[e]] {
+            if let Some(i) = usize::try_from(obj)
+                .ok()
+                .and_then(|j| arm.index_of_joint(j))
+            {
+                return Err(format!(
+                    "a joint equality constraint (#{e}) couples arm joint {}; the arm's joints \
+                     must move freely",
+                    joint_name(model, arm.joints[i])
+                ));
+            }
         }
     }
     Ok(())
@@ -260,13 +446,18 @@ fn check_motor(model: &Model, a: usize) -> Result<(), String> {
         return Err("does not use a joint transmission".into());
     }
     if model.actuator_dyntype()[a] != ffi::mjtDyn::mjDYN_NONE as i32 {
-        return Err("has activation dynamics; a torque motor (<motor>) is required".into());
+        return Err(
+            "has activation dynamics; a torque motor (<motor>) is required, or set [plant] \
+             actuators = \"torque\" to replace it with one"
+                .into(),
+        );
     }
     if model.actuator_gaintype()[a] != ffi::mjtGain::mjGAIN_FIXED as i32
         || model.actuator_biastype()[a] != ffi::mjtBias::mjBIAS_NONE as i32
     {
         return Err(
-            "is a servo (it has a bias or a non-constant gain); a torque motor (<motor>) is required"
+            "is a servo (it has a bias or a non-constant gain); a torque motor (<motor>) is \
+             required, or set [plant] actuators = \"torque\" to replace it with one"
                 .into(),
         );
     }

@@ -2,7 +2,7 @@
 //! the actual trail.
 
 use rerun::{
-    Boxes3D, Capsules3D, Color, Cylinders3D, LineStrips3D, Quaternion, RecordingStream,
+    Boxes3D, Capsules3D, Color, Cylinders3D, LineStrips3D, Mesh3D, Quaternion, RecordingStream,
     RecordingStreamResult, Transform3D, TransformAxes3D, ViewCoordinates,
 };
 
@@ -31,16 +31,60 @@ fn color(rgba: &[f32]) -> Color {
     Color::from_unmultiplied_rgba(c(rgba[0]), c(rgba[1]), c(rgba[2]), c(rgba[3]))
 }
 
+/// MuJoCo's default geom colour: a geom left at it shows its material's colour.
+const DEFAULT_GEOM_RGBA: [f32; 4] = [0.5, 0.5, 0.5, 1.0];
+
+/// The colour MuJoCo shows a geom in: its own, or its material's when it has one and kept the
+/// default colour.
+fn geom_rgba(model: &Model, g: usize) -> [f32; 4] {
+    let own = &model.geom_rgba()[4 * g..4 * g + 4];
+    match usize::try_from(model.geom_matid()[g]) {
+        Ok(m) if own == DEFAULT_GEOM_RGBA => {
+            let rgba = &model.mat_rgba()[4 * m..4 * m + 4];
+            [rgba[0], rgba[1], rgba[2], rgba[3]]
+        }
+        _ => [own[0], own[1], own[2], own[3]],
+    }
+}
+
+/// The highest geom group MuJoCo's viewer shows by default; higher groups (Menagerie puts its
+/// collision meshes in group 3) are not drawn, so visual and collision copies do not overlap.
+const MAX_VISIBLE_GROUP: i32 = 2;
+
+/// A mesh geom as Rerun's `Mesh3D`, from the compiled model's own vertex, normal and face arrays.
+fn mesh_geom(model: &Model, g: usize, rgba: [f32; 4]) -> Option<Mesh3D> {
+    let mesh = usize::try_from(model.geom_dataid()[g]).ok()?;
+    let (vertices, normals, faces) = model.mesh(mesh);
+    let triple_f = |v: &[f32]| [v[0], v[1], v[2]];
+    let triple_u = |f: &[i32]| [f[0] as u32, f[1] as u32, f[2] as u32];
+    let c = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+    Some(
+        Mesh3D::new(vertices.chunks_exact(3).map(triple_f))
+            .with_vertex_normals(normals.chunks_exact(3).map(triple_f))
+            .with_triangle_indices(faces.chunks_exact(3).map(triple_u))
+            .with_albedo_factor(rerun::datatypes::Rgba32::from_unmultiplied_rgba(
+                c(rgba[0]),
+                c(rgba[1]),
+                c(rgba[2]),
+                c(rgba[3]),
+            )),
+    )
+}
+
 /// Logs every drawable geom once, as static data in its body's frame.
 pub fn log_geometry(rec: &RecordingStream, model: &Model) -> RecordingStreamResult<()> {
     rec.log_static(WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
     for g in 0..model.ngeom() {
+        if model.geom_group()[g] > MAX_VISIBLE_GROUP {
+            continue;
+        }
         let body = model.geom_bodyid()[g] as usize;
         let entity = format!("{}/geom{g}", body_entity(model, body));
         let size = &model.geom_size()[3 * g..3 * g + 3];
         let pos = &model.geom_pos()[3 * g..3 * g + 3];
         let q = &model.geom_quat()[4 * g..4 * g + 4];
-        let rgba = color(&model.geom_rgba()[4 * g..4 * g + 4]);
+        let rgba_f = geom_rgba(model, g);
+        let rgba = color(&rgba_f);
         let frame = Transform3D::from_translation([pos[0] as f32, pos[1] as f32, pos[2] as f32])
             .with_quaternion(Quaternion::from_xyzw([
                 q[1] as f32,
@@ -90,6 +134,12 @@ pub fn log_geometry(rec: &RecordingStream, model: &Model) -> RecordingStreamResu
                         .with_colors([rgba])
                         .with_fill_mode(rerun::FillMode::Solid),
                 )?;
+            }
+            GeomShape::Mesh => {
+                if let Some(mesh) = mesh_geom(model, g, rgba_f) {
+                    rec.log_static(entity.as_str(), &frame)?;
+                    rec.log_static(entity.as_str(), &mesh)?;
+                }
             }
             GeomShape::Other => {}
         }

@@ -9,11 +9,12 @@ use rerun::external::re_log_encoding::DecoderApp;
 use rerun::external::re_log_types::LogMsg;
 use rerun::log::Chunk;
 
-/// Rows per entity path in the recording store of an `.rrd` (blueprint stores excluded), and
-/// whether a blueprint was found.
+/// Rows per entity path in the recording store of an `.rrd` (blueprint stores excluded), the
+/// components logged on each (e.g. "Mesh3D:vertex_positions"), and whether a blueprint was found.
 #[derive(Debug, Clone, Default)]
 pub struct RrdContents {
     pub rows: BTreeMap<String, usize>,
+    pub components: BTreeMap<String, std::collections::BTreeSet<String>>,
     pub has_blueprint: bool,
 }
 
@@ -69,10 +70,17 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, String> {
             }
             let chunk =
                 Chunk::from_arrow_msg(arrow).map_err(|e| format!("{}: {e}", path.display()))?;
-            *contents
-                .rows
-                .entry(chunk.entity_path().to_string())
-                .or_default() += chunk.num_rows();
+            let entity = chunk.entity_path().to_string();
+            contents
+                .components
+                .entry(entity.clone())
+                .or_default()
+                .extend(
+                    chunk
+                        .component_descriptors()
+                        .map(|d| d.display_name().to_string()),
+                );
+            *contents.rows.entry(entity).or_default() += chunk.num_rows();
         }
     }
     Ok(contents)

@@ -28,6 +28,53 @@ pub struct ChainJoint {
     pub damping: f64,
 }
 
+/// Why a joint off the chain is locked where it is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LockReason {
+    /// The caller gave the value.
+    Given,
+    /// 0, the default, within the joint's range.
+    Zero,
+    /// The joint's lower limit, because 0 is outside its range.
+    LowerLimit,
+    /// From its `<mimic>` of the named joint.
+    Mimic(String),
+}
+
+impl std::fmt::Display for LockReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Given => write!(f, "given"),
+            Self::Zero => write!(f, "default 0"),
+            Self::LowerLimit => write!(f, "lower limit (0 is out of range)"),
+            Self::Mimic(master) => write!(f, "mimics {master}"),
+        }
+    }
+}
+
+/// A movable joint off the chain (a finger, another branch), held at one value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LockedJoint {
+    pub name: String,
+    /// "revolute", "continuous" or "prismatic".
+    pub kind: &'static str,
+    /// m or rad.
+    pub value: f64,
+    pub reason: LockReason,
+}
+
+/// A link whose inertia is merged into a chain link (or into the fixed root).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergedLink {
+    pub link: String,
+    /// The chain link it rides on (the root link when it rides on the fixed base).
+    pub into: String,
+    pub mass: f64,
+    /// Whether it lies on the path to the tip (attached by a fixed joint) rather than in a
+    /// branch off it.
+    pub on_chain: bool,
+}
+
 /// A fixed-base serial chain of revolute joints from a root link to a tip frame, with the nominal
 /// inertias of its links.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +92,10 @@ pub struct Chain {
     pub(super) nominal_armature: Vec<f64>,
     /// Gravity in the root frame, m/s².
     pub(super) gravity: Vector3<f64>,
+    /// Movable joints off the chain, locked.
+    pub(super) locked: Vec<LockedJoint>,
+    /// Links rigidly attached to chain links (or to the root), merged into them.
+    pub(super) merged: Vec<MergedLink>,
 }
 
 impl Chain {
@@ -68,6 +119,16 @@ impl Chain {
 
     pub fn tip_link(&self) -> &str {
         &self.tip_link
+    }
+
+    /// The movable joints off the chain and the values they are locked at.
+    pub fn locked_joints(&self) -> &[LockedJoint] {
+        &self.locked
+    }
+
+    /// The links whose inertia is merged into a chain link (fixed children, locked branches).
+    pub fn merged_links(&self) -> &[MergedLink] {
+        &self.merged
     }
 
     /// Gravity acceleration in the root frame (default (0, 0, −9.81)).

@@ -14,11 +14,14 @@ mod regressor;
 pub(crate) mod spatial;
 mod urdf;
 
-pub use chain::{Chain, ChainJoint};
+pub use chain::{Chain, ChainJoint, LockReason, LockedJoint, MergedLink};
 pub use error::RobotModelError;
 pub use kinematics::{Jacobian, Kinematics};
 pub use parameters::RigidInertia;
 pub use pseudo_inverse::{
     PseudoInverse, SingularJacobian, null_space_projector, pseudo_inverse, smallest_singular_value,
 };
-pub use urdf::{MIN_JOINTS, chain_from_urdf_file, chain_from_urdf_str};
+pub use urdf::{
+    JointLocks, MIN_JOINTS, chain_from_urdf_file, chain_from_urdf_file_locked, chain_from_urdf_str,
+    chain_from_urdf_str_locked,
+};

@@ -1,27 +1,44 @@
 //! Building a [`Chain`] from a URDF (urdf-rs).
 //!
-//! The chain runs from the URDF's single root link to a tip link (by default the single leaf).
-//! Revolute and continuous joints become chain joints; fixed joints are folded into the
-//! neighbouring transform, and the inertias of links attached by fixed joints (on the chain or in
-//! side branches made only of fixed joints) are merged into the moving link they ride on. Anything
-//! else — a movable joint off the chain, prismatic/planar/floating joints, several roots — is
-//! refused with a message naming the file.
+//! The chain is the path from the URDF's single root link to a tip link (by default the single
+//! leaf). Revolute and continuous joints on it become chain joints; fixed joints are folded into
+//! the neighbouring transform. Movable joints off the path (fingers, other branches; prismatic
+//! included) are locked: at the value the caller gives, or else the value their `<mimic>` gives,
+//! or else 0, or their lower limit when 0 is outside their range. The inertia of everything rigidly
+//! attached to a chain link — fixed children and locked branches — is merged into that link, as
+//! Pinocchio's reduced models do. Visuals, collisions, meshes, `package://` URIs, transmissions and
+//! gazebo tags are not read. What cannot be used — a prismatic joint on the path, a floating or
+//! planar joint anywhere off it, several roots, an invalid inertial — is refused with a message
+//! naming the file and the element.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use urdf_rs::{JointType, Robot};
 
-use super::chain::{Chain, ChainJoint};
+use super::chain::{Chain, ChainJoint, LockReason, LockedJoint, MergedLink};
 use super::error::RobotModelError;
 use super::parameters::RigidInertia;
 
 /// Fewest joints the task-space controller can use (position and orientation).
 pub const MIN_JOINTS: usize = 6;
 
-/// Reads a URDF file; `tip` names the tip link (default: the single leaf).
+/// Values (m or rad) at which named joints off the chain are locked; see the module doc.
+pub type JointLocks = BTreeMap<String, f64>;
+
+/// Reads a URDF file; `tip` names the tip link (default: the single leaf). Joints off the chain
+/// are locked at their default values.
 pub fn chain_from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+    chain_from_urdf_file_locked(path, tip, &JointLocks::new())
+}
+
+/// As [`chain_from_urdf_file`], with joints off the chain locked at `locks` where given.
+pub fn chain_from_urdf_file_locked(
+    path: &Path,
+    tip: Option<&str>,
+    locks: &JointLocks,
+) -> Result<Chain, RobotModelError> {
     let file = path.display().to_string();
     if path.is_dir() {
         return Err(RobotModelError::Read {
@@ -33,7 +50,7 @@ pub fn chain_from_urdf_file(path: &Path, tip: Option<&str>) -> Result<Chain, Rob
         file: file.clone(),
         message: e.to_string(),
     })?;
-    chain_from_urdf_str(&file, &text, tip)
+    chain_from_urdf_str_locked(&file, &text, tip, locks)
 }
 
 /// Parses URDF text; `file` names it in messages.
@@ -42,11 +59,21 @@ pub fn chain_from_urdf_str(
     text: &str,
     tip: Option<&str>,
 ) -> Result<Chain, RobotModelError> {
+    chain_from_urdf_str_locked(file, text, tip, &JointLocks::new())
+}
+
+/// As [`chain_from_urdf_str`], with joints off the chain locked at `locks` where given.
+pub fn chain_from_urdf_str_locked(
+    file: &str,
+    text: &str,
+    tip: Option<&str>,
+    locks: &JointLocks,
+) -> Result<Chain, RobotModelError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| RobotModelError::Read {
         file: file.to_string(),
         message: e.to_string(),
     })?;
-    ChainBuilder::new(file, &robot)?.build(tip)
+    ChainBuilder::new(file, &robot)?.build(tip, locks)
 }
 
 /// A rigid transform (rotation, translation).
@@ -69,6 +96,22 @@ impl Pose {
         Self {
             rotation: Rotation3::from_euler_angles(roll, pitch, yaw).into_inner(),
             translation: Vector3::from(pose.xyz.0),
+        }
+    }
+
+    /// The motion of a joint of `kind` about (or along) unit `axis` by `value`.
+    fn joint_motion(kind: &JointType, axis: &Vector3<f64>, value: f64) -> Self {
+        match kind {
+            JointType::Prismatic => Self {
+                rotation: Matrix3::identity(),
+                translation: axis * value,
+            },
+            JointType::Revolute | JointType::Continuous => Self {
+                rotation: Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(*axis), value)
+                    .into_inner(),
+                translation: Vector3::zeros(),
+            },
+            _ => Self::identity(),
         }
     }
 
@@ -144,7 +187,7 @@ impl<'a> ChainBuilder<'a> {
         RobotModelError::structure(self.file, message)
     }
 
-    fn build(&self, tip: Option<&str>) -> Result<Chain, RobotModelError> {
+    fn build(&self, tip: Option<&str>, locks: &JointLocks) -> Result<Chain, RobotModelError> {
         let root = self.root()?;
         let tip = self.tip(tip)?;
         let path = self.path_to(tip)?; // joint indices from the root to the tip
@@ -166,7 +209,8 @@ impl<'a> ChainBuilder<'a> {
                 JointType::Fixed => pending = origin,
                 ref other => {
                     return Err(self.error(format!(
-                        "joint {:?} is {}; only revolute, continuous and fixed joints are supported",
+                        "joint {:?} is {} and lies on the chain from {root:?} to {tip:?}; only \
+                         revolute, continuous and fixed joints can be on it (joints off it are locked)",
                         joint.name,
                         joint_type_name(other)
                     )));
@@ -186,9 +230,23 @@ impl<'a> ChainBuilder<'a> {
             self.check_inertial(link_index)
                 .map_err(|why| self.error(format!("link {:?}: {why}", link.name)))?;
         }
+        let locked = self.lock_values(&path, locks)?;
+        let lock_of: HashMap<&str, f64> =
+            locked.iter().map(|l| (l.name.as_str(), l.value)).collect();
         let mut link_inertias = vec![RigidInertia::zero(); joints.len()];
+        let mut merged = Vec::new();
         for (link_index, link) in self.robot.links.iter().enumerate() {
-            let (owner, pose) = self.owner(link.name.as_str(), &owner_of_link)?;
+            let (owner, pose) = self.owner(link.name.as_str(), &owner_of_link, &lock_of)?;
+            let on_chain = owner_of_link.contains_key(link.name.as_str());
+            let moved_by_its_joint = owner.is_some_and(|o| joints[o].link == link.name);
+            if !moved_by_its_joint && link.name != root {
+                merged.push(MergedLink {
+                    link: link.name.clone(),
+                    into: owner.map_or_else(|| root.to_string(), |o| joints[o].link.clone()),
+                    mass: link.inertial.mass.value,
+                    on_chain,
+                });
+            }
             let Some(owner) = owner else { continue }; // rides on the fixed base
             let inertia = self
                 .inertia_of(link_index)
@@ -212,7 +270,135 @@ impl<'a> ChainBuilder<'a> {
             link_inertias,
             nominal_armature: vec![0.0; n],
             gravity: Vector3::new(0.0, 0.0, -9.81),
+            locked,
+            merged,
         })
+    }
+
+    /// The value of every movable joint off `path`: given in `locks`, or from its `<mimic>`, or
+    /// 0, or its lower limit when 0 is outside its range. A name in `locks` that is no such joint
+    /// is an error.
+    fn lock_values(
+        &self,
+        path: &[usize],
+        locks: &JointLocks,
+    ) -> Result<Vec<LockedJoint>, RobotModelError> {
+        let off_chain =
+            |j: usize| !path.contains(&j) && self.robot.joints[j].joint_type != JointType::Fixed;
+        for name in locks.keys() {
+            match self.robot.joints.iter().position(|j| &j.name == name) {
+                None => return Err(self.error(format!("there is no joint {name:?} to lock"))),
+                Some(j) if path.contains(&j) => {
+                    return Err(self.error(format!(
+                        "joint {name:?} is on the chain to the tip: it moves and cannot be locked"
+                    )));
+                }
+                Some(j) if !off_chain(j) => {
+                    return Err(
+                        self.error(format!("joint {name:?} is fixed: there is nothing to lock"))
+                    );
+                }
+                Some(_) => {}
+            }
+        }
+        let mut values: BTreeMap<usize, (f64, LockReason)> = BTreeMap::new();
+        let range = |j: usize| {
+            let joint = &self.robot.joints[j];
+            match joint.joint_type {
+                JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                _ => (joint.limit.lower, joint.limit.upper),
+            }
+        };
+        // Given values and defaults first, then mimics (a mimic of a mimic resolves in turn).
+        let mut mimics = Vec::new();
+        for j in (0..self.robot.joints.len()).filter(|&j| off_chain(j)) {
+            let joint = &self.robot.joints[j];
+            if matches!(
+                joint.joint_type,
+                JointType::Floating | JointType::Planar | JointType::Spherical
+            ) {
+                return Err(self.error(format!(
+                    "joint {:?} is {} and off the chain; only revolute, continuous and prismatic \
+                     joints off it can be locked",
+                    joint.name,
+                    joint_type_name(&joint.joint_type)
+                )));
+            }
+            let (lower, upper) = range(j);
+            if let Some(&value) = locks.get(&joint.name) {
+                if !(value.is_finite() && lower <= value && value <= upper) {
+                    return Err(self.error(format!(
+                        "joint {:?} cannot be locked at {value}: its range is [{lower}, {upper}]",
+                        joint.name
+                    )));
+                }
+                values.insert(j, (value, LockReason::Given));
+            } else if joint.mimic.is_some() {
+                mimics.push(j);
+            } else if lower <= 0.0 && 0.0 <= upper {
+                values.insert(j, (0.0, LockReason::Zero));
+            } else {
+                values.insert(j, (lower, LockReason::LowerLimit));
+            }
+        }
+        while !mimics.is_empty() {
+            let before = mimics.len();
+            let mut waiting = Vec::new();
+            for j in mimics {
+                let joint = &self.robot.joints[j];
+                let mimic = joint.mimic.as_ref().expect("a mimic joint");
+                let master = self.robot.joints.iter().position(|m| m.name == mimic.joint);
+                match master {
+                    None => {
+                        return Err(self.error(format!(
+                            "joint {:?} mimics {:?}, which does not exist",
+                            joint.name, mimic.joint
+                        )));
+                    }
+                    Some(m) if path.contains(&m) => {
+                        return Err(self.error(format!(
+                            "joint {:?} mimics {:?}, a joint of the chain: it moves with the arm and \
+                             cannot be locked; give it a value in the lock list to lock it anyway",
+                            joint.name, mimic.joint
+                        )));
+                    }
+                    Some(m) => match values.get(&m) {
+                        Some(&(v, _)) => {
+                            let value =
+                                mimic.multiplier.unwrap_or(1.0) * v + mimic.offset.unwrap_or(0.0);
+                            let (lower, upper) = range(j);
+                            if !(lower <= value && value <= upper) {
+                                return Err(self.error(format!(
+                                    "joint {:?} mimics {:?} and would be locked at {value}, outside \
+                                     its range [{lower}, {upper}]; give it a value to lock it at",
+                                    joint.name, mimic.joint
+                                )));
+                            }
+                            values.insert(j, (value, LockReason::Mimic(mimic.joint.clone())));
+                        }
+                        None => waiting.push(j),
+                    },
+                }
+            }
+            if waiting.len() == before {
+                return Err(
+                    self.error("the <mimic> joints off the chain mimic each other in a cycle")
+                );
+            }
+            mimics = waiting;
+        }
+        Ok(values
+            .into_iter()
+            .map(|(j, (value, reason))| {
+                let joint = &self.robot.joints[j];
+                LockedJoint {
+                    name: joint.name.clone(),
+                    kind: joint_type_name(&joint.joint_type),
+                    value,
+                    reason,
+                }
+            })
+            .collect())
     }
 
     /// The single link that is no joint's child.
@@ -281,11 +467,12 @@ impl<'a> ChainBuilder<'a> {
     }
 
     /// The movable joint a link rides on and its pose in that joint's frame. Links off the chain
-    /// must hang from it through fixed joints only.
+    /// hang from it through fixed and locked joints (at their `locked` values).
     fn owner(
         &self,
         link: &'a str,
         on_chain: &HashMap<&str, (Option<usize>, Pose)>,
+        locked: &HashMap<&str, f64>,
     ) -> Result<(Option<usize>, Pose), RobotModelError> {
         let mut pose = Pose::identity();
         let mut current = link;
@@ -297,16 +484,27 @@ impl<'a> ChainBuilder<'a> {
                 return Err(self.error(format!("link {link:?} is not connected to the chain")));
             };
             let joint = &self.robot.joints[j];
-            if joint.joint_type != JointType::Fixed {
-                return Err(self.error(format!(
-                    "the tree branches: {} joint {:?} is not on the chain from the root to the tip",
-                    joint_type_name(&joint.joint_type),
-                    joint.name
-                )));
-            }
-            pose = Pose::from_urdf(&joint.origin).then(&pose);
+            let motion = match locked.get(joint.name.as_str()) {
+                None => Pose::identity(),
+                Some(&value) => Pose::joint_motion(&joint.joint_type, &self.unit_axis(j)?, value),
+            };
+            pose = Pose::from_urdf(&joint.origin).then(&motion).then(&pose);
             current = joint.parent.link.as_str();
         }
+    }
+
+    /// Joint `j`'s axis, which must have unit length.
+    fn unit_axis(&self, j: usize) -> Result<Vector3<f64>, RobotModelError> {
+        let joint = &self.robot.joints[j];
+        let axis = Vector3::from(joint.axis.xyz.0);
+        let norm = axis.norm();
+        if !(norm.is_finite() && (norm - 1.0).abs() <= 1e-6) {
+            return Err(self.error(format!(
+                "joint {:?} has axis {:?} of length {norm}; a unit axis is required",
+                joint.name, joint.axis.xyz.0
+            )));
+        }
+        Ok(axis / norm)
     }
 
     /// A link's `<inertial>`: absent (all zero: a massless frame), or finite with mass > 0 and a
@@ -376,14 +574,7 @@ impl<'a> ChainBuilder<'a> {
 
     fn chain_joint(&self, j: usize, origin: Pose) -> Result<ChainJoint, RobotModelError> {
         let joint = &self.robot.joints[j];
-        let axis = Vector3::from(joint.axis.xyz.0);
-        let norm = axis.norm();
-        if !(norm.is_finite() && (norm - 1.0).abs() <= 1e-6) {
-            return Err(self.error(format!(
-                "joint {:?} has axis {:?} of length {norm}; a unit axis is required",
-                joint.name, joint.axis.xyz.0
-            )));
-        }
+        let axis = self.unit_axis(j)?;
         let (lower, upper) = match joint.joint_type {
             JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
             _ => (joint.limit.lower, joint.limit.upper),
@@ -400,7 +591,7 @@ impl<'a> ChainBuilder<'a> {
             link: joint.child.link.clone(),
             origin_rotation: origin.rotation,
             origin_translation: origin.translation,
-            axis: axis / norm,
+            axis,
             lower,
             upper,
             velocity_limit: positive_or_inf(joint.limit.velocity),

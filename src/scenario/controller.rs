@@ -8,6 +8,9 @@ use crate::control::{LambdaConvention, UdDotMethod};
 pub struct ControllerSpec {
     pub urdf: crate::models::ModelSource,
     pub tip: Option<String>,
+    /// URDF joints off the chain (fingers, other branches) locked at these values instead of
+    /// their defaults.
+    pub lock: crate::robot::JointLocks,
     pub rate: f64,
     /// Rotor inertia per joint added to the URDF's nominal model (every law uses it).
     pub nominal_armature: Option<Vec<f64>>,

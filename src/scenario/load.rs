@@ -347,7 +347,76 @@ impl Checker<'_> {
 
     fn plant(&mut self, raw: &RawPlant) -> Result<PlantSpec, ScenarioError> {
         self.remember("plant.model", &raw.model);
-        self.remember("plant.site", &raw.site);
+        let end_effector = match (&raw.site, &raw.body) {
+            (Some(site), None) => {
+                self.remember("plant.site", site);
+                EndEffectorName::Site(site.get_ref().clone())
+            }
+            (None, Some(body)) => {
+                self.remember("plant.body", body);
+                EndEffectorName::Body(body.get_ref().clone())
+            }
+            (Some(_), Some(body)) => {
+                return Err(self.error(
+                    body.span(),
+                    "plant.body",
+                    "give the end effector as plant.site or plant.body, not both",
+                ));
+            }
+            (None, None) => {
+                return Err(self.error(
+                    raw.model.span(),
+                    "plant.site",
+                    "name the end-effector frame: plant.site = \"...\" or plant.body = \"...\"",
+                ));
+            }
+        };
+        let actuators = match raw.actuators.as_ref().map(|a| *a.get_ref()) {
+            None | Some(RawActuators::AsModelled) => ActuatorMode::AsModelled,
+            Some(RawActuators::Torque) => ActuatorMode::Torque,
+        };
+        if let Some(a) = &raw.actuators {
+            self.remember("plant.actuators", a);
+        }
+        let timestep = match &raw.timestep {
+            Some(t) => {
+                self.remember("plant.timestep", t);
+                Some(self.positive("plant.timestep", t)?)
+            }
+            None => None,
+        };
+        let integrator = match &raw.integrator {
+            None => None,
+            Some(name) => {
+                self.remember("plant.integrator", name);
+                Some(Integrator::from_name(name.get_ref()).ok_or_else(|| {
+                    let all: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
+                    self.error(
+                        name.span(),
+                        "plant.integrator",
+                        format!(
+                            "{:?} is not an integrator of libmujoco 2.2.2; it has {}",
+                            name.get_ref(),
+                            all.join(", ")
+                        ),
+                    )
+                })?)
+            }
+        };
+        let ctrl = match &raw.ctrl {
+            None => Default::default(),
+            Some(ctrl) => {
+                self.remember("plant.ctrl", ctrl);
+                if let Some((name, _)) = ctrl.get_ref().iter().find(|(_, v)| !v.is_finite()) {
+                    return Err(self.error(
+                        ctrl.span(),
+                        "plant.ctrl",
+                        format!("{name} needs a finite control"),
+                    ));
+                }
+                ctrl.get_ref().clone()
+            }
+        };
         let friction = raw
             .friction
             .as_ref()
@@ -355,7 +424,11 @@ impl Checker<'_> {
             .transpose()?;
         Ok(PlantSpec {
             model: self.model_source("plant.model", &raw.model)?,
-            site: raw.site.get_ref().clone(),
+            end_effector,
+            actuators,
+            timestep,
+            integrator,
+            ctrl,
             friction,
             overrides: PlantOverrides {
                 damping: self.per_joint("plant.damping", &raw.damping)?,
@@ -409,14 +482,33 @@ impl Checker<'_> {
     }
 
     fn initial(&mut self, raw: &RawInitial) -> Result<InitialState, ScenarioError> {
-        self.remember("initial.q", &raw.q);
-        if raw.q.get_ref().iter().any(|x| !x.is_finite()) {
-            return Err(self.error(raw.q.span(), "initial.q", "needs finite joint angles"));
+        if let Some(key) = &raw.keyframe {
+            self.remember("initial.keyframe", key);
         }
+        let q = match (&raw.q, &raw.keyframe) {
+            (Some(q), _) => {
+                self.remember("initial.q", q);
+                if q.get_ref().iter().any(|x| !x.is_finite()) {
+                    return Err(self.error(q.span(), "initial.q", "needs finite joint angles"));
+                }
+                Some(q.get_ref().clone())
+            }
+            (None, Some(_)) => None,
+            (None, None) => {
+                return Err(ScenarioError::new(
+                    self.file,
+                    None,
+                    "initial.q",
+                    "is required unless initial.keyframe names the start",
+                ));
+            }
+        };
         let qd = match &raw.qd {
             Some(qd) => {
                 self.remember("initial.qd", qd);
-                if qd.get_ref().len() != raw.q.get_ref().len() {
+                if let Some(q) = &q
+                    && qd.get_ref().len() != q.len()
+                {
                     return Err(self.error(
                         qd.span(),
                         "initial.qd",
@@ -430,9 +522,9 @@ impl Checker<'_> {
                         "needs finite joint velocities",
                     ));
                 }
-                qd.get_ref().clone()
+                Some(qd.get_ref().clone())
             }
-            None => vec![0.0; raw.q.get_ref().len()],
+            None => None,
         };
         if let Some(p) = &raw.offset_position {
             self.remember("initial.offset_position", p);
@@ -454,8 +546,9 @@ impl Checker<'_> {
             }),
         };
         Ok(InitialState {
-            q: raw.q.get_ref().clone(),
+            q,
             qd,
+            keyframe: raw.keyframe.as_ref().map(|k| k.get_ref().clone()),
             offset,
         })
     }

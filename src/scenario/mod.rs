@@ -8,6 +8,7 @@ mod raw;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::mujoco::{ActuatorMode, EndEffectorName, Integrator};
 use crate::plant::friction::FrictionLaw;
 use crate::trajectory::Trajectory;
 
@@ -33,7 +34,16 @@ pub struct PlantOverrides {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSpec {
     pub model: ModelSource,
-    pub site: String,
+    /// `[plant] site` or `[plant] body`.
+    pub end_effector: EndEffectorName,
+    /// `[plant] actuators`.
+    pub actuators: ActuatorMode,
+    /// `[plant] timestep`, overriding the MJCF's.
+    pub timestep: Option<f64>,
+    /// `[plant] integrator`, overriding the MJCF's (which need not be one 2.2.2 can parse).
+    pub integrator: Option<Integrator>,
+    /// `[plant.ctrl]`: controls of actuators that do not drive the arm.
+    pub ctrl: std::collections::BTreeMap<String, f64>,
     pub overrides: PlantOverrides,
     /// Friction applied to the plant as joint torques (sizes checked against the model later).
     pub friction: Option<FrictionLaw>,
@@ -42,9 +52,13 @@ pub struct PlantSpec {
 /// Where the arm starts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InitialState {
-    /// The configuration, or the seed of the inverse kinematics when an offset is given.
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
+    /// The configuration, or the seed of the inverse kinematics when an offset is given; `None`:
+    /// the keyframe's arm angles.
+    pub q: Option<Vec<f64>>,
+    /// `None`: at rest.
+    pub qd: Option<Vec<f64>>,
+    /// A named MJCF keyframe to start from (joints off the arm, controls, activations).
+    pub keyframe: Option<String>,
     /// Start pose = trajectory start pose moved by this offset (solved by IK from `q`).
     pub offset: Option<PoseOffset>,
 }

@@ -40,12 +40,29 @@ pub struct RawScenario {
 #[serde(deny_unknown_fields)]
 pub struct RawPlant {
     pub model: Spanned<String>,
-    pub site: Spanned<String>,
+    /// The end-effector frame: a site, or a body's own frame (exactly one of the two).
+    pub site: Option<Spanned<String>>,
+    pub body: Option<Spanned<String>>,
+    /// "as-modelled" (default) or "torque": replace the arm's actuators with torque motors.
+    pub actuators: Option<Spanned<RawActuators>>,
+    /// Overrides the MJCF's timestep, s.
+    pub timestep: Option<Spanned<f64>>,
+    /// Overrides the MJCF's integrator: "Euler", "RK4" or "implicit".
+    pub integrator: Option<Spanned<String>>,
+    /// Controls of actuators that do not drive the arm (a gripper's servo), by actuator name.
+    pub ctrl: Option<Spanned<std::collections::BTreeMap<String, f64>>>,
     pub damping: Option<Spanned<ScalarOrList>>,
     pub frictionloss: Option<Spanned<ScalarOrList>>,
     pub armature: Option<Spanned<ScalarOrList>>,
     /// Friction applied as joint torques from the plant's velocity (unmodelled by the controller).
     pub friction: Option<RawFriction>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawActuators {
+    AsModelled,
+    Torque,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -80,6 +97,8 @@ pub struct RawController {
     pub kind: Option<Spanned<RawControllerKind>>,
     pub urdf: Spanned<String>,
     pub tip: Option<String>,
+    /// URDF joints off the chain locked at these values (m or rad), e.g. open fingers.
+    pub lock: Option<Spanned<std::collections::BTreeMap<String, f64>>>,
     /// Control rate, Hz.
     pub rate: Spanned<f64>,
     /// Nominal rotor inertia per joint (URDF has no field for it): part of every law's model.
@@ -166,8 +185,11 @@ pub struct RawGamma {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawInitial {
-    /// The starting configuration, or the seed of the inverse kinematics when an offset is given.
-    pub q: Spanned<Vec<f64>>,
+    /// The starting configuration, or the seed of the inverse kinematics when an offset is given
+    /// (default: the keyframe's arm angles).
+    pub q: Option<Spanned<Vec<f64>>>,
+    /// Start from this named MJCF keyframe (every joint and control it holds).
+    pub keyframe: Option<Spanned<String>>,
     pub qd: Option<Spanned<Vec<f64>>>,
     /// Start this far (m, base frame) from the trajectory's initial position.
     pub offset_position: Option<Spanned<Vec<f64>>>,

@@ -1,7 +1,10 @@
 //! `check-model`: does the controller's URDF describe the same arm as the MuJoCo plant?
 //!
-//! Joints are paired by order (names compared and reported), then axes, limits and the tip pose
-//! are compared over random configurations within the limits. Inertias are compared for
+//! The plant's arm is the hinge chain from the world to its end-effector frame (a site or a body);
+//! the URDF's is the chain to its tip, with the joints off it locked. Joints are paired by order
+//! (names compared and reported), then axes, limits and the tip pose are compared over random
+//! configurations within the limits (the plant's other joints at their reference positions, or
+//! where a keyframe puts them). Inertias are compared for
 //! information only: the controller adapts its parameters and never uses the plant's.
 
 use std::fmt;
@@ -10,11 +13,16 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
-use crate::mujoco::{Data, Model, MujocoError, ObjectKind};
-use crate::robot::Chain;
+use crate::mujoco::{
+    Arm, Data, EndEffector, EndEffectorName, Model, MujocoError, ObjectKind, actuator_name,
+};
+use crate::robot::{Chain, RigidInertia};
 
-/// Largest deviation (m or rad) that still counts as the same kinematics.
-pub const KINEMATIC_TOLERANCE: f64 = 1e-9;
+/// Largest deviation (m or rad) that still counts as the same kinematics: 1 µm, 1 µrad. Published
+/// models write their constants to about 7 significant digits (Menagerie's Panda hand quaternion
+/// 0.9238795 is 35 nrad from −45°), so a tighter bound would reject faithful pairs; a real
+/// mismatch (a link length or axis wrong) is orders of magnitude larger.
+pub const KINEMATIC_TOLERANCE: f64 = 1e-6;
 
 /// One joint pair, plant and controller.
 #[derive(Debug, Clone)]
@@ -25,9 +33,12 @@ pub struct JointComparison {
     pub limit_deviation: f64,
     /// Plant torque limit and URDF effort limit, when both exist.
     pub torque_limits: Option<(f64, f64)>,
+    /// The plant actuator on this joint, if any.
+    pub actuator: Option<String>,
 }
 
-/// Nominal (URDF) minus plant inertia of the body one joint moves, compared in the world frame.
+/// Nominal (URDF) minus plant inertia of everything one joint moves and no later joint does
+/// (welded bodies and, on the plant, fingers where they stand), in the world frame.
 #[derive(Debug, Clone)]
 pub struct InertiaComparison {
     pub link: String,
@@ -43,7 +54,8 @@ pub struct InertiaComparison {
 pub struct ModelCheckReport {
     pub plant: String,
     pub urdf: String,
-    pub site: String,
+    /// The plant's end-effector frame, e.g. "site flange" or "body hand".
+    pub end_effector: String,
     pub tip: String,
     pub samples: usize,
     pub joints: Vec<JointComparison>,
@@ -86,34 +98,41 @@ impl ModelCheckReport {
     }
 }
 
-/// Compares `model` (with tip site `site`) against `chain` on `samples` random configurations.
+/// Compares `model` (with its end-effector frame `end_effector`) against `chain` on `samples`
+/// random configurations.
 pub fn check_model(
     model: Arc<Model>,
-    site: &str,
+    end_effector: &EndEffectorName,
+    keyframe: Option<&str>,
     chain: &Chain,
     samples: usize,
     seed: u64,
 ) -> Result<ModelCheckReport, MujocoError> {
     let n = chain.dof();
     let invalid = |m: String| MujocoError::InvalidArgument(m);
-    if model.njnt() != n || model.nq() != n || model.nv() != n {
+    let arm = EndEffector::resolve(&model, end_effector)
+        .and_then(|ee| Arm::of(&model, ee))
+        .map_err(|why| invalid(format!("{}: {why}", model.source_name())))?;
+    let frame = arm.end_effector;
+    if arm.dof() != n {
         return Err(invalid(format!(
-            "{} has {} joints (nq = {}), {} has {n}: they cannot describe the same arm",
+            "{} has {} arm joints from the world to its {}, {} has {n}: they cannot describe the \
+             same arm",
             model.source_name(),
-            model.njnt(),
-            model.nq(),
+            arm.dof(),
+            frame.describe(&model),
             chain.source()
         )));
     }
-    let site_id = model.id(ObjectKind::Site, site).ok_or_else(|| {
-        invalid(format!(
-            "{} has no site named {site:?}",
-            model.source_name()
-        ))
-    })?;
 
-    let joints = compare_joints(&model, chain);
+    let joints = compare_joints(&model, &arm, chain);
     let mut data = Data::new(model.clone())?;
+    if let Some(name) = keyframe {
+        let key = model
+            .id(ObjectKind::Key, name)
+            .ok_or_else(|| invalid(format!("{} has no keyframe {name:?}", model.source_name())))?;
+        data.reset_to_keyframe(key)?;
+    }
     let mut rng = StdRng::seed_from_u64(seed);
     let (mut position, mut orientation, mut axis_angle, mut anchor_distance) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -129,26 +148,26 @@ pub fn check_model(
                 rng.random_range(lo..hi)
             })
             .collect();
-        data.qpos_mut().copy_from_slice(&q);
+        write_arm(&mut data, &arm, &q);
         data.kinematics()?;
         let kin = chain.kinematics(&q);
-        let p = Vector3::from(data.site_position(site_id)?);
-        let r = Matrix3::from_row_slice(&data.site_rotation(site_id)?);
+        let (p, r) = data.frame_pose(&frame)?;
+        let (p, r) = (Vector3::from(p), Matrix3::from_row_slice(&r));
         position = position.max((p - kin.tip_position).norm());
         orientation = orientation.max(rotation_angle(&(r.transpose() * kin.tip_rotation)));
         for j in 0..n {
-            let (anchor, axis) = data.joint_axis(j)?;
+            let (anchor, axis) = data.joint_axis(arm.joints[j])?;
             let (anchor, axis) = (Vector3::from(anchor), Vector3::from(axis));
             let ours = kin.axes[j];
             axis_angle = axis_angle.max(axis.cross(&ours).norm().atan2(axis.dot(&ours)));
             anchor_distance = anchor_distance.max((anchor - kin.origins[j]).cross(&ours).norm());
         }
     }
-    let inertias = compare_inertias(&mut data, chain)?;
+    let inertias = compare_inertias(&mut data, &arm, chain)?;
     Ok(ModelCheckReport {
         plant: model.source_name().to_string(),
         urdf: chain.source().to_string(),
-        site: site.to_string(),
+        end_effector: frame.describe(&model),
         tip: chain.tip_link().to_string(),
         samples,
         joints,
@@ -160,66 +179,96 @@ pub fn check_model(
     })
 }
 
-fn compare_joints(model: &Model, chain: &Chain) -> Vec<JointComparison> {
+/// Writes the arm's angles into `qpos`, leaving the other joints where they are.
+fn write_arm(data: &mut Data, arm: &Arm, q: &[f64]) {
+    let qpos = data.qpos_mut();
+    for (&adr, &x) in arm.qpos.iter().zip(q) {
+        qpos[adr] = x;
+    }
+}
+
+/// The joint-torque limit an arm joint's actuator imposes, as far as the model says: its force
+/// range (times its gear), else a motor's control range times its gear.
+fn actuator_torque_limit(model: &Model, joint: usize) -> Option<(usize, f64)> {
+    let a = (0..model.nu()).find(|&a| model.actuator_trnid()[2 * a] == joint as i32)?;
+    let gear = model.actuator_gear()[6 * a].abs();
+    if model.actuator_forcelimited()[a] != 0 {
+        Some((a, model.actuator_forcerange()[2 * a + 1] * gear))
+    } else if model.actuator_ctrllimited()[a] != 0 {
+        Some((a, model.actuator_ctrlrange()[2 * a + 1] * gear))
+    } else {
+        None
+    }
+}
+
+fn compare_joints(model: &Model, arm: &Arm, chain: &Chain) -> Vec<JointComparison> {
     chain
         .joints()
         .iter()
-        .enumerate()
-        .map(|(j, urdf)| {
+        .zip(&arm.joints)
+        .map(|(urdf, &j)| {
             let (lo, hi) = if model.jnt_limited()[j] != 0 {
                 (model.jnt_range()[2 * j], model.jnt_range()[2 * j + 1])
             } else {
                 (f64::NEG_INFINITY, f64::INFINITY)
             };
             let gap = |a: f64, b: f64| if a == b { 0.0 } else { (a - b).abs() };
-            let actuator = (0..model.nu()).find(|&a| {
-                model.actuator_trnid()[2 * a] == j as i32 && model.actuator_ctrllimited()[a] != 0
-            });
             JointComparison {
                 plant_name: model.name(ObjectKind::Joint, j),
                 urdf_name: urdf.name.clone(),
                 limit_deviation: gap(lo, urdf.lower).max(gap(hi, urdf.upper)),
-                torque_limits: actuator.map(|a| {
-                    let gear = model.actuator_gear()[6 * a];
-                    (
-                        model.actuator_ctrlrange()[2 * a + 1] * gear,
-                        urdf.effort_limit,
-                    )
-                }),
+                torque_limits: actuator_torque_limit(model, j)
+                    .map(|(_, limit)| (limit, urdf.effort_limit)),
+                actuator: actuator_torque_limit(model, j).map(|(a, _)| actuator_name(model, a)),
             }
         })
         .collect()
 }
 
-/// Inertias compared at the model's reference configuration, in the world frame, so that the
-/// two descriptions may use different link frames.
-fn compare_inertias(data: &mut Data, chain: &Chain) -> Result<Vec<InertiaComparison>, MujocoError> {
+/// Inertias compared at θ = 0 (the plant's other joints where the keyframe, if any, put them), in the
+/// world frame, so that the two descriptions may use different link frames.
+fn compare_inertias(
+    data: &mut Data,
+    arm: &Arm,
+    chain: &Chain,
+) -> Result<Vec<InertiaComparison>, MujocoError> {
     let model = data.model().clone();
     let q = vec![0.0; chain.dof()];
-    data.qpos_mut().copy_from_slice(&q);
+    write_arm(data, arm, &q);
     data.kinematics()?;
     let kin = chain.kinematics(&q);
-    let mut out = Vec::with_capacity(chain.dof());
-    for (j, joint) in chain.joints().iter().enumerate() {
-        let body = model.jnt_bodyid()[j] as usize;
+    let mut plant = vec![RigidInertia::zero(); chain.dof()];
+    for body in 1..model.nbody() {
+        let Some(j) = arm.joint_moving(&model, body) else {
+            continue;
+        };
         let (com, frame) = data.body_inertia_frame(body)?;
         let frame = Matrix3::from_row_slice(&frame);
-        let principal = &model.body_inertia()[3 * body..3 * body + 3];
-        let plant_inertia =
-            frame * Matrix3::from_diagonal(&Vector3::from_row_slice(principal)) * frame.transpose();
-        let nominal = chain.link_inertia(j);
-        let r = kin.rotations[j];
-        let urdf_com = kin.origins[j] + r * nominal.com;
-        let urdf_inertia = r * nominal.inertia_com * r.transpose();
-        out.push(InertiaComparison {
-            link: joint.link.clone(),
-            plant_mass: model.body_mass()[body],
-            urdf_mass: nominal.mass,
-            com_distance: (urdf_com - Vector3::from(com)).norm(),
-            inertia_difference: (urdf_inertia - plant_inertia).norm(),
+        let principal = Vector3::from_row_slice(&model.body_inertia()[3 * body..3 * body + 3]);
+        plant[j] = plant[j].combine(&RigidInertia {
+            mass: model.body_mass()[body],
+            com: Vector3::from(com),
+            inertia_com: frame * Matrix3::from_diagonal(&principal) * frame.transpose(),
         });
     }
-    Ok(out)
+    Ok(chain
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            let nominal = chain.link_inertia(j);
+            let r = kin.rotations[j];
+            let urdf_com = kin.origins[j] + r * nominal.com;
+            let urdf_inertia = r * nominal.inertia_com * r.transpose();
+            InertiaComparison {
+                link: joint.link.clone(),
+                plant_mass: plant[j].mass,
+                urdf_mass: nominal.mass,
+                com_distance: (urdf_com - plant[j].com).norm(),
+                inertia_difference: (urdf_inertia - plant[j].inertia_com).norm(),
+            }
+        })
+        .collect())
 }
 
 /// The rotation angle of a rotation matrix, accurate near 0 and π.
@@ -234,7 +283,7 @@ fn rotation_angle(r: &Matrix3<f64>) -> f64 {
 
 impl fmt::Display for ModelCheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "plant  {} (site {})", self.plant, self.site)?;
+        writeln!(f, "plant  {} ({})", self.plant, self.end_effector)?;
         writeln!(f, "urdf   {} (tip {})", self.urdf, self.tip)?;
         writeln!(f, "\njoints (paired by order)")?;
         writeln!(

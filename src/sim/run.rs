@@ -13,7 +13,7 @@ use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::truth::true_parameters;
 use crate::control::subtask::joint_limit_margin;
 use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
-use crate::mujoco::{MujocoError, MujocoPlant};
+use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
 use crate::robot::{RobotModelError, smallest_singular_value};
@@ -75,10 +75,12 @@ pub struct Run {
     pub controller: Box<dyn Controller>,
     /// The plant's true φ, for the Lyapunov probe only.
     pub true_phi: DVector<f64>,
-    /// The plant's end-effector site (the true end-effector frame, for display).
-    pub site: usize,
+    /// The plant's end-effector frame (site or body; the true end-effector frame).
+    pub end_effector: EndEffector,
     /// Friction applied to the plant as joint torques, if the scenario has any.
     pub friction: Option<FrictionLaw>,
+    /// The friction torque on each arm joint over the last physics step.
+    pub(super) friction_torque: Vec<f64>,
     /// What the controller measures, when the scenario disturbs it.
     pub(super) measurement: Option<Measurement>,
     /// With a measurement disturbance: the true end-effector's quaternion branches.
@@ -90,8 +92,8 @@ pub struct Run {
 }
 
 impl Run {
-    /// Welds a payload (centre of mass in the site frame, principal moments along the axes of the
-    /// body carrying the site) to that body, and updates the probe's true φ.
+    /// Welds a payload (centre of mass in the end-effector frame, principal moments along the axes
+    /// of the body carrying that frame) to that body, and updates the probe's true φ.
     fn attach_payload(
         &mut self,
         mass: f64,
@@ -99,31 +101,35 @@ impl Run {
         inertia: &Vector3<f64>,
     ) -> Result<(), MujocoError> {
         let model = self.plant.model().clone();
-        let body = model.site_bodyid()[self.site] as usize;
-        let sp = Vector3::from_row_slice(&model.site_pos()[3 * self.site..3 * self.site + 3]);
-        let sq = &model.site_quat()[4 * self.site..4 * self.site + 4];
+        let body = self.end_effector.body(&model);
+        let (sp, sq) = self.end_effector.pose_in_body(&model);
         let rotation = UnitQuaternion::from_quaternion(Quaternion::new(sq[0], sq[1], sq[2], sq[3]));
-        let com_body = sp + rotation * com;
+        let com_body = Vector3::from(sp) + rotation * com;
         drop(model);
-        let data = self.plant.data_mut();
         // mj_setConst and the truth computation both move the state: keep it.
-        let (q, qd) = (data.qpos().to_vec(), data.qvel().to_vec());
-        data.attach_payload(body, mass, com_body.into(), (*inertia).into())?;
-        self.true_phi = true_parameters(data, self.controller.chain())?;
+        let (q, qd) = (
+            self.plant.positions().to_vec(),
+            self.plant.velocities().to_vec(),
+        );
+        self.plant
+            .data_mut()
+            .attach_payload(body, mass, com_body.into(), (*inertia).into())?;
+        self.true_phi = true_parameters(&mut self.plant, self.controller.chain())?;
         self.plant.set_state(&q, &qd)
     }
 
-    /// Sets (or clears) the external force at the end-effector site: force and the torque it makes
-    /// about the site body's centre of mass, where MuJoCo applies `xfrc_applied`.
+    /// Sets (or clears) the external force at the end-effector frame: force and the torque it
+    /// makes about that body's centre of mass, where MuJoCo applies `xfrc_applied`.
     fn apply_pulse(&mut self, force: Option<Vector3<f64>>) {
-        let body = self.plant.model().site_bodyid()[self.site] as usize;
+        let body = self.end_effector.body(self.plant.model());
+        let frame = self.end_effector;
         let data = self.plant.data_mut();
         let wrench = match force {
             None => [0.0; 6],
             Some(f) => {
                 let site = data
-                    .site_position(self.site)
-                    .map(Vector3::from)
+                    .frame_pose(&frame)
+                    .map(|(p, _)| Vector3::from(p))
                     .unwrap_or_default();
                 let com = data
                     .body_inertia_frame(body)
@@ -174,10 +180,11 @@ impl Run {
         qd: &[f64],
         desired: &DesiredState,
     ) -> Result<TrueStateSample, MujocoError> {
+        let frame = self.end_effector;
         let data = self.plant.data_mut();
         data.kinematics()?;
-        let position = Vector3::from(data.site_position(self.site)?);
-        let rotation = Matrix3::from_row_slice(&data.site_rotation(self.site)?);
+        let (position, rotation) = data.frame_pose(&frame)?;
+        let (position, rotation) = (Vector3::from(position), Matrix3::from_row_slice(&rotation));
         let tracker = self.truth.as_mut().expect("a truth tracker");
         let errors = tracker.track(&position, &rotation, desired).errors;
         let lyapunov = match (
@@ -416,7 +423,7 @@ impl Run {
                 applied_torque: &applied,
                 saturated: &saturated,
                 phi_hat: self.controller.parameter_estimate(),
-                friction_torque: self.plant.data().qfrc_applied(),
+                friction_torque: &self.friction_torque,
                 sigma_min,
                 lyapunov,
                 lyapunov_increase: derived.lyapunov_increase,
@@ -465,9 +472,8 @@ impl Run {
                 pulse_active = pulse.is_some();
                 self.apply_pulse(pulse.map(|(f, _)| f));
                 if let Some(law) = &self.friction {
-                    let data = self.plant.data_mut();
-                    let velocities = data.qvel().to_vec();
-                    law.applied(&velocities, data.qfrc_applied_mut());
+                    law.applied(self.plant.velocities(), &mut self.friction_torque);
+                    self.plant.apply_joint_forces(&self.friction_torque);
                 }
                 if let Err(err) = self.plant.step() {
                     end = plant_end(t, err);

@@ -1,8 +1,6 @@
 //! Building a run from a scenario: the plant with its overrides, the controller the scenario
 //! names, the start pose, and the truth the harness keeps for its probes.
 
-use std::sync::Arc;
-
 use nalgebra::{DVector, Vector6};
 
 use super::initial::solve_pose;
@@ -14,7 +12,7 @@ use crate::control::{
     OperationalSpaceController, PdGravityController, PoseErrorTracker, SubTask, TaskSpaceGains,
     TrackingController,
 };
-use crate::mujoco::{MujocoPlant, ObjectKind};
+use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
 use crate::robot::Chain;
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::scenario::{
@@ -48,43 +46,64 @@ impl Run {
         let chain = scenario
             .controller
             .urdf
-            .load_urdf(scenario.controller.tip.as_deref())
+            .load_urdf(
+                scenario.controller.tip.as_deref(),
+                &scenario.controller.lock,
+            )
             .map_err(|e| scenario.error_at("controller.urdf", e.to_string()))?;
         let n = chain.dof();
         let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
 
-        let mut model = scenario
-            .plant
-            .model
-            .load_mjcf()
-            .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
-        if model.njnt() != n {
+        let source = &scenario.plant.model;
+        let mut model = match scenario.plant.integrator {
+            None => source.load_mjcf(),
+            Some(integrator) => source.load_mjcf_with_integrator(integrator),
+        }
+        .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
+        let ee_key = match scenario.plant.end_effector {
+            EndEffectorName::Body(_) => "plant.body",
+            _ => "plant.site",
+        };
+        let arm = EndEffector::resolve(&model, &scenario.plant.end_effector)
+            .and_then(|ee| Arm::of(&model, ee))
+            .map_err(|why| scenario.error_at(ee_key, format!("{}: {why}", model.source_name())))?;
+        if arm.dof() != n {
             return Err(scenario
                 .error_at(
                     "plant.model",
                     format!(
-                        "{} has {} joints; the URDF chain has {n}",
+                        "{} has {} arm joints from the world to its {}; the URDF chain has {n}",
                         model.source_name(),
-                        model.njnt()
+                        arm.dof(),
+                        arm.end_effector.describe(&model)
                     ),
                 )
                 .into());
         }
+        if let Some(timestep) = scenario.plant.timestep {
+            model.set_timestep(timestep);
+        }
         let overrides = &scenario.plant.overrides;
-        if let Some(v) = &overrides.damping {
-            model
-                .dof_damping_mut()
-                .copy_from_slice(&each_joint("plant.damping", v)?);
-        }
-        if let Some(v) = &overrides.frictionloss {
-            model
-                .dof_frictionloss_mut()
-                .copy_from_slice(&each_joint("plant.frictionloss", v)?);
-        }
-        if let Some(v) = &overrides.armature {
-            model
-                .dof_armature_mut()
-                .copy_from_slice(&each_joint("plant.armature", v)?);
+        for (key, values, target) in [
+            ("plant.damping", &overrides.damping, DofArray::Damping),
+            (
+                "plant.frictionloss",
+                &overrides.frictionloss,
+                DofArray::Frictionloss,
+            ),
+            ("plant.armature", &overrides.armature, DofArray::Armature),
+        ] {
+            if let Some(v) = values {
+                let values = each_joint(key, v)?;
+                let all = match target {
+                    DofArray::Damping => model.dof_damping_mut(),
+                    DofArray::Frictionloss => model.dof_frictionloss_mut(),
+                    DofArray::Armature => model.dof_armature_mut(),
+                };
+                for (&dof, &x) in arm.dofs.iter().zip(&values) {
+                    all[dof] = x;
+                }
+            }
         }
         let friction = scenario.plant.friction.clone();
         if let Some(law) = &friction {
@@ -115,19 +134,22 @@ impl Run {
             })
             .transpose()?;
         let timestep = model.timestep();
-        let site = model
-            .id(ObjectKind::Site, &scenario.plant.site)
-            .ok_or_else(|| {
-                scenario.error_at(
-                    "plant.site",
-                    format!(
-                        "{} has no site {:?}",
-                        model.source_name(),
-                        scenario.plant.site
-                    ),
-                )
-            })?;
-        let mut plant = MujocoPlant::new(Arc::new(model))?;
+        let options = PlantOptions {
+            end_effector: scenario.plant.end_effector.clone(),
+            actuators: scenario.plant.actuators,
+        };
+        let mut plant = MujocoPlant::with_options(model, &options)?;
+        let end_effector = plant.arm().end_effector;
+        if let Some(key) = &scenario.initial.keyframe {
+            plant
+                .reset_to_keyframe(key)
+                .map_err(|e| scenario.error_at("initial.keyframe", e.to_string()))?;
+        }
+        for (actuator, &value) in &scenario.plant.ctrl {
+            plant
+                .set_other_control(actuator, value)
+                .map_err(|e| scenario.error_at("plant.ctrl", e.to_string()))?;
+        }
 
         let ratio = 1.0 / (scenario.controller.rate * timestep);
         let steps_per_tick = ratio.round() as usize;
@@ -142,26 +164,43 @@ impl Run {
                 .into());
         }
 
-        // Place the arm.
+        // Place the arm: from initial.q, else from the keyframe's arm angles.
         let initial = &scenario.initial;
-        if initial.q.len() != n {
+        let (seed, seed_key) = match (&initial.q, &initial.keyframe) {
+            (Some(q), _) => (q.clone(), "initial.q"),
+            (None, Some(key)) => (
+                plant.keyframe_arm_positions(key).unwrap_or_default(),
+                "initial.keyframe",
+            ),
+            (None, None) => return Err(scenario.error_at("initial.q", "is required").into()),
+        };
+        if seed.len() != n {
             return Err(scenario
                 .error_at(
-                    "initial.q",
-                    format!("has {} angles; the arm has {n} joints", initial.q.len()),
+                    seed_key,
+                    format!("has {} angles; the arm has {n} joints", seed.len()),
+                )
+                .into());
+        }
+        let qd0 = initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
+        if qd0.len() != n {
+            return Err(scenario
+                .error_at(
+                    "initial.qd",
+                    format!("has {} velocities; the arm has {n} joints", qd0.len()),
                 )
                 .into());
         }
         let start = scenario.trajectory.sample(0.0);
         let q0 = match &initial.offset {
-            None => initial.q.clone(),
+            None => seed.clone(),
             Some(offset) => {
                 let target_p = start.position + offset.position;
                 let target_r = offset.rotation * start.rotation;
-                let (q, ep, er) = solve_pose(&chain, &initial.q, &target_p, &target_r);
+                let (q, ep, er) = solve_pose(&chain, &seed, &target_p, &target_r);
                 if ep > 1e-6 || er > 1e-6 {
                     return Err(scenario
-                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from initial.q (IK left {ep:.2e} m, {er:.2e} rad)"))
+                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from {seed_key} (IK left {ep:.2e} m, {er:.2e} rad)"))
                         .into());
                 }
                 q
@@ -171,7 +210,7 @@ impl Run {
             if q < joint.lower || q > joint.upper {
                 return Err(scenario
                     .error_at(
-                        "initial.q",
+                        seed_key,
                         format!(
                             "joint {} starts at {q:.4} rad, outside [{}, {}]",
                             j + 1,
@@ -189,8 +228,8 @@ impl Run {
         )
         .angle();
 
-        let true_phi = true_parameters(plant.data_mut(), &chain)?;
-        plant.set_state(&q0, &initial.qd)?;
+        let true_phi = true_parameters(&mut plant, &chain)?;
+        plant.set_state(&q0, &qd0)?;
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
         let controller = build_controller(&scenario, chain, &q0)?;
         Ok(Self {
@@ -198,8 +237,9 @@ impl Run {
             plant,
             controller,
             true_phi,
-            site,
+            end_effector,
             friction,
+            friction_torque: vec![0.0; n],
             truth: measurement.as_ref().map(|_| PoseErrorTracker::default()),
             measurement,
             steps_per_tick,
@@ -208,6 +248,13 @@ impl Run {
             initial_orientation_error,
         })
     }
+}
+
+/// The per-dof arrays of the model a scenario may override.
+enum DofArray {
+    Damping,
+    Frictionloss,
+    Armature,
 }
 
 /// `values` for every joint: one value for all, or one per joint.

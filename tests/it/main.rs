@@ -13,6 +13,7 @@ mod fuzz;
 mod mujoco_dynamics;
 mod mujoco_engine;
 mod mujoco_loading;
+mod own_robot;
 mod pseudo_inverse;
 mod recording;
 mod reports;

@@ -158,7 +158,7 @@ fn the_plant_refuses_models_that_are_not_torque_driven_serial_arms() {
                 r#"<motor joint="j2" ctrlrange="-5 5" ctrllimited="true"/>"#,
                 "",
             ),
-            "actuators",
+            "has no actuator",
         ),
         (
             "position servo",

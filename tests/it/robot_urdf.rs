@@ -46,8 +46,18 @@ fn each_unusable_urdf_gets_its_own_clear_error() {
             r#"<joint name="joint7" type="revolute">"#,
             r#"<joint name="joint7" type="fixed">"#,
         );
+    let floating_branch = with_extra(
+        r#"<link name="puck"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.1"/>
+           <inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <joint name="loose" type="floating"><parent link="link3"/><child link="puck"/></joint>"#,
+    );
     let cases: [(&str, &str, Option<&str>, &str); 8] = [
-        ("branching.urdf", &moving_branch, Some("flange"), "branches"),
+        (
+            "floating-branch.urdf",
+            &floating_branch,
+            Some("flange"),
+            "floating and off the chain",
+        ),
         ("two-leaves.urdf", &moving_branch, None, "name the tip"),
         ("disconnected.urdf", &second_root, None, "disconnected"),
         ("prismatic.urdf", &prismatic, None, "prismatic"),
@@ -73,6 +83,60 @@ fn each_unusable_urdf_gets_its_own_clear_error() {
             .unwrap_or_default();
         assert!(shown.contains(name), "{shown}");
     }
+}
+
+#[test]
+fn joints_off_the_chain_are_locked_and_their_links_merged() {
+    // A camera on a pan joint beside link 3, 5 cm out along the pan axis's x: locked at 0 by
+    // default, at a given angle on request; either way its mass rides on link 3.
+    let extra = r#"<link name="camera"><inertial><origin xyz="0.05 0 0" rpy="0 0 0"/><mass value="0.3"/>
+        <inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+        <joint name="pan" type="revolute"><parent link="link3"/><child link="camera"/>
+        <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>"#;
+    let text = with_extra(extra);
+    let plain = panda_chain();
+    let h = |c: &mjharness::robot::Chain| c.link_inertia(2).com * c.link_inertia(2).mass;
+    let at_zero = chain_from_urdf_str("camera.urdf", &text, Some("flange")).expect("chain");
+    assert_eq!(at_zero.dof(), 7);
+    assert_eq!(at_zero.locked_joints().len(), 1);
+    assert_eq!(at_zero.locked_joints()[0].value, 0.0);
+    assert!((at_zero.link_inertia(2).mass - plain.link_inertia(2).mass - 0.3).abs() < 1e-12);
+    assert!((h(&at_zero) - h(&plain) - Vector3::new(0.015, 0.0, 0.0)).norm() < 1e-12);
+    // Locked at 90°, the camera's centre of mass has turned onto link 3's y axis.
+    let locks = [("pan".to_string(), std::f64::consts::FRAC_PI_2)]
+        .into_iter()
+        .collect();
+    let turned =
+        mjharness::robot::chain_from_urdf_str_locked("camera.urdf", &text, Some("flange"), &locks)
+            .expect("chain");
+    assert!((h(&turned) - h(&plain) - Vector3::new(0.0, 0.015, 0.0)).norm() < 1e-12);
+    // Outside its range, on the chain, or unknown: refused, naming the joint.
+    for (name, value, expected) in [
+        ("pan", 2.5, "cannot be locked at 2.5"),
+        ("joint4", -1.0, "is on the chain"),
+        ("tilt", 0.0, "no joint \"tilt\""),
+    ] {
+        let locks = [(name.to_string(), value)].into_iter().collect();
+        let err = mjharness::robot::chain_from_urdf_str_locked(
+            "camera.urdf",
+            &text,
+            Some("flange"),
+            &locks,
+        )
+        .expect_err("refused")
+        .to_string();
+        assert!(
+            err.contains(expected) && err.contains("camera.urdf"),
+            "{err}"
+        );
+    }
+    // A joint whose 0 is outside its range is locked at its lower limit.
+    let shifted = text.replace(
+        r#"lower="-2" upper="2" effort="1""#,
+        r#"lower="0.2" upper="2" effort="1""#,
+    );
+    let chain = chain_from_urdf_str("camera.urdf", &shifted, Some("flange")).expect("chain");
+    assert_eq!(chain.locked_joints()[0].value, 0.2);
 }
 
 #[test]

@@ -310,8 +310,12 @@ orientation = {{ type = "hold", rotation = {{ quat_wxyz = {quat} }} }}
 fn initial_ud(text: &str) -> Vec<f64> {
     let scenario = load_scenario_str("probe.toml", text, Path::new("")).expect("scenario");
     let desired = scenario.trajectory.sample(0.0);
-    let q0 = scenario.initial.q.clone();
-    let chain = scenario.controller.urdf.load_urdf(None).expect("URDF");
+    let q0 = scenario.initial.q.clone().expect("initial.q");
+    let chain = scenario
+        .controller
+        .urdf
+        .load_urdf(None, &Default::default())
+        .expect("URDF");
     adaptive_controller(&scenario, chain)
         .expect("the adaptive law")
         .desired_joint_velocity(0.0, &q0, &desired)

@@ -75,6 +75,20 @@ impl Checker<'_> {
         Ok(ControllerSpec {
             urdf: self.model_source("controller.urdf", &raw.urdf)?,
             tip: raw.tip.clone(),
+            lock: match &raw.lock {
+                None => Default::default(),
+                Some(lock) => {
+                    self.remember("controller.lock", lock);
+                    if let Some((name, _)) = lock.get_ref().iter().find(|(_, v)| !v.is_finite()) {
+                        return Err(self.error(
+                            lock.span(),
+                            "controller.lock",
+                            format!("{name} needs a finite value"),
+                        ));
+                    }
+                    lock.get_ref().clone()
+                }
+            },
             rate,
             nominal_armature: self
                 .per_joint("controller.nominal_armature", &raw.nominal_armature)?,
