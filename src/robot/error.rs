@@ -7,6 +7,9 @@ pub enum RobotModelError {
     Read { file: String, message: String },
     #[error("URDF {file}: {message}")]
     Structure { file: String, message: String },
+    /// A requested joint lock cannot be applied (no such joint, on the chain, out of range).
+    #[error("URDF {file}: {message}")]
+    Lock { file: String, message: String },
 }
 
 impl RobotModelError {

@@ -187,6 +187,13 @@ impl<'a> ChainBuilder<'a> {
         RobotModelError::structure(self.file, message)
     }
 
+    fn lock_error(&self, message: impl Into<String>) -> RobotModelError {
+        RobotModelError::Lock {
+            file: self.file.to_string(),
+            message: message.into(),
+        }
+    }
+
     fn build(&self, tip: Option<&str>, locks: &JointLocks) -> Result<Chain, RobotModelError> {
         let root = self.root()?;
         let tip = self.tip(tip)?;
@@ -287,9 +294,9 @@ impl<'a> ChainBuilder<'a> {
             |j: usize| !path.contains(&j) && self.robot.joints[j].joint_type != JointType::Fixed;
         for name in locks.keys() {
             match self.robot.joints.iter().position(|j| &j.name == name) {
-                None => return Err(self.error(format!("there is no joint {name:?} to lock"))),
+                None => return Err(self.lock_error(format!("there is no joint {name:?} to lock"))),
                 Some(j) if path.contains(&j) => {
-                    return Err(self.error(format!(
+                    return Err(self.lock_error(format!(
                         "joint {name:?} is on the chain to the tip: it moves and cannot be locked"
                     )));
                 }
@@ -327,7 +334,7 @@ impl<'a> ChainBuilder<'a> {
             let (lower, upper) = range(j);
             if let Some(&value) = locks.get(&joint.name) {
                 if !(value.is_finite() && lower <= value && value <= upper) {
-                    return Err(self.error(format!(
+                    return Err(self.lock_error(format!(
                         "joint {:?} cannot be locked at {value}: its range is [{lower}, {upper}]",
                         joint.name
                     )));

@@ -288,8 +288,8 @@ impl fmt::Display for ModelCheckReport {
         writeln!(f, "\njoints (paired by order)")?;
         writeln!(
             f,
-            "  {:<14} {:<14} {:>12} {:>18}",
-            "plant", "urdf", "limits Δ", "torque / effort"
+            "  {:<14} {:<14} {:>12} {:>18}  {:<12}",
+            "plant", "urdf", "limits Δ", "torque / effort", "actuator"
         )?;
         for j in &self.joints {
             let torque = j
@@ -302,8 +302,12 @@ impl fmt::Display for ModelCheckReport {
             };
             writeln!(
                 f,
-                "  {:<14} {:<14} {:>12.3e} {:>18}{mark}",
-                j.plant_name, j.urdf_name, j.limit_deviation, torque
+                "  {:<14} {:<14} {:>12.3e} {:>18}  {:<12}{mark}",
+                j.plant_name,
+                j.urdf_name,
+                j.limit_deviation,
+                torque,
+                j.actuator.as_deref().unwrap_or("-")
             )?;
         }
         writeln!(

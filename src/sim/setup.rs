@@ -13,8 +13,8 @@ use crate::control::{
     TrackingController,
 };
 use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
-use crate::robot::Chain;
 use crate::robot::parameters::PARAMS_PER_JOINT;
+use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{
     AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters,
     OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind,
@@ -50,7 +50,13 @@ impl Run {
                 scenario.controller.tip.as_deref(),
                 &scenario.controller.lock,
             )
-            .map_err(|e| scenario.error_at("controller.urdf", e.to_string()))?;
+            .map_err(|e| {
+                let key = match e {
+                    RobotModelError::Lock { .. } => "controller.lock",
+                    _ => "controller.urdf",
+                };
+                scenario.error_at(key, e.to_string())
+            })?;
         let n = chain.dof();
         let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
 

@@ -125,6 +125,43 @@ fn the_cli_summarises_a_model() {
     }
 }
 
+/// Joints and actuators off the arm (a passive second chain here) are simulated as modelled; the
+/// arm is the hinge chain to the end-effector frame.
+#[test]
+fn joints_off_the_arm_are_simulated_and_never_part_of_it() {
+    let xml = r#"<mujoco><compiler angle="radian" autolimits="true"/><option timestep="0.001"/><worldbody>
+        <body name="a"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="j1" type="hinge" axis="0 0 1"/>
+        <body name="b" pos="0 0 0.3"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="j2" type="hinge" axis="0 1 0"/><site name="tip" pos="0 0 0.2"/></body></body>
+        <body name="c" pos="1 0 0"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="swing" type="slide" axis="1 0 0" damping="5"/></body></worldbody>
+        <actuator><motor name="m1" joint="j1" ctrlrange="-5 5"/><motor joint="j2" ctrlrange="-5 5"/>
+        <position name="servo" joint="swing" kp="10"/></actuator></mujoco>"#;
+    let model = Model::from_xml_str("side-chain.xml", xml).expect("loads");
+    let options = mjharness::mujoco::PlantOptions {
+        end_effector: mjharness::mujoco::EndEffectorName::Site("tip".into()),
+        actuators: mjharness::mujoco::ActuatorMode::AsModelled,
+    };
+    let mut plant = MujocoPlant::with_options(model, &options).expect("an arm with a side chain");
+    assert_eq!(plant.dof(), 2);
+    assert_eq!(plant.arm().qpos, vec![0, 1]);
+    plant.set_other_control("servo", 0.2).expect("servo ctrl");
+    let refused = plant
+        .set_other_control("m1", 1.0)
+        .expect_err("the arm's own motor")
+        .to_string();
+    assert!(refused.contains("drives arm joint j1"), "{refused}");
+    for _ in 0..3000 {
+        plant.apply_torques(&[0.0, 0.0]).expect("torques");
+        plant.step().expect("step");
+    }
+    // The servo drove the side chain towards its target; the arm's state excludes it.
+    let swing = plant.data().qpos()[2];
+    assert!((swing - 0.2).abs() < 0.05, "side chain at {swing}");
+    assert_eq!(plant.positions().len(), 2);
+}
+
 /// Models MuJoCo accepts but a torque-controlled serial arm is not.
 #[test]
 fn the_plant_refuses_models_that_are_not_torque_driven_serial_arms() {
@@ -182,6 +219,34 @@ fn the_plant_refuses_models_that_are_not_torque_driven_serial_arms() {
                 second_chain,
             ),
             "chain",
+        ),
+        (
+            "second motor on an arm joint",
+            arm(
+                hinge,
+                &format!(
+                    "{motor}<motor name=\"extra\" joint=\"j2\" ctrlrange=\"-1 1\" ctrllimited=\"true\"/>"
+                ),
+                "",
+            ),
+            "driven by two actuators",
+        ),
+        (
+            "tendon actuator on the arm",
+            arm(hinge, motor, "").replace(
+                "<actuator>",
+                r#"<tendon><fixed name="t"><joint joint="j1" coef="1"/></fixed></tendon>
+                   <actuator><motor name="pull" tendon="t" ctrlrange="-1 1" ctrllimited="true"/>"#,
+            ),
+            "actuator pull moves arm joint j1",
+        ),
+        (
+            "joint equality on the arm",
+            arm(hinge, motor, "").replace(
+                "<actuator>",
+                r#"<equality><joint joint1="j1" joint2="j2"/></equality><actuator>"#,
+            ),
+            "couples arm joint",
         ),
         (
             "negative timestep",

@@ -297,7 +297,51 @@ fn size_errors_found_against_the_models_name_the_key_line() {
             "out of reach",
         ),
     ];
-    let cases = cases.into_iter().chain([(
+    let with_plant = |extra: &str| {
+        DEFAULT_SCENARIO.replace(
+            "frictionloss = 0.0 ",
+            &format!("{extra}\nfrictionloss = 0.0 "),
+        )
+    };
+    let own_robot_cases = [
+        (
+            DEFAULT_SCENARIO.replace(r#"site = "flange""#, r#"body = "link9""#),
+            "body = ",
+            "plant.body",
+            "no body \"link9\"",
+        ),
+        (
+            with_plant("ctrl = { gripper = 1.0 }"),
+            "ctrl = ",
+            "plant.ctrl",
+            "no actuator \"gripper\"",
+        ),
+        (
+            with_plant("ctrl = { motor1 = 1.0 }"),
+            "ctrl = ",
+            "plant.ctrl",
+            "drives arm joint joint1",
+        ),
+        (
+            DEFAULT_SCENARIO.replace("[initial]", "[initial]\nkeyframe = \"home\""),
+            "keyframe = ",
+            "initial.keyframe",
+            "no keyframe \"home\"",
+        ),
+        (
+            DEFAULT_SCENARIO.replace("rate = 1000.0", "rate = 1000.0\nlock = { joint3 = 0.1 }"),
+            "lock = ",
+            "controller.lock",
+            "is on the chain",
+        ),
+        (
+            with_plant("timestep = 0.0015"),
+            "rate = 1000.0",
+            "controller.rate",
+            "whole number",
+        ),
+    ];
+    let cases = cases.into_iter().chain(own_robot_cases).chain([(
         DEFAULT_SCENARIO.replace(
             "[controller]",
             "[plant.friction]\nlaw = \"stribeck\"\ncoulomb = [0.1, 0.2]\n\n[controller]",
@@ -317,6 +361,57 @@ fn size_errors_found_against_the_models_name_the_key_line() {
             Err(other) => panic!("{key}: wrong error {other}"),
             Ok(_) => panic!("{key}: accepted"),
         }
+    }
+}
+
+/// The keys for a published model pair are checked when the file is read.
+#[test]
+fn plant_and_initial_keys_for_published_models_are_checked_on_load() {
+    let cases = [
+        (
+            DEFAULT_SCENARIO.replace(r#"site = "flange""#, "site = \"flange\"\nbody = \"link7\""),
+            "body = ",
+            "plant.body",
+            "not both",
+        ),
+        (
+            DEFAULT_SCENARIO.replace(
+                r#"site = "flange""#,
+                "site = \"flange\"\nintegrator = \"implicitfast\"",
+            ),
+            "integrator = ",
+            "plant.integrator",
+            "Euler, RK4, implicit",
+        ),
+        (
+            DEFAULT_SCENARIO.replace(
+                r#"site = "flange""#,
+                "site = \"flange\"\nactuators = \"position\"",
+            ),
+            "actuators = ",
+            "",
+            "unknown variant",
+        ),
+        (
+            DEFAULT_SCENARIO.replace(r#"site = "flange""#, ""),
+            "model = ",
+            "plant.site",
+            "plant.body",
+        ),
+        (
+            DEFAULT_SCENARIO.replace("q = [0.0, -0.2, 0.0, -2.2, 0.0, 2.0, 0.8]", ""),
+            "",
+            "initial.q",
+            "initial.keyframe",
+        ),
+    ];
+    for (text, needle, key, message) in cases {
+        let err = load_scenario_str("bad.toml", &text, Path::new("")).expect_err("refused");
+        assert_eq!(err.key, key, "{err}");
+        if !needle.is_empty() {
+            assert_eq!(err.line, Some(line_of(&text, needle)), "{err}");
+        }
+        assert!(err.message.contains(message), "{err}");
     }
 }
 
