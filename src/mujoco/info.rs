@@ -13,6 +13,8 @@ pub struct ModelSummary {
     pub joints: Vec<JointSummary>,
     pub bodies: Vec<BodySummary>,
     pub actuators: Vec<ActuatorSummary>,
+    /// Names of the keyframes (`[initial] keyframe` starts from one).
+    pub keyframes: Vec<String>,
 }
 
 pub struct JointSummary {
@@ -33,7 +35,12 @@ pub struct BodySummary {
 
 pub struct ActuatorSummary {
     pub name: String,
-    pub target_joint: Option<String>,
+    /// What it drives: a joint's name, or "tendon NAME".
+    pub target: Option<String>,
+    /// "motor" (a torque motor the plant accepts as is), "servo" (gain or bias depends on the
+    /// state) or "dynamics" (activation dynamics): the last two need `actuators = "torque"` on an
+    /// arm joint.
+    pub kind: &'static str,
     pub gear: f64,
     pub ctrl_range: Option<(f64, f64)>,
     pub force_range: Option<(f64, f64)>,
@@ -64,13 +71,30 @@ impl ModelSummary {
             .collect();
         let actuators = (0..model.nu())
             .map(|a| {
-                let joint = (model.actuator_trntype()[a] == ffi::mjtTrn::mjTRN_JOINT as i32)
-                    .then(|| model.actuator_trnid()[2 * a])
-                    .and_then(|j| usize::try_from(j).ok())
-                    .map(|j| model.name(ObjectKind::Joint, j));
+                let id = usize::try_from(model.actuator_trnid()[2 * a]).ok();
+                let trntype = model.actuator_trntype()[a];
+                let target = if trntype == ffi::mjtTrn::mjTRN_JOINT as i32
+                    || trntype == ffi::mjtTrn::mjTRN_JOINTINPARENT as i32
+                {
+                    id.map(|j| model.name(ObjectKind::Joint, j))
+                } else if trntype == ffi::mjtTrn::mjTRN_TENDON as i32 {
+                    id.map(|t| format!("tendon {}", model.name(ObjectKind::Tendon, t)))
+                } else {
+                    None
+                };
+                let kind = if model.actuator_dyntype()[a] != ffi::mjtDyn::mjDYN_NONE as i32 {
+                    "dynamics"
+                } else if model.actuator_gaintype()[a] != ffi::mjtGain::mjGAIN_FIXED as i32
+                    || model.actuator_biastype()[a] != ffi::mjtBias::mjBIAS_NONE as i32
+                {
+                    "servo"
+                } else {
+                    "motor"
+                };
                 ActuatorSummary {
                     name: model.name(ObjectKind::Actuator, a),
-                    target_joint: joint,
+                    target,
+                    kind,
                     gear: model.actuator_gear()[6 * a],
                     ctrl_range: (model.actuator_ctrllimited()[a] != 0)
                         .then(|| pair(model.actuator_ctrlrange(), a)),
@@ -88,6 +112,9 @@ impl ModelSummary {
             joints,
             bodies,
             actuators,
+            keyframes: (0..model.nkey())
+                .map(|k| model.name(ObjectKind::Key, k))
+                .collect(),
         }
     }
 
@@ -153,18 +180,39 @@ impl fmt::Display for ModelSummary {
         writeln!(f, "\nactuators ({})", self.actuators.len())?;
         writeln!(
             f,
-            "  {:<12} {:<12} {:>6} {:<20} {:<20}",
-            "name", "joint", "gear", "ctrl range", "force range"
+            "  {:<12} {:<14} {:<8} {:>6} {:<20} {:<20}",
+            "name", "drives", "kind", "gear", "ctrl range", "force range"
         )?;
         for a in &self.actuators {
             writeln!(
                 f,
-                "  {:<12} {:<12} {:>6.2} {:<20} {:<20}",
+                "  {:<12} {:<14} {:<8} {:>6.2} {:<20} {:<20}",
                 a.name,
-                a.target_joint.as_deref().unwrap_or("-"),
+                a.target.as_deref().unwrap_or("-"),
+                a.kind,
                 a.gear,
                 range_text(a.ctrl_range),
                 range_text(a.force_range)
+            )?;
+        }
+        if !self.keyframes.is_empty() {
+            let names: Vec<&str> = self
+                .keyframes
+                .iter()
+                .map(|k| {
+                    if k.is_empty() {
+                        "(unnamed)"
+                    } else {
+                        k.as_str()
+                    }
+                })
+                .collect();
+            writeln!(
+                f,
+                "
+keyframes ({}): {}",
+                names.len(),
+                names.join(", ")
             )?;
         }
         Ok(())

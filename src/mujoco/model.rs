@@ -38,6 +38,7 @@ pub enum ObjectKind {
     Actuator,
     Site,
     Key,
+    Tendon,
 }
 
 /// The geom shapes the harness draws.
@@ -77,6 +78,7 @@ impl ObjectKind {
             Self::Actuator => ffi::mjtObj::mjOBJ_ACTUATOR,
             Self::Site => ffi::mjtObj::mjOBJ_SITE,
             Self::Key => ffi::mjtObj::mjOBJ_KEY,
+            Self::Tendon => ffi::mjtObj::mjOBJ_TENDON,
         }) as c_int
     }
 }

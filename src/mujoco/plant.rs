@@ -370,11 +370,15 @@ impl ArmLayout {
     }
 }
 
-/// `[plant] actuators = "torque"`: each arm joint's actuator becomes a pure torque motor whose
-/// limit is its force range (times its gear, as MuJoCo applies the range before the gear).
+/// `[plant] actuators = "torque"`: each arm joint's actuator that is not already a torque motor
+/// becomes a pure one whose limit is its force range (times its gear, as MuJoCo applies the range
+/// before the gear).
 fn convert_to_torque_motors(model: &mut Model, arm: &Arm) -> Result<(), String> {
     for &joint in &arm.joints {
         for a in actuators_on_joint(model, joint) {
+            if check_motor(model, a).is_ok() {
+                continue; // already a torque motor: kept with its own gear and limits
+            }
             let name = actuator_name(model, a);
             if model.actuator_forcelimited()[a] == 0 {
                 return Err(format!(

@@ -415,3 +415,49 @@ fn the_default_circle_passes_on_the_published_shape_pair() {
         rrd.rows.keys()
     );
 }
+
+/// `actuators = "torque"` also converts an arm actuator with activation dynamics, and leaves the
+/// activation of the actuators after it (MuJoCo 2.2.2 finds an activation slot by counting) in
+/// place: a filtered servo on a side joint still integrates its own activation.
+#[test]
+fn the_torque_conversion_drops_activation_dynamics_and_leaves_other_activations_alone() {
+    let xml = r#"<mujoco><compiler angle="radian" autolimits="true"/><option timestep="0.001"/>
+        <worldbody>
+        <body name="a"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="j1" axis="0 0 1"/>
+        <body name="b" pos="0 0 0.3"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="j2" axis="0 1 0"/><site name="tip" pos="0 0 0.2"/></body></body>
+        <body name="c" pos="1 0 0"><inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <joint name="side" type="slide" axis="1 0 0" damping="5"/></body></worldbody>
+        <actuator>
+          <motor name="m2" joint="j2" ctrlrange="-5 5"/>
+          <general name="filtered" joint="j1" dyntype="filter" dynprm="0.05" gainprm="3" gear="2"
+            forcerange="-4 4"/>
+          <general name="side_servo" joint="side" dyntype="filter" dynprm="0.05" gainprm="10"
+            biastype="affine" biasprm="0 -10 0"/>
+        </actuator></mujoco>"#;
+    let model = Model::from_xml_str("filtered.xml", xml).expect("loads");
+    let options = PlantOptions {
+        end_effector: EndEffectorName::Site("tip".into()),
+        actuators: ActuatorMode::Torque,
+    };
+    let mut plant = MujocoPlant::with_options(model, &options).expect("plant");
+    // Force range ±4 times gear 2: the converted motor's torque limit is 8 N·m.
+    assert_eq!(plant.torque_limits(), &[8.0, 5.0]);
+    plant
+        .set_other_control("side_servo", 0.3)
+        .expect("side ctrl");
+    for step in 0..2000 {
+        let torques = [7.5 * (step as f64 * 0.01).sin(), 0.5];
+        plant.apply_torques(&torques).expect("torques");
+        plant.data_mut().forward().expect("forward");
+        let dof = plant.arm().dofs[0];
+        assert_eq!(plant.data().qfrc_actuator()[dof], torques[0]);
+        plant.step().expect("step");
+    }
+    let side = plant.data().qpos()[2];
+    assert!(
+        (side - 0.3).abs() < 0.02,
+        "the side servo's activation drove it to {side}"
+    );
+}
