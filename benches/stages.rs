@@ -100,6 +100,21 @@ fn bench_robot_model(group: &mut BenchmarkGroup<'_, WallTime>) {
     group.bench_function("regressor", |b| {
         b.iter(|| chain.regressor_into(black_box(&Q), &QD, &QD, &A, &mut y))
     });
+    let (mut torque, mut ytr) = (DVector::zeros(7), DVector::zeros(chain.parameter_count()));
+    group.bench_function("regressor_products", |b| {
+        b.iter(|| {
+            chain.regressor_products(
+                black_box(&Q),
+                &QD,
+                &QD,
+                &A,
+                &phi,
+                &QD,
+                &mut torque,
+                &mut ytr,
+            )
+        })
+    });
     group.bench_function("mass_matrix", |b| {
         b.iter(|| chain.mass_matrix(black_box(&Q), &phi))
     });
@@ -321,6 +336,7 @@ fn main() {
         "pinv_svd",
         "sigma_min",
         "regressor",
+        "regressor_products",
         "mass_matrix",
         "tick",
         "tick_manipulability",

@@ -33,6 +33,7 @@ macro_rules! complain {
     }};
 }
 
+mod bench;
 mod check_model;
 mod info;
 mod inspect;
@@ -83,6 +84,9 @@ enum Command {
     Inspect(inspect::Args),
     /// Read a recording back and list its entities and row counts.
     RrdInfo(rrd_info::Args),
+    /// Measure what the harness costs on a scenario: the plant alone, the controller's tick and
+    /// the closed loop with and without recording, as ratios to mj_step.
+    Bench(bench::Args),
 }
 
 /// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
@@ -107,6 +111,7 @@ pub fn main() -> ExitCode {
         Command::CheckModel(args) => check_model::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::RrdInfo(args) => rrd_info::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match outcome {
         Ok(code) => code,

@@ -479,6 +479,10 @@ impl Observer for RerunRecorder {
         self.attempt(|s| s.start_run(run));
     }
 
+    fn uses_sigma_min(&self) -> bool {
+        true
+    }
+
     fn tick(&mut self, sample: &TickSample<'_>) {
         self.attempt(|s| s.record_tick(sample));
     }

@@ -8,7 +8,7 @@
 //! coordinates: τ_j += S_jᵀ K_i φ_i. The armature column of joint i is a_i and its viscous column
 //! θ̇_i.
 
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
@@ -66,6 +66,82 @@ impl Chain {
         }
     }
 }
+
+impl Chain {
+    /// Y φ and Yᵀ r together, without forming Y (Niemeyer & Slotine, "Performance in adaptive
+    /// manipulator control", IJRR 1991), in O(n): one forward pass gives each body's 6×10 block
+    /// K_i; then
+    /// * Y φ by the backward force recursion f_i = K_i φ_i + X_{i+1}ᵀ f_{i+1}, τ_i = S_iᵀ f_i
+    ///   (plus F_d θ̇_i and I_a a_i), and
+    /// * Yᵀ r block by block: z_i = X_i z_{i−1} + r_i S_i, the motion of all joints up to i weighted
+    ///   by r in body i's coordinates, gives (Yᵀr)_i = K_iᵀ z_i (plus θ̇_i r_i and a_i r_i).
+    ///
+    /// `torque` and `ytr` are overwritten (n and 12n entries). The adaptive law's tick uses this;
+    /// [`Chain::regressor`] stays for `inspect` and the tests, which check the two agree.
+    #[allow(clippy::too_many_arguments)]
+    pub fn regressor_products(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        v: &[f64],
+        a: &[f64],
+        phi: &DVector<f64>,
+        r: &[f64],
+        torque: &mut DVector<f64>,
+        ytr: &mut DVector<f64>,
+    ) {
+        let n = self.dof();
+        assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        assert!(r.len() == n && torque.len() == n && ytr.len() == self.parameter_count());
+        let links = self.forward_pass(q, qd, v, a, true);
+        let mut own_forces = [Force::zero(); MAX_LINKS];
+        let mut own_forces_heap = Vec::new();
+        let own: &mut [Force<f64>] = if n <= MAX_LINKS {
+            &mut own_forces[..n]
+        } else {
+            own_forces_heap.resize(n, Force::zero());
+            &mut own_forces_heap
+        };
+        let mut z = Motion::zero();
+        for (i, link) in links.iter().enumerate() {
+            z = z.in_child_frame(&link.rotation, &link.origin).add_scaled(
+                &Motion {
+                    angular: self.joints[i].axis,
+                    linear: Vector3::zeros(),
+                },
+                r[i],
+            );
+            let block = body_regressor(
+                &link.velocity,
+                &link.reference_velocity,
+                &link.reference_acceleration,
+            );
+            let params = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let out = &mut ytr.as_mut_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let mut force = Force::zero();
+            for (k, column) in block.iter().enumerate() {
+                out[k] = z.angular.dot(&column.moment) + z.linear.dot(&column.force);
+                force.moment += column.moment * params[k];
+                force.force += column.force * params[k];
+            }
+            out[VISCOUS] = qd[i] * r[i];
+            out[ARMATURE] = a[i] * r[i];
+            own[i] = force;
+        }
+        let mut carried = Force::zero();
+        for i in (0..n).rev() {
+            let params = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let total = own[i].add(&carried);
+            torque[i] = self.joints[i].axis.dot(&total.moment)
+                + params[VISCOUS] * qd[i]
+                + params[ARMATURE] * a[i];
+            carried = total.in_parent_frame(&links[i].rotation, &links[i].origin);
+        }
+    }
+}
+
+/// Chains up to this many joints keep their per-body forces on the stack.
+const MAX_LINKS: usize = 16;
 
 /// K with K φ_i = I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)], column by column in closed
 /// form. With v = [ω; u], v_r = [ω_r; u_r], α = a_r − ½ v × v_r and

@@ -80,6 +80,9 @@ pub struct Metrics {
     /// Largest |θ̇ᵢ| / limit seen.
     pub max_velocity_ratio: f64,
     pub min_sigma: f64,
+    /// Ticks on which σ_min(J) needed an eigen-solve (see `sim::sigma`); on the others it was
+    /// provably above both the running minimum and `min_sigma`.
+    pub sigma_exact_evaluations: usize,
     /// When σ_min(J) first fell below the criteria's `min_sigma` (Remark 1's δ), s.
     pub sigma_below_min_at: Option<f64>,
     /// Ticks with e₀ < 0 (orientation error past 180°, on the far side of the double cover).
@@ -380,6 +383,7 @@ impl MetricsBuilder {
             velocity_limit_violations: self.velocity_violations.clone(),
             max_velocity_ratio: self.max_velocity_ratio,
             min_sigma: if self.ticks == 0 { 0.0 } else { self.min_sigma },
+            sigma_exact_evaluations: 0,
             sigma_below_min_at: self.sigma_below_min_at,
             negative_e0_ticks: self.negative_e0,
             final_phi_norm: self.last_phi_norm,

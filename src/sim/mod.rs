@@ -2,6 +2,7 @@
 //! [`crate::control::Controller`] traits, plus what only the harness may know (the plant's true
 //! parameters, for the Lyapunov probe).
 
+pub mod bench;
 mod initial;
 pub mod lyapunov;
 mod measurement;
@@ -10,6 +11,7 @@ pub mod model_check;
 mod outcome;
 mod run;
 mod setup;
+pub mod sigma;
 mod truth;
 
 pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};

@@ -10,13 +10,14 @@ use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
 use super::measurement::Measurement;
 use super::metrics::{MetricSample, MetricsBuilder, TrueStateSample};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
+use super::sigma::SigmaMonitor;
 use super::truth::true_parameters;
 use crate::control::subtask::joint_limit_margin;
 use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
 use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
-use crate::robot::{RobotModelError, smallest_singular_value};
+use crate::robot::RobotModelError;
 use crate::scenario::{Disturbance, Scenario, ScenarioError};
 use crate::trajectory::DesiredState;
 
@@ -45,7 +46,9 @@ pub struct TickSample<'a> {
     pub phi_hat: Option<&'a DVector<f64>>,
     /// The friction torque the plant felt over the last physics step (zero without friction).
     pub friction_torque: &'a [f64],
-    /// σ_min(J) at θ (Remark 1).
+    /// σ_min(J) at θ (Remark 1): exact when an observer [`uses_sigma_min`](Observer::uses_sigma_min),
+    /// else exact whenever it could be a new minimum or below `min_sigma`, and a lower bound
+    /// above both on the other ticks (`sim::sigma`).
     pub sigma_min: f64,
     /// The Lyapunov probe's V and its increase since the last tick, for a law that has a V.
     pub lyapunov: Option<f64>,
@@ -61,6 +64,11 @@ pub trait Observer {
     /// Before the first tick, with the set-up run.
     fn start(&mut self, _run: &Run) {}
     fn tick(&mut self, _sample: &TickSample<'_>) {}
+    /// Whether this observer reads `TickSample::sigma_min` as a value (a plot), not only
+    /// against the threshold: then σ_min is evaluated exactly at every tick.
+    fn uses_sigma_min(&self) -> bool {
+        false
+    }
     /// At the scene rate: the plant's state for 3D display.
     fn scene(&mut self, _time: f64, _plant: &MujocoPlant) {}
     fn event(&mut self, _time: f64, _event: &Event) {}
@@ -252,9 +260,15 @@ impl Run {
         let scene_every = ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1);
         let limits = self.plant.torque_limits().to_vec();
         let mut was_saturated = vec![false; n];
+        // Per-tick buffers, allocated once.
+        let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+        let mut saturated = vec![false; n];
+        let mut applied = vec![0.0; n];
         let mut was_fast = vec![false; n];
         let mut negative_e0 = false;
         let mut low_sigma = false;
+        let mut sigma = SigmaMonitor::new(criteria.min_sigma);
+        let exact_sigma = observers.iter().any(|o| o.uses_sigma_min());
         // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is an
         // event, and the tick that first sees it is left out of the Lyapunov probe.
         let jumps = self.scenario.trajectory.jumps(self.scenario.duration);
@@ -291,11 +305,12 @@ impl Run {
                     }
                 }
             }
-            let q = self.plant.positions().to_vec();
-            let qd = self.plant.velocities().to_vec();
-            let (q_seen, qd_seen) = match self.measurement.as_mut() {
-                Some(m) => m.observe(&q, &qd),
-                None => (q.clone(), qd.clone()),
+            q.copy_from_slice(self.plant.positions());
+            qd.copy_from_slice(self.plant.velocities());
+            let measured = self.measurement.as_mut().map(|m| m.observe(&q, &qd));
+            let (q_seen, qd_seen) = match &measured {
+                Some((q_seen, qd_seen)) => (q_seen.as_slice(), qd_seen.as_slice()),
+                None => (q.as_slice(), qd.as_slice()),
             };
             let desired = self.scenario.trajectory.sample(t);
             let jumps_here: Vec<Event> = std::iter::from_fn(|| {
@@ -308,7 +323,7 @@ impl Run {
                 })
             })
             .collect();
-            let out = match self.controller.tick(t, &q_seen, &qd_seen, &desired, dt) {
+            let out = match self.controller.tick(t, q_seen, qd_seen, &desired, dt) {
                 Ok(out) => out,
                 Err(err) => {
                     end = RunEnd::Singular {
@@ -335,7 +350,7 @@ impl Run {
                     }
                 },
             };
-            let sigma_min = smallest_singular_value(&out.jacobian);
+            let sigma_min = sigma.observe(&out.jacobian, exact_sigma);
             let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
                 Ok(s) => s,
                 Err(err) => {
@@ -343,13 +358,12 @@ impl Run {
                     break;
                 }
             };
-            let saturated: Vec<bool> = (0..n).map(|j| saturated_joints.contains(j)).collect();
-            let applied: Vec<f64> = out
-                .torque
-                .iter()
-                .zip(&limits)
-                .map(|(t, l)| t.clamp(-l, *l))
-                .collect();
+            for (j, s) in saturated.iter_mut().enumerate() {
+                *s = saturated_joints.contains(j);
+            }
+            for ((a, t), l) in applied.iter_mut().zip(out.torque.iter()).zip(&limits) {
+                *a = t.clamp(-l, *l);
+            }
             let derived = metrics.add(&MetricSample {
                 time: t,
                 position_error: out.errors.e_p.norm(),
@@ -487,7 +501,8 @@ impl Run {
             }
         }
         let wall_time = wall.elapsed().as_secs_f64();
-        let metrics = metrics.finish();
+        let mut metrics = metrics.finish();
+        metrics.sigma_exact_evaluations = sigma.exact_evaluations();
         let results = evaluate(&criteria, &metrics, self.controller.sub_task().is_some());
         let passed = end == RunEnd::Completed && results.iter().all(|c| c.passed);
         let report = RunReport {

@@ -226,3 +226,76 @@ fn without_a_sub_task_the_self_motion_drifts_and_the_sigma_criterion_says_when()
     let short = run_default(|s| s);
     assert!(short.criteria.iter().all(|c| c.passed));
 }
+
+/// Records every tick's σ_min as a value, so that the run evaluates it exactly at every tick.
+#[derive(Default)]
+struct SigmaTrace {
+    values: Vec<f64>,
+    low_events: Vec<f64>,
+}
+
+impl mjharness::sim::Observer for SigmaTrace {
+    fn uses_sigma_min(&self) -> bool {
+        true
+    }
+    fn tick(&mut self, s: &mjharness::sim::TickSample<'_>) {
+        self.values.push(s.sigma_min);
+    }
+    fn event(&mut self, time: f64, event: &mjharness::sim::Event) {
+        if matches!(event, mjharness::sim::Event::LowManipulability { .. }) {
+            self.low_events.push(time);
+        }
+    }
+}
+
+/// The σ_min monitor skips the eigen-solve where Weyl's bound proves σ_min above both the running
+/// minimum and δ; over the 40 s default (which dips below δ) it reports the same minimum, the
+/// same first time below δ and the same crossings as an exact evaluation at every tick.
+#[test]
+fn the_sigma_monitor_never_misses_a_dip_below_min_sigma() {
+    let forty = |s: String| {
+        s.replace("duration = 10.0\n", "duration = 40.0\n")
+            .replace("duration = 10.0\nposition", "duration = 40.0\nposition")
+    };
+    let prepare = || {
+        let text = forty(DEFAULT_SCENARIO.to_string());
+        Run::prepare(load_scenario_str("forty.toml", &text, Path::new("")).expect("scenario"))
+            .expect("run")
+    };
+    let mut exact = SigmaTrace::default();
+    let every_tick = prepare().execute(&mut [&mut exact], &AtomicBool::new(false));
+    let monitored = prepare().execute(&mut [], &AtomicBool::new(false));
+    let exact_min = exact.values.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(every_tick.metrics.min_sigma, exact_min);
+    assert_eq!(monitored.metrics.min_sigma, exact_min);
+    assert_eq!(
+        monitored.metrics.sigma_below_min_at,
+        every_tick.metrics.sigma_below_min_at
+    );
+    assert!(monitored.metrics.sigma_below_min_at.is_some());
+    assert_eq!(
+        every_tick.metrics.sigma_exact_evaluations,
+        exact.values.len()
+    );
+    let saved = monitored.metrics.sigma_exact_evaluations as f64 / exact.values.len() as f64;
+    assert!(
+        saved < 0.3,
+        "the monitor still solved on {:.0} % of ticks",
+        100.0 * saved
+    );
+    // The crossings of δ (events) are the same, and the verdicts too. An observer that does not
+    // read σ as a value leaves the monitor skipping; the events still fire.
+    let mut low_events = Vec::new();
+    struct Events<'a>(&'a mut Vec<f64>);
+    impl mjharness::sim::Observer for Events<'_> {
+        fn event(&mut self, time: f64, event: &mjharness::sim::Event) {
+            if matches!(event, mjharness::sim::Event::LowManipulability { .. }) {
+                self.0.push(time);
+            }
+        }
+    }
+    prepare().execute(&mut [&mut Events(&mut low_events)], &AtomicBool::new(false));
+    assert_eq!(low_events, exact.low_events);
+    assert!(!exact.low_events.is_empty());
+    assert_eq!(monitored.passed, every_tick.passed);
+}

@@ -104,6 +104,35 @@ fn the_regressor_is_linear_in_phi_and_agrees_with_newton_euler() {
     }
 }
 
+/// The adaptive tick's Y φ̂ and Yᵀ r by Niemeyer–Slotine recursion equal the products with the
+/// explicit 7 × 84 regressor, and so do τ and the update φ̂̇ = Γ Yᵀ r, to 1e-12 relative.
+#[test]
+fn recursive_regressor_products_equal_the_explicit_regressor() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(12);
+    let (mut torque, mut ytr) = (DVector::zeros(7), DVector::zeros(84));
+    for _ in 0..200 {
+        let (q, qd) = random_state(&chain, &mut rng);
+        let v: Vec<f64> = (0..7).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let a: Vec<f64> = (0..7).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let r: Vec<f64> = (0..7).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let phi = random_parameters(&chain, &mut rng);
+        let gamma = DVector::from_fn(84, |_, _| rng.uniform(0.1, 200.0));
+        chain.regressor_products(&q, &qd, &v, &a, &phi, &r, &mut torque, &mut ytr);
+        let y = chain.regressor(&q, &qd, &v, &a);
+        let explicit_torque = &y * &phi;
+        let explicit_ytr = y.tr_mul(&DVector::from_column_slice(&r));
+        let relative = |x: &DVector<f64>, y: &DVector<f64>| (x - y).amax() / y.amax().max(1e-300);
+        assert!(relative(&torque, &explicit_torque) <= 1e-12);
+        assert!(relative(&ytr, &explicit_ytr) <= 1e-12);
+        let (update, explicit_update) = (
+            ytr.component_mul(&gamma),
+            explicit_ytr.component_mul(&gamma),
+        );
+        assert!(relative(&update, &explicit_update) <= 1e-12);
+    }
+}
+
 #[test]
 fn the_analytic_jacobian_derivative_matches_dual_numbers() {
     let chain = panda_chain();

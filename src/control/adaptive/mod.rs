@@ -4,7 +4,7 @@
 
 mod gains;
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector6};
+use nalgebra::{DVector, Matrix3, Vector6};
 
 pub use gains::{Gains, LambdaConvention, UdDotMethod};
 
@@ -41,7 +41,9 @@ pub struct TrackingController {
     last_tracking_energy: f64,
     pose: PoseErrorTracker,
     previous_ud: Option<(f64, DVector<f64>)>,
-    regressor: DMatrix<f64>,
+    /// Y φ̂ and Yᵀ r of the last tick (`Chain::regressor_products`), kept to reuse their storage.
+    y_phi: DVector<f64>,
+    y_transpose_r: DVector<f64>,
     sub_task: Option<SubTask>,
 }
 
@@ -67,7 +69,7 @@ impl TrackingController {
             chain.parameter_count(),
             "φ̂(0) has one entry per parameter"
         );
-        let regressor = DMatrix::zeros(n, chain.parameter_count());
+        let parameters = chain.parameter_count();
         let gamma_inverse = gains.gamma.map(|g| 1.0 / g);
         Self {
             chain,
@@ -82,7 +84,8 @@ impl TrackingController {
             last_tracking_energy: 0.0,
             pose: PoseErrorTracker::default(),
             previous_ud: None,
-            regressor,
+            y_phi: DVector::zeros(n),
+            y_transpose_r: DVector::zeros(parameters),
             sub_task: None,
         }
     }
@@ -151,19 +154,23 @@ impl TrackingController {
         let qd_vec = DVector::from_column_slice(qd);
         let r = &u_d - &qd_vec;
 
-        self.chain.regressor_into(
+        // Y(θ, θ̇, u_d, u̇_d) φ̂ of (29) and Yᵀr of (30), recursively without forming Y.
+        self.chain.regressor_products(
             q,
             qd,
             u_d.as_slice(),
             u_d_dot.as_slice(),
-            &mut self.regressor,
+            &self.phi_hat,
+            r.as_slice(),
+            &mut self.y_phi,
+            &mut self.y_transpose_r,
         );
         let feedback = self.error_feedback(&geometry.kin, desired, &errors);
-        let torque = &self.regressor * &self.phi_hat + self.gains.kr.component_mul(&r) + feedback;
+        let torque = &self.y_phi + self.gains.kr.component_mul(&r) + feedback;
         self.last_phi_hat.copy_from(&self.phi_hat);
         self.last_tracking_energy = tracking_energy(&errors);
         if self.adapt {
-            let update = (self.regressor.tr_mul(&r)).component_mul(&self.gains.gamma) * dt;
+            let update = self.y_transpose_r.component_mul(&self.gains.gamma) * dt;
             self.phi_hat += update;
         }
         let self_motion = &geometry.projector * &qd_vec;
