@@ -5,6 +5,7 @@
 //! URDF-based model of the arm; [`plant`] says what a plant is, engine-free; [`sim`] joins plant
 //! and controller through [`plant::Plant`] and [`control::Controller`].
 
+pub mod campaign;
 pub mod cli;
 pub mod control;
 pub mod models;

@@ -35,6 +35,9 @@ pub struct SampleRow {
     pub margin: Option<f64>,
     /// The criterion with that smallest slack.
     pub closest: Option<String>,
+    /// Each criterion's limit (the same in every sample; kept for the histograms).
+    #[serde(skip)]
+    pub limits: BTreeMap<String, f64>,
 }
 
 impl SampleRow {
@@ -75,6 +78,11 @@ impl SampleRow {
                 .map(|(s, _)| *s)
                 .filter(|s| s.is_finite()),
             closest: closest.map(|(_, name)| name),
+            limits: report
+                .criteria
+                .iter()
+                .map(|c| (c.name.clone(), c.threshold))
+                .collect(),
         }
     }
 
@@ -88,6 +96,7 @@ impl SampleRow {
             metrics: BTreeMap::new(),
             margin: None,
             closest: None,
+            limits: BTreeMap::new(),
         }
     }
 
@@ -127,6 +136,9 @@ pub struct CampaignSummary {
     pub failing: Vec<usize>,
 }
 
+/// Each criterion's sorted values over the samples and its limit.
+pub type MetricDistributions = BTreeMap<String, (Vec<f64>, Option<f64>)>;
+
 /// Writes `campaign.json` row by row in sample order and keeps what the summary needs.
 pub struct CampaignWriter {
     file: std::io::BufWriter<std::fs::File>,
@@ -136,6 +148,7 @@ pub struct CampaignWriter {
     written: usize,
     passed: usize,
     values: BTreeMap<String, Vec<f64>>,
+    limits: BTreeMap<String, f64>,
     worst: Vec<(f64, usize, Option<f64>, Option<String>)>,
     keep_worst: usize,
     failing: Vec<usize>,
@@ -157,6 +170,7 @@ impl CampaignWriter {
             written: 0,
             passed: 0,
             values: BTreeMap::new(),
+            limits: BTreeMap::new(),
             worst: Vec::new(),
             keep_worst,
             failing: Vec::new(),
@@ -186,30 +200,30 @@ impl CampaignWriter {
         } else {
             self.failing.push(row.sample);
         }
+        for (name, &limit) in &row.limits {
+            self.limits.entry(name.clone()).or_insert(limit);
+        }
         for (name, &value) in &row.metrics {
             if value.is_finite() {
                 self.values.entry(name.clone()).or_default().push(value);
             }
         }
-        self.worst.push((
-            row.closeness(),
-            row.sample,
-            row.margin,
-            row.closest.clone(),
-        ));
+        self.worst
+            .push((row.closeness(), row.sample, row.margin, row.closest.clone()));
         self.worst
             .sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         self.worst.truncate(self.keep_worst);
         Ok(())
     }
 
-    /// Closes `campaign.json` and summarises. Rows still waiting (a gap in the samples) are an
-    /// error naming the first missing sample.
+    /// Closes `campaign.json` and summarises; also returns each criterion's sorted values and
+    /// limit, for the histograms. Rows still waiting (a gap in the samples) are an error naming
+    /// the first missing sample.
     pub fn finish(
         mut self,
         scenario: &str,
         min_pass_rate: Option<f64>,
-    ) -> Result<CampaignSummary, String> {
+    ) -> Result<(CampaignSummary, MetricDistributions), String> {
         if let Some(first) = self.waiting.keys().next() {
             return Err(format!(
                 "sample {} is missing (sample {first} arrived after it)",
@@ -221,6 +235,7 @@ impl CampaignWriter {
             .and_then(|()| self.file.flush())
             .map_err(|e| format!("cannot write campaign.json: {e}"))?;
         let (lower, upper) = clopper_pearson(self.passed, self.written, CONFIDENCE);
+        let mut distributions = BTreeMap::new();
         let metrics = self
             .values
             .into_iter()
@@ -234,10 +249,11 @@ impl CampaignWriter {
                     max: v.last().copied().unwrap_or(f64::NAN),
                     min: v.first().copied().unwrap_or(f64::NAN),
                 };
+                distributions.insert(name.clone(), (v, self.limits.get(&name).copied()));
                 (name, q)
             })
             .collect();
-        Ok(CampaignSummary {
+        let summary = CampaignSummary {
             scenario: scenario.to_string(),
             samples: self.written,
             passed: self.passed,
@@ -249,7 +265,11 @@ impl CampaignWriter {
             pass_rate_interval: [lower, upper],
             confidence: CONFIDENCE,
             min_pass_rate,
-            meets_min_pass_rate: min_pass_rate.is_none_or(|m| lower >= m),
+            // Without a minimum, every sample must pass.
+            meets_min_pass_rate: match min_pass_rate {
+                Some(m) => lower >= m,
+                None => self.passed == self.written,
+            },
             metrics,
             worst: self
                 .worst
@@ -257,7 +277,8 @@ impl CampaignWriter {
                 .map(|(_, sample, margin, closest)| (sample, margin, closest))
                 .collect(),
             failing: self.failing,
-        })
+        };
+        Ok((summary, distributions))
     }
 }
 

@@ -34,6 +34,7 @@ macro_rules! complain {
 }
 
 mod bench;
+mod campaign;
 mod check_model;
 mod info;
 mod inspect;

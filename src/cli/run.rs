@@ -41,6 +41,10 @@ pub(super) struct Args {
     /// No progress display.
     #[arg(long, short)]
     quiet: bool,
+    /// Run sample K of the scenario's `[randomize]` campaign: exactly the plant, start and
+    /// numbers that sample has in the campaign.
+    #[arg(long, value_name = "K")]
+    sample: Option<usize>,
 }
 
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
@@ -61,7 +65,40 @@ pub(super) fn run(args: &Args) -> CommandResult {
         }
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };
+    let mut scenario = scenario;
+    match (&scenario.randomize, args.sample) {
+        (Some(r), Some(k)) if k < r.samples => scenario.sample = Some(k),
+        (Some(r), Some(k)) => {
+            return Err(format!(
+                "--sample {k}: {} has samples 0 to {}",
+                scenario.source,
+                r.samples - 1
+            )
+            .into());
+        }
+        (None, Some(_)) => {
+            return Err(format!(
+                "--sample: {} is not a campaign (it has no [randomize] table)",
+                scenario.source
+            )
+            .into());
+        }
+        (Some(r), None) if !args.quiet => say!(
+            "{} is a campaign of {} samples: this runs its nominal plant (`mjharness suite` runs \
+             the campaign, `--sample K` one sample)",
+            scenario.source,
+            r.samples
+        ),
+        _ => {}
+    }
     let run = Run::prepare(scenario)?;
+    if !run.sample_parameters.is_empty() && !args.quiet {
+        say!("sample {} of the campaign:", args.sample.unwrap_or(0));
+        for (key, values) in &run.sample_parameters {
+            let shown: Vec<String> = values.iter().map(|v| format!("{v:.6}")).collect();
+            say!("  {key:<28} [{}]", shown.join(", "));
+        }
+    }
     super::check_work(&run, args.max_steps)?;
     let cancel = Arc::new(AtomicBool::new(false));
     {

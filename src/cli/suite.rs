@@ -10,6 +10,7 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::CommandResult;
+use super::campaign::{CampaignCase, campaign_markdown, run_campaign};
 use super::progress::SuiteProgress;
 use super::run::{Viewer, execute};
 use super::study::write_study;
@@ -252,6 +253,35 @@ fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
     }
 }
 
+/// A campaign as the HTML report's verdict table shows it.
+fn campaign_verdict_row(case: &CampaignCase, junit: &JunitCase) -> VerdictRow {
+    let (verdict, failed) = match &junit.outcome {
+        CaseOutcome::Passed => ("pass", Vec::new()),
+        CaseOutcome::Failed { details, .. } => ("FAIL", details.iter().take(6).cloned().collect()),
+        CaseOutcome::Error { message } => ("ERROR", vec![message.clone()]),
+    };
+    VerdictRow {
+        name: case.name.clone(),
+        file: case.file.display().to_string(),
+        controller: "campaign".to_string(),
+        verdict: verdict.to_string(),
+        failed,
+        position_error: None,
+        orientation_error: None,
+        description: match &case.result {
+            Ok(s) => format!("{} — {}", case.description, s.describe()),
+            Err(_) => case.description.clone(),
+        },
+        variants: case
+            .variants
+            .iter()
+            .map(|(axis, v)| format!("{axis} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        rrd: None,
+    }
+}
+
 /// The metrics a CI dashboard shows beside a case.
 fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
     let m = &report.metrics;
@@ -326,12 +356,35 @@ fn lock_output_folder(out: &Path) -> Result<std::fs::File, String> {
 /// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
 pub(super) fn run(args: &Args) -> CommandResult {
     let files = scenario_files(&args.inputs)?;
-    let work = jobs(&files, args.max_runs);
-    check_unique_names(&work)?;
-    let jobs = args
+    let all = jobs(&files, args.max_runs);
+    check_unique_names(&all)?;
+    // Campaigns run their samples in parallel, one campaign after another; the plain scenarios
+    // run in parallel with each other.
+    let (campaigns, work): (Vec<Job>, Vec<Job>) = all
+        .into_iter()
+        .partition(|job| matches!(job, Job::Run { scenario, .. } if scenario.randomize.is_some()));
+    let samples: usize = campaigns
+        .iter()
+        .map(|job| match job {
+            Job::Run { scenario, .. } => scenario.randomize.as_ref().map_or(0, |r| r.samples),
+            Job::Broken { .. } => 0,
+        })
+        .sum();
+    if work.len() + samples > args.max_runs {
+        return Err(format!(
+            "the suite holds {} runs ({} scenarios and {samples} campaign samples), more than \
+             --max-runs {}",
+            work.len() + samples,
+            work.len(),
+            args.max_runs
+        )
+        .into());
+    }
+    let workers = args
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, work.len().max(1));
+        .max(1);
+    let jobs = workers.clamp(1, work.len().max(1));
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     // One writer per output folder: a second suite on it would interleave files.
@@ -355,8 +408,9 @@ pub(super) fn run(args: &Args) -> CommandResult {
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
     }
     say!(
-        "suite: {} scenarios from {} files, {jobs} at a time",
+        "suite: {} scenarios and {} campaigns ({samples} samples) from {} files, {workers} at a time",
         work.len(),
+        campaigns.len(),
         files.len()
     );
     let started = Instant::now();
@@ -396,6 +450,32 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .into_iter()
         .flatten()
         .collect();
+    let campaign_cases: Vec<CampaignCase> = campaigns
+        .iter()
+        .filter_map(|job| match job {
+            Job::Run { file, scenario } => {
+                let case = run_campaign(
+                    file,
+                    scenario,
+                    &args.out,
+                    workers,
+                    !args.no_record,
+                    args.max_steps,
+                    &cancel,
+                );
+                if !args.quiet {
+                    let verdict = match &case.result {
+                        Ok(s) if s.meets_min_pass_rate => format!("pass, {}", s.describe()),
+                        Ok(s) => format!("FAIL, {}", s.describe()),
+                        Err(e) => format!("ERROR ({e})"),
+                    };
+                    say!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                }
+                Some(case)
+            }
+            Job::Broken { .. } => None,
+        })
+        .collect();
     let junit: Vec<JunitCase> = cases
         .iter()
         .map(|c| JunitCase {
@@ -406,6 +486,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
             properties: c.result.as_ref().map(key_metrics).unwrap_or_default(),
             system_out: c.result.as_ref().ok().map(super::run::report_text),
         })
+        .chain(campaign_cases.iter().map(CampaignCase::junit))
         .collect();
     if let Some(path) = &args.junit {
         write_atomically(path, junit_xml("mjharness", &junit)?.as_bytes())?;
@@ -423,12 +504,25 @@ pub(super) fn run(args: &Args) -> CommandResult {
             "wall_time": c.seconds,
             "report": c.result.as_ref().ok(),
         })).collect::<Vec<_>>(),
+        "campaigns": campaign_cases.iter().map(|c| json!({
+            "file": c.file.display().to_string(),
+            "name": c.name,
+            "wall_time": c.seconds,
+            "error": c.result.as_ref().err(),
+            "summary": c.result.as_ref().ok().map(|s| s.to_json()),
+        })).collect::<Vec<_>>(),
         "passed": passed,
-        "total": cases.len(),
+        "total": junit.len(),
         "jobs": jobs,
         "wall_time": started.elapsed().as_secs_f64(),
     });
     let figures = write_study(&args.out, &cases)?;
+    if !campaign_cases.is_empty() {
+        let path = args.out.join("report.md");
+        let mut md = std::fs::read_to_string(&path).unwrap_or_default();
+        md.push_str(&campaign_markdown(&campaign_cases, &args.out));
+        write_atomically(&path, md.as_bytes())?;
+    }
     write_suite_report(
         &args.out.join("report.html"),
         &format!("mjharness suite: {}", args.out.display()),
@@ -436,6 +530,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
             .iter()
             .zip(&junit)
             .map(|(c, j)| verdict_row(c, j, !args.no_record))
+            .chain(
+                campaign_cases
+                    .iter()
+                    .zip(&junit[cases.len()..])
+                    .map(|(c, j)| campaign_verdict_row(c, j)),
+            )
             .collect(),
         &figures,
     )?;
@@ -452,11 +552,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
     )?;
     say!(
         "suite: {passed} of {} passed in {:.1} s; summary {}",
-        cases.len(),
+        junit.len(),
         started.elapsed().as_secs_f64(),
         summary_path.display()
     );
-    Ok(if passed == cases.len() {
+    Ok(if passed == junit.len() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

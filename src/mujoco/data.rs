@@ -161,6 +161,20 @@ impl Data {
                 *raw.body_iquat.add(4 * body + k) = *value;
             }
         }
+        self.recompute_constants()
+    }
+
+    /// `mj_setConst`: MuJoCo's derived constants (subtree masses, inverse weights, …) recomputed
+    /// after the model's inertias changed; leaves the state at the reference configuration.
+    /// Needs sole ownership of the model (the plant's own).
+    pub fn recompute_constants(&mut self) -> Result<(), MujocoError> {
+        self.check_usable()?;
+        let model = Arc::get_mut(&mut self.model).ok_or_else(|| {
+            MujocoError::InvalidArgument(
+                "the model is shared; recomputing its constants needs the plant's own model".into(),
+            )
+        })?;
+        let raw = model.raw_mut();
         let mut err = [0 as c_char; ERROR_BUFFER_LEN];
         // SAFETY: valid, exclusively borrowed model and data; buffer of the given size.
         let status = unsafe {

@@ -430,6 +430,18 @@ impl Model {
     pub fn dof_frictionloss(&self) -> &[f64] {
         self.array(self.raw().dof_frictionloss, self.nv())
     }
+    pub fn body_mass_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().body_mass, self.nbody());
+        self.array_mut(ptr, n)
+    }
+    pub fn body_ipos_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().body_ipos, 3 * self.nbody());
+        self.array_mut(ptr, n)
+    }
+    pub fn body_inertia_mut(&mut self) -> &mut [f64] {
+        let (ptr, n) = (self.raw().body_inertia, 3 * self.nbody());
+        self.array_mut(ptr, n)
+    }
     pub fn dof_armature_mut(&mut self) -> &mut [f64] {
         let (ptr, n) = (self.raw().dof_armature, self.nv());
         self.array_mut(ptr, n)

@@ -51,6 +51,43 @@ pub enum FrictionLaw {
 }
 
 impl FrictionLaw {
+    /// The law with its overall scale multiplied by `factor`.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let mut out = self.clone();
+        match &mut out {
+            Self::Gaz { scale, .. } | Self::Stribeck { scale, .. } => *scale *= factor,
+        }
+        out
+    }
+
+    /// The law with joint j's friction level multiplied by `factors[j]`: Gaz's φ₁, or the
+    /// Stribeck Coulomb and stiction levels (lists of one value become one per joint).
+    pub fn with_level_factors(&self, factors: &[f64]) -> Self {
+        let mut out = self.clone();
+        let per_joint = |values: &mut Vec<f64>| {
+            let base = values.clone();
+            *values = factors
+                .iter()
+                .enumerate()
+                .map(|(j, f)| per_joint(&base, j) * f)
+                .collect();
+        };
+        match &mut out {
+            Self::Gaz { coefficients, .. } => {
+                for (c, f) in coefficients.iter_mut().zip(factors) {
+                    c[0] *= f;
+                }
+            }
+            Self::Stribeck {
+                coulomb, stiction, ..
+            } => {
+                per_joint(coulomb);
+                per_joint(stiction);
+            }
+        }
+        out
+    }
+
     /// τ_f of joint `j` at velocity `v`.
     pub fn torque(&self, j: usize, v: f64) -> f64 {
         match self {

@@ -3,6 +3,7 @@
 
 mod blueprint;
 mod compare;
+mod histogram;
 mod html;
 mod junit;
 mod plots;
@@ -14,6 +15,7 @@ mod summary;
 mod verify;
 
 pub use compare::{METRICS, RunSeries, SeriesCollector, write_comparison_rrd};
+pub use histogram::{Histogram, write_histogram};
 pub use html::{
     CriterionRow, PageFigure, RunPage, VerdictRow, write_run_report, write_suite_report,
 };

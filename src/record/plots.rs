@@ -18,7 +18,7 @@ const FONT_FILES: [&str; 2] = [
 ];
 
 /// Registers the font once; the error says which files were tried.
-fn font() -> Result<(), String> {
+pub(super) fn font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes = FONT_FILES
@@ -64,7 +64,7 @@ pub struct FigureFiles {
     pub png: PathBuf,
 }
 
-const SIZE: (u32, u32) = (960, 540);
+pub(super) const SIZE: (u32, u32) = (960, 540);
 
 /// Decades a log-scale figure shows below its largest value.
 const LOG_DECADES: f64 = 5.0;

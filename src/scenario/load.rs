@@ -17,6 +17,7 @@ use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 mod controller_table;
 mod disturbance_table;
 mod plant_table;
+mod randomize_table;
 mod sub_task_table;
 mod trajectory_table;
 
@@ -284,6 +285,20 @@ impl Checker<'_> {
             ));
         }
         let record = self.record(&raw.record)?;
+        let randomize = raw
+            .randomize
+            .as_ref()
+            .map(|r| self.randomize(r))
+            .transpose()?;
+        if let Some(v) = &raw.criteria.min_pass_rate
+            && randomize.is_none()
+        {
+            return Err(self.error(
+                v.span(),
+                "criteria.min_pass_rate",
+                "needs a [randomize] campaign",
+            ));
+        }
         self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
         let name = match &raw.name {
             Some(name) => {
@@ -322,6 +337,8 @@ impl Checker<'_> {
             criteria,
             record,
             variants: Vec::new(),
+            randomize,
+            sample: None,
             lines: self.lines,
         })
     }
@@ -662,6 +679,20 @@ impl Checker<'_> {
                 .as_ref()
                 .map(|v| self.finite("criteria.min_beta_gain", v))
                 .transpose()?,
+            min_pass_rate: match &raw.min_pass_rate {
+                None => None,
+                Some(v) => {
+                    let rate = self.non_negative("criteria.min_pass_rate", v)?;
+                    if rate > 1.0 {
+                        return Err(self.error(
+                            v.span(),
+                            "criteria.min_pass_rate",
+                            "is a fraction of samples: at most 1",
+                        ));
+                    }
+                    Some(rate)
+                }
+            },
         })
     }
 

@@ -4,6 +4,7 @@
 mod controller;
 mod load;
 mod matrix;
+mod randomize;
 mod raw;
 
 use nalgebra::{Matrix3, Vector3};
@@ -22,6 +23,7 @@ pub use matrix::{
     DEFAULT_MAX_RUNS, expand_scenario_file, expand_scenario_file_within, expand_scenario_str,
     expand_scenario_str_within,
 };
+pub use randomize::{Distribution, Quantity, Randomization, stream as randomize_stream};
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -164,6 +166,8 @@ pub struct Criteria {
     pub min_sigma: f64,
     pub min_final_beta: Option<f64>,
     pub min_beta_gain: Option<f64>,
+    /// A campaign's least acceptable pass rate (the 95 % interval's lower end must reach it).
+    pub min_pass_rate: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -197,6 +201,10 @@ pub struct Scenario {
     pub record: RecordSpec,
     /// The matrix variants this scenario was expanded from, as (axis, variant); empty otherwise.
     pub variants: Vec<(String, String)>,
+    /// `[randomize]`: this scenario is a campaign over randomized plants.
+    pub randomize: Option<Randomization>,
+    /// Which sample of the campaign this run is (its perturbations are drawn at set-up).
+    pub sample: Option<usize>,
     /// Lines of the size-dependent keys, for errors found when the models are loaded.
     pub(crate) lines: load::KeyLines,
 }

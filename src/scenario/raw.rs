@@ -34,6 +34,55 @@ pub struct RawScenario {
     pub criteria: RawCriteria,
     #[serde(default)]
     pub record: RawRecord,
+    /// A campaign over randomized plants.
+    pub randomize: Option<RawRandomize>,
+}
+
+/// `[randomize]`: samples, seed, and one distribution per perturbed quantity.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRandomize {
+    pub samples: Spanned<i64>,
+    pub seed: Option<Spanned<i64>>,
+    /// How many of the samples nearest to failing are re-run with recording (default 3).
+    pub worst: Option<Spanned<i64>>,
+    pub link_mass_scale: Option<Spanned<RawDistribution>>,
+    pub link_com_offset: Option<Spanned<RawDistribution>>,
+    pub link_inertia_scale: Option<Spanned<RawDistribution>>,
+    pub armature_scale: Option<Spanned<RawDistribution>>,
+    pub damping_scale: Option<Spanned<RawDistribution>>,
+    pub frictionloss_scale: Option<Spanned<RawDistribution>>,
+    pub friction_scale: Option<Spanned<RawDistribution>>,
+    pub friction_coefficient_scale: Option<Spanned<RawDistribution>>,
+    pub payload_mass: Option<Spanned<RawDistribution>>,
+    pub payload_com_offset: Option<Spanned<RawDistribution>>,
+    pub measurement_noise_q: Option<Spanned<RawDistribution>>,
+    pub measurement_bias_q: Option<Spanned<RawDistribution>>,
+    pub initial_offset_scale: Option<Spanned<RawDistribution>>,
+    pub initial_offset_direction: Option<Spanned<RawDistribution>>,
+    pub trajectory_phase: Option<Spanned<RawDistribution>>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RawDistributionKind {
+    Uniform,
+    Normal,
+    LogUniform,
+    Sphere,
+}
+
+/// `{ distribution = "uniform", low = 0.8, high = 1.2 }` and the like.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDistribution {
+    pub distribution: RawDistributionKind,
+    pub low: Option<f64>,
+    pub high: Option<f64>,
+    pub mean: Option<f64>,
+    pub std: Option<f64>,
+    /// For a normal: keep draws within [low, high].
+    pub truncate: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -353,6 +402,8 @@ pub struct RawCriteria {
     pub min_final_beta: Option<Spanned<f64>>,
     /// Smallest gain of β over the run (final − initial).
     pub min_beta_gain: Option<Spanned<f64>>,
+    /// A campaign passes when the lower end of its pass rate's 95 % interval reaches this.
+    pub min_pass_rate: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

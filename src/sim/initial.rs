@@ -1,7 +1,7 @@
 //! The starting configuration: given directly, or solved by inverse kinematics for a pose offset
 //! from the trajectory's start.
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::robot::Chain;
 
@@ -22,8 +22,13 @@ pub fn solve_pose(
     for _ in 0..ITERATIONS {
         let kin = chain.kinematics(&q);
         let e_p = position - kin.tip_position;
-        let e_r =
-            Rotation3::from_matrix_unchecked(rotation * kin.tip_rotation.transpose()).scaled_axis();
+        let relative = rotation * kin.tip_rotation.transpose();
+        let mut e_r = Rotation3::from_matrix_unchecked(relative).scaled_axis();
+        if !e_r.iter().all(|x| x.is_finite()) {
+            // Near a half turn the matrix's rounding can put its angle's cosine past −1; the
+            // quaternion of the matrix has no such edge.
+            e_r = UnitQuaternion::from_matrix(&relative).scaled_axis();
+        }
         errors = (e_p.norm(), e_r.norm());
         if errors.0 < 1e-12 && errors.1 < 1e-12 {
             break;

@@ -10,6 +10,7 @@ pub mod metrics;
 pub mod model_check;
 mod outcome;
 mod run;
+pub mod sample;
 mod setup;
 pub mod sigma;
 mod truth;

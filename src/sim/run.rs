@@ -89,6 +89,8 @@ pub struct Run {
     pub friction: Option<FrictionLaw>,
     /// The friction torque on each arm joint over the last physics step.
     pub(super) friction_torque: Vec<f64>,
+    /// A campaign sample's draws, by `[randomize]` key (empty for a plain run).
+    pub sample_parameters: super::sample::SampleParameters,
     /// What the controller measures, when the scenario disturbs it.
     pub(super) measurement: Option<Measurement>,
     /// With a measurement disturbance: the true end-effector's quaternion branches.

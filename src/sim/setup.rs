@@ -6,6 +6,7 @@ use nalgebra::{DVector, Vector6};
 use super::initial::solve_pose;
 use super::measurement::Measurement;
 use super::run::{Run, SetupError};
+use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use super::truth::true_parameters;
 use crate::control::{
     ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
@@ -41,7 +42,7 @@ fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
 
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
-    pub fn prepare(scenario: Scenario) -> Result<Self, SetupError> {
+    pub fn prepare(mut scenario: Scenario) -> Result<Self, SetupError> {
         // Loading errors name the scenario's key and line as well as the model file.
         let chain = scenario
             .controller
@@ -58,6 +59,13 @@ impl Run {
                 scenario.error_at(key, e.to_string())
             })?;
         let n = chain.dof();
+        // A campaign's sample: its draws, applied to the scenario now and to the model below.
+        let mut sample_parameters = SampleParameters::new();
+        let sample = scenario.randomize.clone().zip(scenario.sample);
+        if let Some((randomization, k)) = &sample {
+            perturb_scenario(&mut scenario, randomization, *k, n, &mut sample_parameters)?;
+        }
+        let scenario = scenario;
         let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
 
         let source = &scenario.plant.model;
@@ -111,6 +119,12 @@ impl Run {
                 }
             }
         }
+        let inertias_changed = match &sample {
+            Some((randomization, k)) => {
+                perturb_model(&mut model, &arm, randomization, *k, &mut sample_parameters)
+            }
+            None => false,
+        };
         let friction = scenario.plant.friction.clone();
         if let Some(law) = &friction {
             law.check_size(n)
@@ -145,6 +159,9 @@ impl Run {
             actuators: scenario.plant.actuators,
         };
         let mut plant = MujocoPlant::with_options(model, &options)?;
+        if inertias_changed {
+            plant.data_mut().recompute_constants()?;
+        }
         let end_effector = plant.arm().end_effector;
         if let Some(key) = &scenario.initial.keyframe {
             plant
@@ -204,7 +221,7 @@ impl Run {
                 let target_p = start.position + offset.position;
                 let target_r = offset.rotation * start.rotation;
                 let (q, ep, er) = solve_pose(&chain, &seed, &target_p, &target_r);
-                if ep > 1e-6 || er > 1e-6 {
+                if !(ep <= 1e-6 && er <= 1e-6) {
                     return Err(scenario
                         .error_at("initial.offset_position", format!("the offset start pose is out of reach from {seed_key} (IK left {ep:.2e} m, {er:.2e} rad)"))
                         .into());
@@ -246,6 +263,7 @@ impl Run {
             end_effector,
             friction,
             friction_torque: vec![0.0; n],
+            sample_parameters,
             truth: measurement.as_ref().map(|_| PoseErrorTracker::default()),
             measurement,
             steps_per_tick,

@@ -55,6 +55,8 @@ impl Segment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     segments: Vec<Segment>,
+    /// The trajectory's clock at t = 0 (a campaign's random phase), s.
+    phase: f64,
 }
 
 impl Trajectory {
@@ -64,7 +66,16 @@ impl Trajectory {
             !segments.is_empty(),
             "a trajectory needs at least one segment"
         );
-        Self { segments }
+        Self {
+            segments,
+            phase: 0.0,
+        }
+    }
+
+    /// The same trajectory started `phase` seconds into it (sampled at t + phase).
+    pub fn with_phase(mut self, phase: f64) -> Self {
+        self.phase = phase;
+        self
     }
 
     pub fn segments(&self) -> &[Segment] {
@@ -85,7 +96,11 @@ impl Trajectory {
         let mut time = 0.0;
         for (i, segment) in self.segments.iter().enumerate() {
             time += segment.duration;
-            if time >= until - 1e-12 {
+            let at = time - self.phase;
+            if at <= 0.0 {
+                continue;
+            }
+            if at >= until - 1e-12 {
                 break;
             }
             let end = segment.sample(segment.duration);
@@ -96,7 +111,7 @@ impl Trajectory {
             for ((quantity, tolerance), size) in CONTINUITY.iter().zip(differences(&end, &next)) {
                 if size.is_nan() || size > *tolerance {
                     out.push(Jump {
-                        time,
+                        time: at,
                         segment: i + 1,
                         quantity,
                         size,
@@ -109,6 +124,7 @@ impl Trajectory {
 
     /// The desired state at time `t`.
     pub fn sample(&self, t: f64) -> DesiredState {
+        let t = t + self.phase;
         let mut start = 0.0;
         for segment in &self.segments {
             if t < start + segment.duration {

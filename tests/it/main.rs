@@ -5,6 +5,7 @@
 mod common;
 
 mod baselines;
+mod campaign;
 mod closed_loop;
 mod disturbances;
 mod faults;

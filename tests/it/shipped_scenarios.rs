@@ -1,5 +1,6 @@
-//! Every scenario shipped in `scenarios/` (matrices expanded) loads, runs to the end, meets its
-//! own criteria, and reproduces the numbers recorded in `tests/golden/shipped-scenarios.json`:
+//! Every scenario shipped in `scenarios/` (matrices expanded; a campaign by its sample 0) loads,
+//! runs to the end, meets its own criteria (a campaign's sample need not), and reproduces the
+//! numbers recorded in `tests/golden/shipped-scenarios.json`:
 //! final-window errors and the final φ̂ to 1e-9 relative. A change that is not meant to alter
 //! results must leave them as they are; one that is (a new scenario, a retune) re-records them
 //! with `MJHARNESS_BLESS=1 cargo test --release --test it shipped_scenarios` and says why.
@@ -100,13 +101,21 @@ fn every_shipped_scenario_passes_its_criteria_with_unchanged_numbers() {
     assert!(files.len() >= 4, "the default plus a few more: {files:?}");
     let mut got = BTreeMap::new();
     for file in files {
-        for scenario in expand_scenario_file(&file).unwrap_or_else(|e| panic!("{e}")) {
-            let name = scenario.name.clone();
+        for mut scenario in expand_scenario_file(&file).unwrap_or_else(|e| panic!("{e}")) {
+            // A campaign is pinned by its sample 0 (its draws included); a campaign's samples
+            // need not all pass, so only plain scenarios must meet their criteria.
+            let campaign = scenario.randomize.is_some();
+            let name = if campaign {
+                scenario.sample = Some(0);
+                format!("{}#sample0", scenario.name)
+            } else {
+                scenario.name.clone()
+            };
             let report = Run::prepare(scenario)
                 .unwrap_or_else(|e| panic!("{name}: {e}"))
                 .execute(&mut [], &AtomicBool::new(false));
             assert_eq!(report.end, RunEnd::Completed, "{name}");
-            assert!(report.passed, "{name}: {:?}", report.criteria);
+            assert!(campaign || report.passed, "{name}: {:?}", report.criteria);
             got.insert(name, Fingerprint::of(&report));
         }
     }

@@ -1,0 +1,339 @@
+//! A campaign in `suite`: a `[randomize]` scenario's samples run in parallel, streamed to
+//! `<out>/<name>/campaign.json`, summarised with the pass rate's interval and metric quantiles,
+//! the samples nearest to failing re-run with recording, and histograms of every criterion.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use super::run::{Viewer, execute};
+use crate::campaign::{CampaignSummary, CampaignWriter, SampleRow};
+use crate::record::{FigureFiles, Histogram, write_atomically, write_histogram};
+use crate::scenario::Scenario;
+use crate::sim::Run;
+
+/// One campaign's result in a suite.
+pub(super) struct CampaignCase {
+    pub file: PathBuf,
+    pub name: String,
+    pub description: String,
+    pub seconds: f64,
+    pub variants: Vec<(String, String)>,
+    pub result: Result<CampaignSummary, String>,
+    /// Histograms, by criterion name.
+    pub figures: Vec<(String, FigureFiles)>,
+}
+
+/// A file name from a criterion's name: "final-window max ‖e_p‖ (m)" → "final-window-max-e_p-m".
+fn slug(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() || c == '_' {
+            out.push(c);
+        } else if !out.ends_with('-') && !out.is_empty() {
+            out.push('-');
+        }
+    }
+    out.trim_end_matches('-').to_string()
+}
+
+/// Runs sample `k` of `scenario` without recording: its row of `campaign.json`.
+fn run_sample(scenario: &Scenario, k: usize, max_steps: f64, cancel: &AtomicBool) -> SampleRow {
+    let mut s = scenario.clone();
+    s.sample = Some(k);
+    match Run::prepare(s) {
+        Ok(run) => {
+            if let Err(e) = super::check_work(&run, max_steps) {
+                return SampleRow::from_error(k, run.sample_parameters.clone(), &e);
+            }
+            let parameters = run.sample_parameters.clone();
+            let report = run.execute(&mut [], cancel);
+            SampleRow::from_report(k, parameters, &report)
+        }
+        Err(e) => SampleRow::from_error(k, Default::default(), &e.to_string()),
+    }
+}
+
+/// Runs every sample of `scenario` (a campaign) into `out/<name>/`, `jobs` at a time.
+pub(super) fn run_campaign(
+    file: &Path,
+    scenario: &Scenario,
+    out: &Path,
+    jobs: usize,
+    record: bool,
+    max_steps: f64,
+    cancel: &AtomicBool,
+) -> CampaignCase {
+    let started = Instant::now();
+    let mut figures = Vec::new();
+    let result = campaign(scenario, out, jobs, record, max_steps, cancel, &mut figures);
+    CampaignCase {
+        file: file.to_path_buf(),
+        name: scenario.name.clone(),
+        description: scenario.description.clone(),
+        seconds: started.elapsed().as_secs_f64(),
+        variants: scenario.variants.clone(),
+        result,
+        figures,
+    }
+}
+
+fn campaign(
+    scenario: &Scenario,
+    out: &Path,
+    jobs: usize,
+    record: bool,
+    max_steps: f64,
+    cancel: &AtomicBool,
+    figures: &mut Vec<(String, FigureFiles)>,
+) -> Result<CampaignSummary, String> {
+    let randomization = scenario
+        .randomize
+        .clone()
+        .ok_or_else(|| format!("{} has no [randomize] table", scenario.source))?;
+    // The nominal plant must set up: otherwise every sample would fail the same way.
+    let nominal = Run::prepare(scenario.clone()).map_err(|e| e.to_string())?;
+    super::check_work(&nominal, max_steps)?;
+    drop(nominal);
+    let dir = out.join(&scenario.name);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let writer = Mutex::new(CampaignWriter::create(
+        &dir.join("campaign.json"),
+        0,
+        randomization.worst,
+    )?);
+    let failure: Mutex<Option<String>> = Mutex::new(None);
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, randomization.samples) {
+            scope.spawn(|| {
+                loop {
+                    if cancel.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= randomization.samples {
+                        break;
+                    }
+                    let row = run_sample(scenario, k, max_steps, cancel);
+                    let added = writer.lock().map_err(|_| "a worker panicked".to_string());
+                    if let Err(e) = added.and_then(|mut w| w.add(row)) {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e);
+                        }
+                        break;
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    if cancel.load(Ordering::Relaxed) {
+        return Err("interrupted before every sample ran".into());
+    }
+    let writer = writer
+        .into_inner()
+        .map_err(|_| "a sample worker panicked".to_string())?;
+    let (summary, distributions) =
+        writer.finish(&scenario.name, scenario.criteria.min_pass_rate)?;
+    write_atomically(
+        &dir.join("campaign-summary.json"),
+        serde_json::to_string_pretty(&summary.to_json())
+            .map_err(|e| e.to_string())?
+            .as_bytes(),
+    )?;
+    // The samples nearest to failing, again, with their recordings and parameters.
+    if record {
+        for (k, _, _) in &summary.worst {
+            let mut s = scenario.clone();
+            s.sample = Some(*k);
+            let run = Run::prepare(s).map_err(|e| e.to_string())?;
+            let parameters = run.sample_parameters.clone();
+            let folder = dir.join("worst").join(format!("s{k:05}"));
+            let viewer = Viewer {
+                spawn: false,
+                connect: None,
+            };
+            execute(
+                run,
+                &scenario.source,
+                &folder,
+                Some(viewer),
+                &mut [],
+                cancel,
+            )?;
+            write_atomically(
+                &folder.join("parameters.json"),
+                serde_json::to_string_pretty(&serde_json::json!({
+                    "sample": k,
+                    "seed": randomization.seed,
+                    "parameters": parameters,
+                    "replay": format!("mjharness run {} --sample {k}", scenario.source),
+                }))
+                .map_err(|e| e.to_string())?
+                .as_bytes(),
+            )?;
+        }
+    }
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots)
+        .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
+    for (name, (values, limit)) in &distributions {
+        let positive = values.iter().all(|&v| v > 0.0);
+        let spread = values.last().zip(values.first()).map(|(hi, lo)| hi / lo);
+        let histogram = Histogram {
+            title: format!("{}: {name}", scenario.name),
+            x_label: name.clone(),
+            values,
+            limit: *limit,
+            log_x: positive && spread.is_some_and(|s| s > 100.0),
+            bins: 20,
+        };
+        let files = write_histogram(&histogram, &plots.join(format!("hist-{}", slug(name))))?;
+        figures.push((name.clone(), files));
+    }
+    Ok(summary)
+}
+
+impl CampaignCase {
+    /// The JUnit case: passed when the pass rate's interval meets `[criteria] min_pass_rate` (or,
+    /// without one, when every sample passed); the failing samples listed.
+    pub(super) fn junit(&self) -> crate::record::JunitCase {
+        use crate::record::{CaseOutcome, JunitCase};
+        let (outcome, properties, system_out) = match &self.result {
+            Err(message) => (
+                CaseOutcome::Error {
+                    message: message.clone(),
+                },
+                Vec::new(),
+                None,
+            ),
+            Ok(s) => {
+                let outcome = if s.meets_min_pass_rate {
+                    CaseOutcome::Passed
+                } else {
+                    let message = match s.min_pass_rate {
+                        Some(m) => format!(
+                            "pass rate {}: the interval's lower end is below min_pass_rate {m}",
+                            s.describe()
+                        ),
+                        None => format!("{} (every sample must pass)", s.describe()),
+                    };
+                    let mut details = vec![message.clone()];
+                    details.extend(
+                        s.failing
+                            .iter()
+                            .take(100)
+                            .map(|k| format!("sample {k} failed")),
+                    );
+                    if s.failing.len() > 100 {
+                        details.push(format!("… and {} more", s.failing.len() - 100));
+                    }
+                    CaseOutcome::Failed { message, details }
+                };
+                let properties = vec![
+                    ("samples".to_string(), s.samples.to_string()),
+                    ("passed".to_string(), s.passed.to_string()),
+                    ("pass_rate".to_string(), format!("{:.6}", s.pass_rate)),
+                    (
+                        "pass_rate_ci95_low".to_string(),
+                        format!("{:.6}", s.pass_rate_interval[0]),
+                    ),
+                    (
+                        "pass_rate_ci95_high".to_string(),
+                        format!("{:.6}", s.pass_rate_interval[1]),
+                    ),
+                    (
+                        "min_pass_rate".to_string(),
+                        s.min_pass_rate
+                            .map_or_else(|| "all".into(), |m| m.to_string()),
+                    ),
+                ];
+                (outcome, properties, Some(quantile_table(s)))
+            }
+        };
+        JunitCase {
+            file: self.file.display().to_string(),
+            name: self.name.clone(),
+            seconds: self.seconds,
+            outcome,
+            properties,
+            system_out,
+        }
+    }
+}
+
+/// The pass rate and each criterion's quantiles, as text.
+pub(super) fn quantile_table(s: &CampaignSummary) -> String {
+    let mut out = format!("campaign {}: {}\n", s.scenario, s.describe());
+    out.push_str(&format!(
+        "  {:<40} {:>11} {:>11} {:>11} {:>11}\n",
+        "criterion", "5 %", "50 %", "95 %", "max"
+    ));
+    for (name, q) in &s.metrics {
+        out.push_str(&format!(
+            "  {name:<40} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e}\n",
+            q.p05, q.p50, q.p95, q.max
+        ));
+    }
+    if !s.worst.is_empty() {
+        let worst: Vec<String> = s
+            .worst
+            .iter()
+            .map(|(k, margin, criterion)| match (margin, criterion) {
+                (Some(m), Some(c)) => format!("{k} ({c}, margin {m:+.3})"),
+                _ => format!("{k} (did not complete)"),
+            })
+            .collect();
+        out.push_str(&format!("  nearest to failing: {}\n", worst.join(", ")));
+    }
+    out
+}
+
+/// The campaigns' section of `report.md`: a table of pass rates, then each campaign's quantiles
+/// and histograms (paths relative to the suite's folder).
+pub(super) fn campaign_markdown(cases: &[CampaignCase], out: &Path) -> String {
+    let mut md = String::from("\n## Campaigns\n\n");
+    md.push_str(
+        "Pass rates over randomized plants with their 95 % Clopper–Pearson intervals; a campaign \
+         passes when the interval's lower end reaches `min_pass_rate` (every sample, without \
+         one).\n\n",
+    );
+    md.push_str("| campaign | samples | passed | pass rate | 95 % interval | verdict |\n");
+    md.push_str("|---|---|---|---|---|---|\n");
+    for c in cases {
+        match &c.result {
+            Ok(s) => md.push_str(&format!(
+                "| {} | {} | {} | {:.1} % | {:.1}–{:.1} % | {} |\n",
+                c.name,
+                s.samples,
+                s.passed,
+                100.0 * s.pass_rate,
+                100.0 * s.pass_rate_interval[0],
+                100.0 * s.pass_rate_interval[1],
+                if s.meets_min_pass_rate {
+                    "pass"
+                } else {
+                    "FAIL"
+                }
+            )),
+            Err(e) => md.push_str(&format!("| {} | – | – | – | – | ERROR: {e} |\n", c.name)),
+        }
+    }
+    for c in cases {
+        let Ok(s) = &c.result else { continue };
+        md.push_str(&format!(
+            "\n### {}\n\n```\n{}```\n",
+            c.name,
+            quantile_table(s)
+        ));
+        for (name, files) in &c.figures {
+            let path = files.svg.strip_prefix(out).unwrap_or(&files.svg);
+            md.push_str(&format!("\n![{name}]({})\n", path.display()));
+        }
+    }
+    md
+}

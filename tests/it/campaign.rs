@@ -1,0 +1,350 @@
+//! Campaigns: randomized plants, the pass rate's exact interval, deterministic samples that
+//! replay alone, and what the suite writes for them.
+
+use std::path::Path;
+use std::process::Command;
+
+use mjharness::campaign::stats::{clopper_pearson, incomplete_beta, quantile};
+use mjharness::scenario::{Distribution, Quantity, load_scenario_str};
+use mjharness::sim::Run;
+
+use crate::common::crate_path;
+
+/// P(X ≥ x) and P(X ≤ x) for X ~ Binomial(n, p), summed term by term.
+fn binomial_tails(x: usize, n: usize, p: f64) -> (f64, f64) {
+    let mut ln_choose = vec![0.0f64; n + 1];
+    for k in 1..=n {
+        ln_choose[k] = ln_choose[k - 1] + ((n - k + 1) as f64).ln() - (k as f64).ln();
+    }
+    let term =
+        |k: usize| (ln_choose[k] + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln()).exp();
+    let upper: f64 = (x..=n).map(term).sum();
+    let lower: f64 = (0..=x).map(term).sum();
+    (upper, lower)
+}
+
+/// The interval is the exact Clopper–Pearson one: at its ends the binomial tails are α/2
+/// (checked by summing the binomial terms, independently of the incomplete beta function), and
+/// the all-or-nothing cases have closed forms.
+#[test]
+fn the_pass_rate_interval_is_clopper_pearsons() {
+    for (x, n) in [(38, 40), (1, 10), (45, 50), (7, 9), (500, 1000), (3, 200)] {
+        let (lo, hi) = clopper_pearson(x, n, 0.95);
+        let (at_lo, _) = binomial_tails(x, n, lo);
+        let (_, at_hi) = binomial_tails(x, n, hi);
+        assert!(
+            (at_lo - 0.025).abs() < 1e-9,
+            "{x}/{n}: P(X ≥ x | {lo}) = {at_lo}"
+        );
+        assert!(
+            (at_hi - 0.025).abs() < 1e-9,
+            "{x}/{n}: P(X ≤ x | {hi}) = {at_hi}"
+        );
+        assert!(lo < x as f64 / n as f64 && (x as f64 / n as f64) < hi);
+    }
+    for n in [1, 10, 40, 1000] {
+        let (lo, hi) = clopper_pearson(0, n, 0.95);
+        assert_eq!(lo, 0.0);
+        assert!((hi - (1.0 - 0.025f64.powf(1.0 / n as f64))).abs() < 1e-12);
+        let (lo, hi) = clopper_pearson(n, n, 0.95);
+        assert_eq!(hi, 1.0);
+        assert!((lo - 0.025f64.powf(1.0 / n as f64)).abs() < 1e-12);
+    }
+    // I_x(a, b) against its closed form for b = 1: x^a.
+    for (a, x) in [(3.0, 0.4), (38.0, 0.97), (0.5, 0.2)] {
+        assert!((incomplete_beta(a, 1.0, x) - f64::powf(x, a)).abs() < 1e-13);
+    }
+    let sorted = [1.0, 2.0, 3.0, 4.0, 5.0];
+    assert_eq!(quantile(&sorted, 0.5), 3.0);
+    assert_eq!(quantile(&sorted, 0.25), 2.0);
+    assert!((quantile(&sorted, 0.95) - 4.8).abs() < 1e-12);
+}
+
+fn campaign_scenario(extra: &str) -> mjharness::scenario::Scenario {
+    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign-default")
+        .replace("samples = 40", &format!("samples = 40\n{extra}"));
+    load_scenario_str("campaign.toml", &text, Path::new("")).expect("scenario")
+}
+
+/// Sample k's draws depend on (seed, k) only, and land in the plant the campaign says: the true
+/// link masses are the nominal ones times the drawn factors, the friction losses too, the start
+/// offset keeps its length in the drawn direction; the controller's URDF model is untouched.
+#[test]
+fn a_samples_draws_depend_on_seed_and_index_only_and_reach_the_plant() {
+    let scenario = campaign_scenario("");
+    let randomization = scenario.randomize.clone().expect("a campaign");
+    let nominal = Run::prepare(scenario.clone()).expect("nominal");
+    let at = |k: usize| {
+        let mut s = scenario.clone();
+        s.sample = Some(k);
+        Run::prepare(s).expect("sample")
+    };
+    let (five, again, six) = (at(5), at(5), at(6));
+    assert_eq!(five.sample_parameters, again.sample_parameters);
+    assert_ne!(five.sample_parameters, six.sample_parameters);
+    // The same draws come straight from the randomization, in any order of asking.
+    assert_eq!(
+        five.sample_parameters["link_mass_scale"],
+        randomization.draws(5, Quantity::LinkMassScale, 7)
+    );
+    let factors = &five.sample_parameters["link_mass_scale"];
+    assert_eq!(
+        factors.len(),
+        7,
+        "one per body the arm moves (link1..link7)"
+    );
+    for (j, f) in factors.iter().enumerate() {
+        assert!((0.8..=1.2).contains(f));
+        let (m, m0) = (five.true_phi[12 * j], nominal.true_phi[12 * j]);
+        assert!(
+            (m - m0 * f).abs() < 1e-12 * m0,
+            "link {j}: {m} vs {m0} × {f}"
+        );
+    }
+    let loss = five.plant.model().dof_frictionloss().to_vec();
+    let loss0 = nominal.plant.model().dof_frictionloss().to_vec();
+    for ((l, l0), f) in loss
+        .iter()
+        .zip(&loss0)
+        .zip(&five.sample_parameters["frictionloss_scale"])
+    {
+        assert!((l - l0 * f).abs() < 1e-15);
+    }
+    let direction = &five.sample_parameters["initial_offset_direction"];
+    assert!((direction.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-12);
+    assert_eq!(
+        five.controller.chain().nominal_parameters(),
+        nominal.controller.chain().nominal_parameters()
+    );
+}
+
+#[test]
+fn distributions_stay_in_their_ranges_and_have_their_moments() {
+    let mut rng = mjharness::scenario::randomize_stream(1, 0, Quantity::LinkMassScale);
+    let draws =
+        |d: Distribution, rng: &mut _| (0..20_000).map(|_| d.draw(rng)).collect::<Vec<f64>>();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let u = draws(
+        Distribution::Uniform {
+            low: 0.5,
+            high: 1.5,
+        },
+        &mut rng,
+    );
+    assert!(u.iter().all(|x| (0.5..1.5).contains(x)));
+    assert!((mean(&u) - 1.0).abs() < 0.01);
+    let n = draws(
+        Distribution::Normal {
+            mean: 2.0,
+            std: 0.5,
+            truncate: None,
+        },
+        &mut rng,
+    );
+    let m = mean(&n);
+    let sd = (n.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n.len() as f64).sqrt();
+    assert!(
+        (m - 2.0).abs() < 0.02 && (sd - 0.5).abs() < 0.02,
+        "{m} {sd}"
+    );
+    let t = draws(
+        Distribution::Normal {
+            mean: 1.0,
+            std: 1.0,
+            truncate: Some([0.9, 1.5]),
+        },
+        &mut rng,
+    );
+    assert!(t.iter().all(|x| (0.9..=1.5).contains(x)));
+    let l = draws(
+        Distribution::LogUniform {
+            low: 0.1,
+            high: 10.0,
+        },
+        &mut rng,
+    );
+    assert!(l.iter().all(|x| (0.1..=10.0).contains(x)));
+    // Log-uniform: the median is the geometric mean of the ends.
+    let mut sorted = l.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert!((quantile(&sorted, 0.5) - 1.0).abs() < 0.05);
+}
+
+fn mjharness(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(args)
+        .output()
+        .expect("run mjharness")
+}
+
+/// A small campaign through `suite`: the same `campaign.json` whatever `--jobs`, one JUnit case
+/// with the pass rate, the worst samples re-run with recordings, and `run --sample K` replays
+/// row K's numbers exactly.
+#[test]
+fn a_campaign_is_the_same_whatever_the_jobs_and_its_samples_replay() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign-default")
+        .replace("samples = 40", "samples = 6")
+        .replace("duration = 10.0\n", "duration = 4.0\n")
+        .replace("duration = 10.0\nposition", "duration = 4.0\nposition")
+        .replace("worst = 3", "worst = 2")
+        .replace("final_window = 2.0", "final_window = 1.0");
+    let file = dir.path().join("small.toml");
+    std::fs::write(&file, text).expect("write");
+    let file = file.to_str().expect("utf-8");
+    let run_suite = |jobs: &str, out: &Path| {
+        let out_str = out.to_str().expect("utf-8");
+        let junit = out.join("junit.xml");
+        let o = mjharness(&[
+            "suite",
+            file,
+            "--out",
+            out_str,
+            "--jobs",
+            jobs,
+            "--quiet",
+            "--junit",
+            junit.to_str().expect("utf-8"),
+        ]);
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{o:?}");
+        (
+            std::fs::read(out.join("campaign-default/campaign.json")).expect("campaign.json"),
+            std::fs::read_to_string(junit).expect("junit"),
+        )
+    };
+    let (one, junit) = run_suite("1", &dir.path().join("one"));
+    let (two, _) = run_suite("2", &dir.path().join("two"));
+    assert_eq!(one, two, "campaign.json depends on --jobs");
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(&one).expect("valid JSON");
+    assert_eq!(rows.len(), 6);
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row["sample"], k);
+    }
+    assert_eq!(junit.matches("<testcase").count(), 1, "{junit}");
+    assert!(junit.contains("pass_rate_ci95_low"), "{junit}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            dir.path()
+                .join("one/campaign-default/campaign-summary.json"),
+        )
+        .expect("campaign-summary"),
+    )
+    .expect("json");
+    let worst = summary["worst"].as_array().expect("worst");
+    assert_eq!(worst.len(), 2);
+    let k = worst[0][0].as_u64().expect("sample") as usize;
+    let folder = dir
+        .path()
+        .join(format!("one/campaign-default/worst/s{k:05}"));
+    assert!(folder.join("campaign-default.rrd").is_file());
+    assert!(folder.join("parameters.json").is_file());
+    let report = std::fs::read_to_string(dir.path().join("one/report.md")).expect("report.md");
+    assert!(
+        report.contains("## Campaigns") && report.contains("hist-"),
+        "{report}"
+    );
+
+    // Row k again, alone.
+    let out = dir.path().join("replay");
+    let o = mjharness(&[
+        "run",
+        file,
+        "--sample",
+        &k.to_string(),
+        "--no-record",
+        "--quiet",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{o:?}");
+    let replay: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
+            .expect("json");
+    for criterion in replay["report"]["criteria"].as_array().expect("criteria") {
+        let name = criterion["name"].as_str().expect("name");
+        assert_eq!(
+            criterion["value"], rows[k]["metrics"][name],
+            "sample {k}, {name}: the replay differs from the campaign"
+        );
+    }
+    let o = mjharness(&["run", file, "--sample", "6", "--no-record", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("samples 0 to 5"));
+}
+
+#[test]
+fn randomize_keys_are_checked_naming_their_line() {
+    let base = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign-default");
+    let cases = [
+        (
+            base.replace(
+                "link_mass_scale = { distribution = \"uniform\", low = 0.8, high = 1.2 }",
+                "link_mass_scale = { distribution = \"uniform\", low = -0.2, high = 1.2 }",
+            ),
+            "randomize.link_mass_scale",
+            "factor",
+        ),
+        (
+            base.replace(
+                "initial_offset_direction = { distribution = \"sphere\" }",
+                "initial_offset_direction = { distribution = \"uniform\", low = 0.0, high = 1.0 }",
+            ),
+            "randomize.initial_offset_direction",
+            "sphere",
+        ),
+        (
+            base.replace(
+                "link_mass_scale = { distribution = \"uniform\", low = 0.8, high = 1.2 }",
+                "link_mass_scale = { distribution = \"normal\", mean = 1.0, low = 0.8 }",
+            ),
+            "randomize.link_mass_scale",
+            "low does not apply",
+        ),
+        (
+            base.replace("samples = 40", "samples = 0"),
+            "randomize.samples",
+            "1 to",
+        ),
+        (
+            base.replace("[randomize]", "[randomise]"),
+            "",
+            "unknown field",
+        ),
+    ];
+    for (text, key, message) in cases {
+        let err = load_scenario_str("bad.toml", &text, Path::new("")).expect_err("refused");
+        assert_eq!(err.key, key, "{err}");
+        assert!(err.message.contains(message), "{err}");
+        if !key.is_empty() {
+            assert!(err.line.is_some(), "{err}");
+        }
+    }
+    // A payload mass to draw, but no payload: refused when the sample is set up, naming the key.
+    let mut scenario = load_scenario_str(
+        "payload.toml",
+        &base.replace(
+            "samples = 40",
+            "samples = 40\npayload_mass = { distribution = \"uniform\", low = 0.0, high = 1.0 }",
+        ),
+        Path::new(""),
+    )
+    .expect("parses");
+    scenario.sample = Some(0);
+    let err = Run::prepare(scenario).err().expect("refused").to_string();
+    assert!(
+        err.contains("randomize.payload_mass") && err.contains("payload"),
+        "{err}"
+    );
+    // min_pass_rate belongs to a campaign.
+    let plain = std::fs::read_to_string(crate_path("scenarios/default.toml"))
+        .expect("default")
+        .replace(
+            "max_saturation = 0.05",
+            "max_saturation = 0.05\nmin_pass_rate = 0.9",
+        );
+    let err = load_scenario_str("plain.toml", &plain, Path::new("")).expect_err("refused");
+    assert_eq!(err.key, "criteria.min_pass_rate");
+}
