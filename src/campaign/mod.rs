@@ -35,7 +35,8 @@ pub struct SampleRow {
     pub margin: Option<f64>,
     /// The criterion with that smallest slack.
     pub closest: Option<String>,
-    /// Each criterion's limit (the same in every sample; kept for the histograms).
+    /// Each criterion's limit (the same in every sample; kept for the histograms and in a
+    /// shard's rows, not in `campaign.json`).
     #[serde(skip)]
     pub limits: BTreeMap<String, f64>,
 }
@@ -175,6 +176,11 @@ impl CampaignWriter {
             keep_worst,
             failing: Vec::new(),
         })
+    }
+
+    /// Rows written so far.
+    pub fn rows_written(&self) -> usize {
+        self.written
     }
 
     /// Takes a row (in any order) and writes every row now in sequence.

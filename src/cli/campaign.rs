@@ -88,14 +88,8 @@ fn campaign(
     cancel: &AtomicBool,
     figures: &mut Vec<(String, FigureFiles)>,
 ) -> Result<CampaignSummary, String> {
-    let randomization = scenario
-        .randomize
-        .clone()
-        .ok_or_else(|| format!("{} has no [randomize] table", scenario.source))?;
-    // The nominal plant must set up: otherwise every sample would fail the same way.
-    let nominal = Run::prepare(scenario.clone()).map_err(|e| e.to_string())?;
-    super::check_work(&nominal, max_steps)?;
-    drop(nominal);
+    let randomization = randomization_of(scenario)?;
+    check_nominal(scenario, max_steps)?;
     let dir = out.join(&scenario.name);
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let writer = Mutex::new(CampaignWriter::create(
@@ -103,22 +97,56 @@ fn campaign(
         0,
         randomization.worst,
     )?);
+    let samples: Vec<usize> = (0..randomization.samples).collect();
+    run_samples(scenario, &samples, jobs, max_steps, cancel, &|row| {
+        writer
+            .lock()
+            .map_err(|_| "a worker panicked".to_string())
+            .and_then(|mut w| w.add(row))
+    })?;
+    let writer = writer
+        .into_inner()
+        .map_err(|_| "a sample worker panicked".to_string())?;
+    conclude(scenario, writer, &dir, record, cancel, figures)
+}
+
+pub(super) fn randomization_of(
+    scenario: &Scenario,
+) -> Result<crate::scenario::Randomization, String> {
+    scenario
+        .randomize
+        .clone()
+        .ok_or_else(|| format!("{} has no [randomize] table", scenario.source))
+}
+
+/// The nominal plant must set up: otherwise every sample would fail the same way.
+pub(super) fn check_nominal(scenario: &Scenario, max_steps: f64) -> Result<(), String> {
+    let nominal = Run::prepare(scenario.clone()).map_err(|e| e.to_string())?;
+    super::check_work(&nominal, max_steps)
+}
+
+/// Runs `samples` of the campaign `jobs` at a time, handing each row to `sink` as it finishes.
+pub(super) fn run_samples(
+    scenario: &Scenario,
+    samples: &[usize],
+    jobs: usize,
+    max_steps: f64,
+    cancel: &AtomicBool,
+    sink: &(dyn Fn(SampleRow) -> Result<(), String> + Sync),
+) -> Result<(), String> {
     let failure: Mutex<Option<String>> = Mutex::new(None);
     let next = AtomicUsize::new(0);
     std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, randomization.samples) {
+        for _ in 0..jobs.clamp(1, samples.len().max(1)) {
             scope.spawn(|| {
                 loop {
                     if cancel.load(Ordering::Relaxed) {
                         break;
                     }
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= randomization.samples {
+                    let Some(&k) = samples.get(next.fetch_add(1, Ordering::Relaxed)) else {
                         break;
-                    }
-                    let row = run_sample(scenario, k, max_steps, cancel);
-                    let added = writer.lock().map_err(|_| "a worker panicked".to_string());
-                    if let Err(e) = added.and_then(|mut w| w.add(row)) {
+                    };
+                    if let Err(e) = sink(run_sample(scenario, k, max_steps, cancel)) {
                         if let Ok(mut f) = failure.lock() {
                             f.get_or_insert(e);
                         }
@@ -134,9 +162,20 @@ fn campaign(
     if cancel.load(Ordering::Relaxed) {
         return Err("interrupted before every sample ran".into());
     }
-    let writer = writer
-        .into_inner()
-        .map_err(|_| "a sample worker panicked".to_string())?;
+    Ok(())
+}
+
+/// Closes `campaign.json`, writes `campaign-summary.json`, re-runs the worst samples with
+/// recording (when `record`), and draws the histograms into `dir/plots/`.
+pub(super) fn conclude(
+    scenario: &Scenario,
+    writer: CampaignWriter,
+    dir: &Path,
+    record: bool,
+    cancel: &AtomicBool,
+    figures: &mut Vec<(String, FigureFiles)>,
+) -> Result<CampaignSummary, String> {
+    let randomization = randomization_of(scenario)?;
     let (summary, distributions) =
         writer.finish(&scenario.name, scenario.criteria.min_pass_rate)?;
     write_atomically(

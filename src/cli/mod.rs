@@ -42,7 +42,9 @@ mod logging;
 mod progress;
 mod rrd_info;
 mod run;
+mod shard;
 mod simulate;
+mod slurm;
 mod study;
 mod suite;
 
@@ -88,6 +90,10 @@ enum Command {
     /// Measure what the harness costs on a scenario: the plant alone, the controller's tick and
     /// the closed loop with and without recording, as ratios to mj_step.
     Bench(bench::Args),
+    /// Combine the partial results of `suite --shard I/N` runs into what one `suite` writes.
+    Merge(shard::MergeArgs),
+    /// Write (and with --submit, submit) a Slurm job array of suite shards and its merge job.
+    Slurm(slurm::Args),
 }
 
 /// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
@@ -113,6 +119,8 @@ pub fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args),
         Command::RrdInfo(args) => rrd_info::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Merge(args) => shard::merge(&args),
+        Command::Slurm(args) => slurm::run(&args),
     };
     match outcome {
         Ok(code) => code,

@@ -13,6 +13,7 @@ use super::CommandResult;
 use super::campaign::{CampaignCase, campaign_markdown, run_campaign};
 use super::progress::SuiteProgress;
 use super::run::{Viewer, execute};
+use super::shard::{parse_shard, run_shard};
 use super::study::write_study;
 use crate::control::SubTask;
 use crate::record::{
@@ -49,6 +50,10 @@ pub(super) struct Args {
     /// Refuse a scenario whose run needs more physics steps than this (duration / timestep).
     #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
     max_steps: f64,
+    /// Run only this share of the campaigns' samples, `I/N` (0 ≤ I < N) or `auto` (from a Slurm
+    /// job array or a Kubernetes Indexed Job), into a partial result for `mjharness merge`.
+    #[arg(long, value_name = "I/N|auto")]
+    shard: Option<String>,
 }
 
 /// One scenario's result.
@@ -356,6 +361,29 @@ fn lock_output_folder(out: &Path) -> Result<std::fs::File, String> {
 /// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
 pub(super) fn run(args: &Args) -> CommandResult {
     let files = scenario_files(&args.inputs)?;
+    if let Some(spec) = &args.shard {
+        let shard = parse_shard(spec)?;
+        if args.junit.is_some() {
+            return Err("--junit belongs to `mjharness merge`, which sees every shard".into());
+        }
+        let cancel = Arc::new(AtomicBool::new(false));
+        {
+            let cancel = cancel.clone();
+            let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
+        }
+        let jobs = args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        return run_shard(
+            &files,
+            shard,
+            &args.out,
+            jobs.max(1),
+            args.max_runs,
+            args.max_steps,
+            &cancel,
+        );
+    }
     let all = jobs(&files, args.max_runs);
     check_unique_names(&all)?;
     // Campaigns run their samples in parallel, one campaign after another; the plain scenarios
@@ -476,6 +504,57 @@ pub(super) fn run(args: &Args) -> CommandResult {
             Job::Broken { .. } => None,
         })
         .collect();
+    write_outputs(
+        &SuiteOutputs {
+            out: &args.out,
+            title: suite_title(&files),
+            junit: args.junit.as_deref(),
+            record: !args.no_record,
+            started,
+        },
+        &cases,
+        &campaign_cases,
+    )
+}
+
+/// "mjharness suite: a.toml, b.toml" (at most a few names).
+pub(super) fn suite_title(files: &[PathBuf]) -> String {
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| {
+            f.file_name().map_or_else(
+                || f.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        })
+        .collect();
+    if names.len() <= 4 {
+        format!("mjharness suite: {}", names.join(", "))
+    } else {
+        format!(
+            "mjharness suite: {}, … ({} files)",
+            names[..3].join(", "),
+            names.len()
+        )
+    }
+}
+
+/// What a suite writes once its runs are done: the JUnit, `summary.json`, `report.md` (with the
+/// campaigns' section), `report.html`; the exit code. `merge` writes the same from partials.
+pub(super) struct SuiteOutputs<'a> {
+    pub out: &'a Path,
+    /// The HTML report's title (from the inputs, so that a merge writes the same page).
+    pub title: String,
+    pub junit: Option<&'a Path>,
+    pub record: bool,
+    pub started: Instant,
+}
+
+pub(super) fn write_outputs(
+    o: &SuiteOutputs<'_>,
+    cases: &[Case],
+    campaign_cases: &[CampaignCase],
+) -> CommandResult {
     let junit: Vec<JunitCase> = cases
         .iter()
         .map(|c| JunitCase {
@@ -488,7 +567,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         })
         .chain(campaign_cases.iter().map(CampaignCase::junit))
         .collect();
-    if let Some(path) = &args.junit {
+    if let Some(path) = &o.junit {
         write_atomically(path, junit_xml("mjharness", &junit)?.as_bytes())?;
     }
     let passed = junit
@@ -513,23 +592,22 @@ pub(super) fn run(args: &Args) -> CommandResult {
         })).collect::<Vec<_>>(),
         "passed": passed,
         "total": junit.len(),
-        "jobs": jobs,
-        "wall_time": started.elapsed().as_secs_f64(),
+        "wall_time": o.started.elapsed().as_secs_f64(),
     });
-    let figures = write_study(&args.out, &cases)?;
+    let figures = write_study(o.out, cases)?;
     if !campaign_cases.is_empty() {
-        let path = args.out.join("report.md");
+        let path = o.out.join("report.md");
         let mut md = std::fs::read_to_string(&path).unwrap_or_default();
-        md.push_str(&campaign_markdown(&campaign_cases, &args.out));
+        md.push_str(&campaign_markdown(campaign_cases, o.out));
         write_atomically(&path, md.as_bytes())?;
     }
     write_suite_report(
-        &args.out.join("report.html"),
-        &format!("mjharness suite: {}", args.out.display()),
+        &o.out.join("report.html"),
+        &o.title,
         cases
             .iter()
             .zip(&junit)
-            .map(|(c, j)| verdict_row(c, j, !args.no_record))
+            .map(|(c, j)| verdict_row(c, j, o.record))
             .chain(
                 campaign_cases
                     .iter()
@@ -541,11 +619,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
     )?;
     say!(
         "comparison: {}, {} and {}",
-        args.out.join("compare.rrd").display(),
-        args.out.join("report.md").display(),
-        args.out.join("report.html").display()
+        o.out.join("compare.rrd").display(),
+        o.out.join("report.md").display(),
+        o.out.join("report.html").display()
     );
-    let summary_path = args.out.join("summary.json");
+    let summary_path = o.out.join("summary.json");
     write_atomically(
         &summary_path,
         serde_json::to_string_pretty(&summary)?.as_bytes(),
@@ -553,7 +631,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     say!(
         "suite: {passed} of {} passed in {:.1} s; summary {}",
         junit.len(),
-        started.elapsed().as_secs_f64(),
+        o.started.elapsed().as_secs_f64(),
         summary_path.display()
     );
     Ok(if passed == junit.len() {

@@ -348,3 +348,207 @@ fn randomize_keys_are_checked_naming_their_line() {
     let err = load_scenario_str("plain.toml", &plain, Path::new("")).expect_err("refused");
     assert_eq!(err.key, "criteria.min_pass_rate");
 }
+
+/// `suite --shard I/N` on each share and `merge` give exactly what one `suite` writes (wall
+/// times aside); a missing or repeated shard, or a used output folder, is refused with nothing
+/// written.
+#[test]
+fn shards_merge_into_the_single_machine_result() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign-default")
+        .replace("samples = 40", "samples = 7")
+        .replace("duration = 10.0\n", "duration = 3.0\n")
+        .replace("duration = 10.0\nposition", "duration = 3.0\nposition")
+        .replace("final_window = 2.0", "final_window = 1.0")
+        .replace("worst = 3", "worst = 1");
+    let file = dir.path().join("small.toml");
+    std::fs::write(&file, text).expect("write");
+    let file = file.to_str().expect("utf-8");
+    let at = |name: &str| dir.path().join(name);
+    let path = |name: &str| at(name).to_str().expect("utf-8").to_string();
+    let ok = |o: std::process::Output| {
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{o:?}");
+        o
+    };
+    ok(mjharness(&[
+        "suite",
+        file,
+        "--out",
+        &path("single"),
+        "--junit",
+        &path("single.xml"),
+        "--quiet",
+    ]));
+    for i in 0..3 {
+        ok(mjharness(&[
+            "suite",
+            file,
+            "--shard",
+            &format!("{i}/3"),
+            "--out",
+            &path(&format!("p{i}")),
+        ]));
+    }
+    // Shard 1 killed and resubmitted: its rerun replaces its partial.
+    ok(mjharness(&[
+        "suite",
+        file,
+        "--shard",
+        "1/3",
+        "--out",
+        &path("p1"),
+    ]));
+    let merged = ok(mjharness(&[
+        "merge",
+        &path("merged"),
+        &path("p0"),
+        &path("p1"),
+        &path("p2"),
+        "--junit",
+        &path("merged.xml"),
+    ]));
+    assert!(merged.status.success() || merged.status.code() == Some(1));
+    for f in [
+        "campaign-default/campaign.json",
+        "campaign-default/campaign-summary.json",
+        "report.md",
+        "report.html",
+    ] {
+        let (a, b) = (
+            std::fs::read(at("single").join(f)).expect(f),
+            std::fs::read(at("merged").join(f)).expect(f),
+        );
+        assert!(a == b, "{f} differs between the single run and the merge");
+    }
+    let without = |text: String, keys: &[&str]| -> String {
+        text.lines()
+            .filter(|l| !keys.iter().any(|k| l.contains(k)))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let read = |p: &std::path::Path| std::fs::read_to_string(p).expect("read");
+    assert_eq!(
+        without(read(&at("single").join("summary.json")), &["wall_time"]),
+        without(read(&at("merged").join("summary.json")), &["wall_time"])
+    );
+    let untimed = |xml: String| {
+        let mut out = String::new();
+        for part in xml.split(' ') {
+            if !(part.starts_with("time=") || part.starts_with("timestamp=")) {
+                out.push_str(part);
+                out.push(' ');
+            }
+        }
+        out
+    };
+    assert_eq!(
+        untimed(read(&at("single.xml"))),
+        untimed(read(&at("merged.xml")))
+    );
+
+    // Refusals, each naming what is wrong, writing nothing.
+    let refused = |args: &[&str], expected: &str| {
+        let o = mjharness(args);
+        assert_eq!(o.status.code(), Some(2), "{o:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(expected), "{err} lacks {expected:?}");
+    };
+    refused(
+        &["merge", &path("m1"), &path("p0"), &path("p2")],
+        "shards 1 of 3 are missing",
+    );
+    refused(
+        &[
+            "merge",
+            &path("m2"),
+            &path("p0"),
+            &path("p1"),
+            &path("p1"),
+            &path("p2"),
+        ],
+        "shard 1 is given twice",
+    );
+    refused(
+        &[
+            "merge",
+            &path("merged"),
+            &path("p0"),
+            &path("p1"),
+            &path("p2"),
+        ],
+        "not empty",
+    );
+    assert!(!at("m1").exists() && !at("m2").exists());
+    refused(
+        &["suite", file, "--shard", "3/3", "--out", &path("p3")],
+        "does not exist",
+    );
+    refused(
+        &[
+            "suite",
+            &crate_path("scenarios/default.toml").display().to_string(),
+            "--shard",
+            "0/2",
+            "--out",
+            &path("plain"),
+        ],
+        "not a campaign",
+    );
+}
+
+/// `mjharness slurm` writes a job array of `suite --shard I/N` and a merge job over every shard;
+/// a plain scenario is refused before anything is written.
+#[test]
+fn slurm_writes_an_array_of_shards_and_a_merge_job() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("sl");
+    let file = crate_path("scenarios/campaign-default.toml");
+    let o = mjharness(&[
+        "slurm",
+        file.to_str().expect("utf-8"),
+        "--shards",
+        "3",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--partition",
+        "batch",
+        "--time",
+        "20:00",
+        "--cpus-per-task",
+        "2",
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    let array = std::fs::read_to_string(out.join("slurm/array.sbatch")).expect("array script");
+    for expected in [
+        "#SBATCH --array=0-2",
+        "#SBATCH --partition=batch",
+        "#SBATCH --time=20:00",
+        "#SBATCH --cpus-per-task=2",
+        "--shard \"$SLURM_ARRAY_TASK_ID/3\"",
+        "campaign-default.toml",
+    ] {
+        assert!(array.contains(expected), "{array} lacks {expected:?}");
+    }
+    let merge = std::fs::read_to_string(out.join("slurm/merge.sbatch")).expect("merge script");
+    for i in 0..3 {
+        assert!(merge.contains(&format!("shards/shard-{i}'")), "{merge}");
+    }
+    assert!(
+        merge.contains(" merge ") && merge.contains("junit.xml"),
+        "{merge}"
+    );
+    let plain = mjharness(&[
+        "slurm",
+        crate_path("scenarios/default.toml")
+            .to_str()
+            .expect("utf-8"),
+        "--shards",
+        "2",
+        "--out",
+        dir.path().join("plain").to_str().expect("utf-8"),
+    ]);
+    assert_eq!(plain.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&plain.stderr).contains("not a campaign"));
+    assert!(!dir.path().join("plain").exists());
+}

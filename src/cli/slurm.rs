@@ -1,0 +1,156 @@
+//! `mjharness slurm SCENARIO... --shards N --out DIR [--submit]`: a Slurm job array of `suite
+//! --shard I/N` runs and a merge job that depends on it (`afterok`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use super::CommandResult;
+use crate::record::write_atomically;
+
+#[derive(clap::Args)]
+pub(super) struct Args {
+    /// Campaign scenario files (every sample of every campaign is split across the shards).
+    #[arg(required = true)]
+    scenarios: Vec<PathBuf>,
+    /// Array tasks (shards).
+    #[arg(long)]
+    shards: usize,
+    /// Output folder: `slurm/` (the scripts and logs), `shards/shard-I/` (partials), `merged/`
+    /// (the result) and `junit.xml`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Slurm partition (default: the cluster's).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit of each task, in Slurm's format (e.g. 30:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task; each shard runs that many samples at once.
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// Submit both jobs with sbatch and print their ids.
+    #[arg(long)]
+    submit: bool,
+}
+
+/// A word for a bash script, single-quoted.
+fn quote(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
+fn absolute(path: &Path) -> Result<PathBuf, String> {
+    std::path::absolute(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The `#SBATCH` lines both jobs share.
+fn common_header(args: &Args, name: &str, log: &Path) -> String {
+    let mut out = format!(
+        "#!/bin/bash\n#SBATCH --job-name={name}\n#SBATCH --output={}\n",
+        log.display()
+    );
+    if let Some(p) = &args.partition {
+        out.push_str(&format!("#SBATCH --partition={p}\n"));
+    }
+    if let Some(t) = &args.time {
+        out.push_str(&format!("#SBATCH --time={t}\n"));
+    }
+    out
+}
+
+pub(super) fn run(args: &Args) -> CommandResult {
+    if args.shards == 0 || args.shards > 10_000 {
+        return Err(format!("--shards {} must be between 1 and 10000", args.shards).into());
+    }
+    if args.cpus_per_task == 0 {
+        return Err("--cpus-per-task must be at least 1".into());
+    }
+    // The inputs must be campaigns that load: refuse now, not in every array task.
+    for file in &args.scenarios {
+        let scenarios = crate::scenario::expand_scenario_file(file)?;
+        if let Some(plain) = scenarios.iter().find(|s| s.randomize.is_none()) {
+            return Err(format!(
+                "{}: scenario {:?} is not a campaign (no [randomize]); Slurm shards split campaigns",
+                file.display(),
+                plain.name
+            )
+            .into());
+        }
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find mjharness itself: {e}"))?;
+    let out = absolute(&args.out)?;
+    let slurm = out.join("slurm");
+    std::fs::create_dir_all(&slurm)
+        .map_err(|e| format!("cannot create {}: {e}", slurm.display()))?;
+    let inputs: Vec<String> = args
+        .scenarios
+        .iter()
+        .map(|f| absolute(f).map(|p| quote(&p.display().to_string())))
+        .collect::<Result<_, _>>()?;
+    let n = args.shards;
+    let shard_dir = |i: &str| out.join("shards").join(format!("shard-{i}"));
+
+    let mut array = common_header(args, "mjharness-shards", &slurm.join("shard-%a.log"));
+    array.push_str(&format!(
+        "#SBATCH --array=0-{}\n#SBATCH --cpus-per-task={}\nset -euo pipefail\n\
+         # Shard I of {n}, given explicitly so that one task can be resubmitted alone\n\
+         # (sbatch --array=I {}).\n\
+         exec {} suite {} --shard \"$SLURM_ARRAY_TASK_ID/{n}\" --out {}\"$SLURM_ARRAY_TASK_ID\" \
+         --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --quiet\n",
+        n - 1,
+        args.cpus_per_task,
+        slurm.join("array.sbatch").display(),
+        quote(&exe.display().to_string()),
+        inputs.join(" "),
+        quote(&format!("{}/shard-", out.join("shards").display())),
+    ));
+    let partials: Vec<String> = (0..n)
+        .map(|i| quote(&shard_dir(&i.to_string()).display().to_string()))
+        .collect();
+    let mut merge = common_header(args, "mjharness-merge", &slurm.join("merge.log"));
+    merge.push_str(&format!(
+        "set -euo pipefail\nexec {} merge {} {} --junit {}\n",
+        quote(&exe.display().to_string()),
+        quote(&out.join("merged").display().to_string()),
+        partials.join(" "),
+        quote(&out.join("junit.xml").display().to_string()),
+    ));
+    let (array_path, merge_path) = (slurm.join("array.sbatch"), slurm.join("merge.sbatch"));
+    write_atomically(&array_path, array.as_bytes())?;
+    write_atomically(&merge_path, merge.as_bytes())?;
+    say!(
+        "wrote {} ({n} array tasks) and {} (after the array succeeds)",
+        array_path.display(),
+        merge_path.display()
+    );
+    if !args.submit {
+        say!(
+            "submit with: A=$(sbatch --parsable {}) && sbatch --dependency=afterok:$A {}",
+            array_path.display(),
+            merge_path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let sbatch = |extra: &[String], script: &Path| -> Result<String, String> {
+        let output = Command::new("sbatch")
+            .arg("--parsable")
+            .args(extra)
+            .arg(script)
+            .output()
+            .map_err(|e| format!("cannot run sbatch: {e} (is Slurm installed here?)"))?;
+        if !output.status.success() {
+            return Err(format!(
+                "sbatch {} failed: {}",
+                script.display(),
+                String::from_utf8_lossy(&output.stderr).trim()
+            ));
+        }
+        // `--parsable` prints "id" or "id;cluster".
+        let text = String::from_utf8_lossy(&output.stdout);
+        Ok(text.trim().split(';').next().unwrap_or("").to_string())
+    };
+    let array_id = sbatch(&[], &array_path)?;
+    let merge_id = sbatch(&[format!("--dependency=afterok:{array_id}")], &merge_path)?;
+    say!("array job {array_id}");
+    say!("merge job {merge_id}");
+    Ok(ExitCode::SUCCESS)
+}
