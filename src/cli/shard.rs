@@ -163,8 +163,9 @@ impl ShardLine {
     }
 }
 
-/// The campaigns of `inputs`, in suite order; plain scenarios cannot be sharded.
-fn campaigns_of(inputs: &[PathBuf], max_runs: usize) -> Result<Vec<Scenario>, String> {
+/// The campaigns of `inputs` with the file each came from, in suite order; plain scenarios
+/// cannot be sharded.
+fn campaigns_of(inputs: &[PathBuf], max_runs: usize) -> Result<Vec<(PathBuf, Scenario)>, String> {
     let mut out = Vec::new();
     for file in inputs {
         for scenario in expand_scenario_file_within(file, max_runs).map_err(|e| e.to_string())? {
@@ -176,7 +177,7 @@ fn campaigns_of(inputs: &[PathBuf], max_runs: usize) -> Result<Vec<Scenario>, St
                     scenario.name
                 ));
             }
-            out.push(scenario);
+            out.push((file.clone(), scenario));
         }
     }
     Ok(out)
@@ -193,7 +194,10 @@ pub(super) fn run_shard(
     max_steps: f64,
     cancel: &AtomicBool,
 ) -> CommandResult {
-    let campaigns = campaigns_of(files, max_runs)?;
+    let campaigns: Vec<Scenario> = campaigns_of(files, max_runs)?
+        .into_iter()
+        .map(|(_, s)| s)
+        .collect();
     let mut units = Vec::new();
     let mut costs = Vec::new();
     for (c, scenario) in campaigns.iter().enumerate() {
@@ -369,7 +373,7 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
     let campaigns = campaigns_of(&first.inputs, args.max_runs)?;
     let cancel = AtomicBool::new(false);
     let mut cases = Vec::new();
-    for scenario in &campaigns {
+    for (file, scenario) in &campaigns {
         let case_started = Instant::now();
         let randomization = randomization_of(scenario)?;
         let dir = args.out.join(&scenario.name);
@@ -423,7 +427,7 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
             &mut figures,
         );
         cases.push(CampaignCase {
-            file: scenario_file(&first.inputs, scenario),
+            file: file.clone(),
             name: scenario.name.clone(),
             description: scenario.description.clone(),
             seconds: case_started.elapsed().as_secs_f64(),
@@ -443,13 +447,4 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
         &[],
         &cases,
     )
-}
-
-/// The input file a scenario came from (its `source`), as the suite named it.
-fn scenario_file(inputs: &[PathBuf], scenario: &Scenario) -> PathBuf {
-    inputs
-        .iter()
-        .find(|f| f.display().to_string() == scenario.source)
-        .cloned()
-        .unwrap_or_else(|| PathBuf::from(&scenario.source))
 }

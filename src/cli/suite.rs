@@ -17,8 +17,8 @@ use super::shard::{parse_shard, run_shard};
 use super::study::write_study;
 use crate::control::SubTask;
 use crate::record::{
-    CaseOutcome, JunitCase, RunSeries, SeriesCollector, VerdictRow, junit_xml, write_atomically,
-    write_suite_report,
+    CaseOutcome, JunitCase, PageFigure, RunSeries, SeriesCollector, VerdictRow, junit_xml,
+    write_atomically, write_suite_report,
 };
 use crate::robot::Chain;
 use crate::scenario::{DEFAULT_MAX_RUNS, Scenario, expand_scenario_file_within};
@@ -517,6 +517,9 @@ pub(super) fn run(args: &Args) -> CommandResult {
     )
 }
 
+/// Most campaigns whose histograms `report.html` embeds.
+const MAX_CAMPAIGNS_ON_PAGE: usize = 8;
+
 /// "mjharness suite: a.toml, b.toml" (at most a few names).
 pub(super) fn suite_title(files: &[PathBuf]) -> String {
     let names: Vec<String> = files
@@ -594,7 +597,19 @@ pub(super) fn write_outputs(
         "total": junit.len(),
         "wall_time": o.started.elapsed().as_secs_f64(),
     });
-    let figures = write_study(o.out, cases)?;
+    let mut figures = write_study(o.out, cases)?;
+    // The campaigns' histograms go into the page too, while it stays a reasonable size; a large
+    // matrix of campaigns keeps them in report.md and the campaign folders.
+    if campaign_cases.len() <= MAX_CAMPAIGNS_ON_PAGE {
+        for c in campaign_cases {
+            for (name, files) in &c.figures {
+                figures.push(PageFigure {
+                    title: format!("{}: {name}", c.name),
+                    files: files.clone(),
+                });
+            }
+        }
+    }
     if !campaign_cases.is_empty() {
         let path = o.out.join("report.md");
         let mut md = std::fs::read_to_string(&path).unwrap_or_default();

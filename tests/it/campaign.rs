@@ -361,7 +361,8 @@ fn shards_merge_into_the_single_machine_result() {
         .replace("duration = 10.0\n", "duration = 3.0\n")
         .replace("duration = 10.0\nposition", "duration = 3.0\nposition")
         .replace("final_window = 2.0", "final_window = 1.0")
-        .replace("worst = 3", "worst = 1");
+        .replace("worst = 3", "worst = 1")
+        + "\n[matrix.gain.low]\n\n[matrix.gain.high]\ncontroller = { gains = { k1 = 12.0 } }\n";
     let file = dir.path().join("small.toml");
     std::fs::write(&file, text).expect("write");
     let file = file.to_str().expect("utf-8");
@@ -410,8 +411,9 @@ fn shards_merge_into_the_single_machine_result() {
     ]));
     assert!(merged.status.success() || merged.status.code() == Some(1));
     for f in [
-        "campaign-default/campaign.json",
-        "campaign-default/campaign-summary.json",
+        "campaign-default-low/campaign.json",
+        "campaign-default-high/campaign-summary.json",
+        "campaign-default-high/campaign.json",
         "report.md",
         "report.html",
     ] {
