@@ -38,6 +38,19 @@ fn slug(name: &str) -> String {
     out.trim_end_matches('-').to_string()
 }
 
+/// The command that runs sample `k` of `scenario` (from `file`; a matrix cell by its name) alone.
+fn replay_command(file: &Path, scenario: &Scenario, k: usize) -> String {
+    if scenario.variants.is_empty() {
+        format!("mjharness run {} --sample {k}", file.display())
+    } else {
+        format!(
+            "mjharness run {} --cell {} --sample {k}",
+            file.display(),
+            scenario.name
+        )
+    }
+}
+
 /// Runs sample `k` of `scenario` without recording: its row of `campaign.json`.
 fn run_sample(scenario: &Scenario, k: usize, max_steps: f64, cancel: &AtomicBool) -> SampleRow {
     let mut s = scenario.clone();
@@ -67,7 +80,16 @@ pub(super) fn run_campaign(
 ) -> CampaignCase {
     let started = Instant::now();
     let mut figures = Vec::new();
-    let result = campaign(scenario, out, jobs, record, max_steps, cancel, &mut figures);
+    let result = campaign(
+        file,
+        scenario,
+        out,
+        jobs,
+        record,
+        max_steps,
+        cancel,
+        &mut figures,
+    );
     CampaignCase {
         file: file.to_path_buf(),
         name: scenario.name.clone(),
@@ -79,7 +101,9 @@ pub(super) fn run_campaign(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn campaign(
+    file: &Path,
     scenario: &Scenario,
     out: &Path,
     jobs: usize,
@@ -107,7 +131,7 @@ fn campaign(
     let writer = writer
         .into_inner()
         .map_err(|_| "a sample worker panicked".to_string())?;
-    conclude(scenario, writer, &dir, record, cancel, figures)
+    conclude(file, scenario, writer, &dir, record, cancel, figures)
 }
 
 pub(super) fn randomization_of(
@@ -168,6 +192,7 @@ pub(super) fn run_samples(
 /// Closes `campaign.json`, writes `campaign-summary.json`, re-runs the worst samples with
 /// recording (when `record`), and draws the histograms into `dir/plots/`.
 pub(super) fn conclude(
+    file: &Path,
     scenario: &Scenario,
     writer: CampaignWriter,
     dir: &Path,
@@ -184,12 +209,13 @@ pub(super) fn conclude(
             .map_err(|e| e.to_string())?
             .as_bytes(),
     )?;
-    // The samples nearest to failing, again, with their recordings and parameters.
+    // The samples nearest to failing, again, with their recordings and parameters (a sample that
+    // could not be set up has its reason in campaign.json and nothing to record).
     if record {
         for (k, _, _) in &summary.worst {
             let mut s = scenario.clone();
             s.sample = Some(*k);
-            let run = Run::prepare(s).map_err(|e| e.to_string())?;
+            let Ok(run) = Run::prepare(s) else { continue };
             let parameters = run.sample_parameters.clone();
             let folder = dir.join("worst").join(format!("s{k:05}"));
             let viewer = Viewer {
@@ -210,7 +236,7 @@ pub(super) fn conclude(
                     "sample": k,
                     "seed": randomization.seed,
                     "parameters": parameters,
-                    "replay": format!("mjharness run {} --sample {k}", scenario.source),
+                    "replay": replay_command(file, scenario, *k),
                 }))
                 .map_err(|e| e.to_string())?
                 .as_bytes(),

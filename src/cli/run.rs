@@ -45,6 +45,9 @@ pub(super) struct Args {
     /// numbers that sample has in the campaign.
     #[arg(long, value_name = "K")]
     sample: Option<usize>,
+    /// Run the matrix cell of this name (as `suite` names it, `<name>-<variant>-…`).
+    #[arg(long, value_name = "NAME")]
+    cell: Option<String>,
 }
 
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
@@ -52,16 +55,31 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let scenario = match &args.scenario {
         Some(path) => {
             let mut scenarios = expand_scenario_file(path)?;
-            if scenarios.len() > 1 {
-                return Err(format!(
-                    "{} declares a [matrix] of {} scenarios: run it with `mjharness suite {}`",
-                    path.display(),
-                    scenarios.len(),
-                    path.display()
-                )
-                .into());
+            match &args.cell {
+                Some(cell) => {
+                    let Some(i) = scenarios.iter().position(|s| &s.name == cell) else {
+                        let names: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
+                        return Err(format!(
+                            "--cell {cell}: {} has no scenario of that name; it has {}",
+                            path.display(),
+                            names.join(", ")
+                        )
+                        .into());
+                    };
+                    scenarios.swap_remove(i)
+                }
+                None if scenarios.len() > 1 => {
+                    return Err(format!(
+                        "{} declares a [matrix] of {} scenarios: run it with `mjharness suite {}`, \
+                         or one of them with --cell NAME",
+                        path.display(),
+                        scenarios.len(),
+                        path.display()
+                    )
+                    .into());
+                }
+                None => scenarios.remove(0),
             }
-            scenarios.remove(0)
         }
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };

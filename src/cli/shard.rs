@@ -419,6 +419,7 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
         }
         let mut figures = Vec::new();
         let result = conclude(
+            file,
             scenario,
             writer,
             &dir,

@@ -449,6 +449,42 @@ fn shards_merge_into_the_single_machine_result() {
         untimed(read(&at("merged.xml")))
     );
 
+    // A matrix cell's sample replays alone with --cell, as its parameters.json says.
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(
+        &std::fs::read(at("single/campaign-default-high/campaign.json")).expect("rows"),
+    )
+    .expect("json");
+    let o = ok(mjharness(&[
+        "run",
+        file,
+        "--cell",
+        "campaign-default-high",
+        "--sample",
+        "2",
+        "--no-record",
+        "--quiet",
+        "--out",
+        &path("replay"),
+    ]));
+    let _ = o;
+    let replay: serde_json::Value =
+        serde_json::from_str(&read(&at("replay/summary.json"))).expect("json");
+    for criterion in replay["report"]["criteria"].as_array().expect("criteria") {
+        let name = criterion["name"].as_str().expect("name");
+        assert_eq!(criterion["value"], rows[2]["metrics"][name], "{name}");
+    }
+    let worst = std::fs::read_dir(at("single/campaign-default-high/worst"))
+        .expect("worst")
+        .next()
+        .expect("one")
+        .expect("entry")
+        .path();
+    let parameters = read(&worst.join("parameters.json"));
+    assert!(
+        parameters.contains("--cell campaign-default-high --sample"),
+        "{parameters}"
+    );
+
     // Refusals, each naming what is wrong, writing nothing.
     let refused = |args: &[&str], expected: &str| {
         let o = mjharness(args);
