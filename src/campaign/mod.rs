@@ -156,9 +156,9 @@ pub struct CampaignWriter {
 }
 
 impl CampaignWriter {
-    /// Starts `path` (`campaign.json`) for rows from sample `first` on; keeps the `keep_worst`
-    /// samples nearest to failing.
-    pub fn create(path: &Path, first: usize, keep_worst: usize) -> Result<Self, String> {
+    /// Starts `path` (`campaign.json`) for rows from sample 0 on; keeps the `keep_worst` samples
+    /// nearest to failing.
+    pub fn create(path: &Path, keep_worst: usize) -> Result<Self, String> {
         let file = std::fs::File::create(path)
             .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
         let mut file = std::io::BufWriter::new(file);
@@ -167,7 +167,7 @@ impl CampaignWriter {
         Ok(Self {
             file,
             waiting: BTreeMap::new(),
-            next: first,
+            next: 0,
             written: 0,
             passed: 0,
             values: BTreeMap::new(),

@@ -118,7 +118,6 @@ fn campaign(
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let writer = Mutex::new(CampaignWriter::create(
         &dir.join("campaign.json"),
-        0,
         randomization.worst,
     )?);
     let samples: Vec<usize> = (0..randomization.samples).collect();

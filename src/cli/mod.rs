@@ -166,10 +166,9 @@ fn load_model(spec: &str, integrator: Option<&str>) -> Result<Model, Box<dyn std
 /// `--integrator NAME`: one of MuJoCo 2.2.2's.
 fn parse_integrator(name: &str) -> Result<Integrator, String> {
     Integrator::from_name(name).ok_or_else(|| {
-        let all: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
         format!(
             "--integrator {name:?} is not an integrator of libmujoco 2.2.2; it has {}",
-            all.join(", ")
+            Integrator::list()
         )
     })
 }

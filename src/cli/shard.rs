@@ -379,8 +379,7 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
         let dir = args.out.join(&scenario.name);
         std::fs::create_dir_all(&dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let mut writer =
-            CampaignWriter::create(&dir.join("campaign.json"), 0, randomization.worst)?;
+        let mut writer = CampaignWriter::create(&dir.join("campaign.json"), randomization.worst)?;
         let mut from: BTreeMap<usize, PathBuf> = BTreeMap::new();
         for (p, _) in &manifests {
             let path = p.join(&scenario.name).join(ROWS);

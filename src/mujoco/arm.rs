@@ -150,6 +150,13 @@ impl Arm {
         self.joints.len()
     }
 
+    /// Writes the arm's angles `q` into a model's `qpos`, leaving the other joints where they are.
+    pub fn write_positions(&self, qpos: &mut [f64], q: &[f64]) {
+        for (&adr, &x) in self.qpos.iter().zip(q) {
+            qpos[adr] = x;
+        }
+    }
+
     /// Index in the arm of joint id `joint`, if it is an arm joint.
     pub fn index_of_joint(&self, joint: usize) -> Option<usize> {
         self.joints.iter().position(|&j| j == joint)

@@ -104,20 +104,20 @@ impl Integrator {
         }
     }
 
+    /// "Euler, RK4 and implicit": the names of [`Integrator::ALL`], for messages.
+    pub fn list() -> String {
+        let names: Vec<&str> = Self::ALL.iter().map(|i| i.name()).collect();
+        format!(
+            "{} and {}",
+            names[..names.len() - 1].join(", "),
+            names[names.len() - 1]
+        )
+    }
+
     /// The integrator MJCF spells `name`.
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|i| i.name() == name)
     }
-}
-
-/// "Euler, RK4 and implicit".
-fn integrator_list() -> String {
-    let names: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
-    format!(
-        "{} and {}",
-        names[..names.len() - 1].join(", "),
-        names[names.len() - 1]
-    )
 }
 
 /// MuJoCo's "invalid keyword" parse error made specific: the file, the line, the attribute, the
@@ -157,7 +157,7 @@ fn explain_load_error(text: Option<&str>, message: String) -> String {
             "{at}: integrator=\"{keyword}\" is not an integrator of libmujoco 2.2.2, which has \
              {} (implicitfast arrived in MuJoCo 2.3.3). A scenario can load the file unchanged \
              with one of them: [plant] integrator = \"implicit\" (MuJoCo's message: {})",
-            integrator_list(),
+            Integrator::list(),
             message.trim().replace('\n', "; ")
         ),
         Some(attribute) => format!(

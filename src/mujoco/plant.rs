@@ -29,15 +29,6 @@ pub struct PlantOptions {
     pub actuators: ActuatorMode,
 }
 
-impl Default for PlantOptions {
-    fn default() -> Self {
-        Self {
-            end_effector: EndEffectorName::Only,
-            actuators: ActuatorMode::AsModelled,
-        }
-    }
-}
-
 /// The plant: the arm's hinge joints, one torque motor each, torques clamped to the model's
 /// limits. MuJoCo accepts much that such an arm cannot be (free or slide joints on the arm, position
 /// servos, an actuator or equality coupling arm joints, a negative timestep); the constructors refuse
@@ -147,10 +138,7 @@ impl MujocoPlant {
     /// Writes the arm's angles into `qpos` without recomputing anything (the caller runs the
     /// kinematics it needs, and [`MujocoPlant::set_state`] afterwards).
     pub fn write_arm_positions(&mut self, positions: &[f64]) {
-        let qpos = self.data.qpos_mut();
-        for (&adr, &q) in self.arm.qpos.iter().zip(positions) {
-            qpos[adr] = q;
-        }
+        self.arm.write_positions(self.data.qpos_mut(), positions);
     }
 
     /// Sets the generalised forces `qfrc_applied` on the arm's joints (N·m, one per arm joint).

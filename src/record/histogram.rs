@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plots::{FigureFiles, SIZE, font};
+use super::plots::{Drawing, FigureFiles, write_svg_and_png};
 
 /// A histogram of `values` with `bins` equal bins over their range (log₁₀ of them with `log_x`),
 /// and the `limit` as a vertical line (the axis stretches to it).
@@ -119,17 +119,19 @@ where
     root.present().map_err(err)
 }
 
+impl Drawing for Histogram<'_> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self)
+    }
+}
+
 /// Writes the histogram to `<stem>.svg` and `<stem>.png`.
 pub fn write_histogram(h: &Histogram<'_>, stem: &Path) -> Result<FigureFiles, String> {
-    font()?;
-    let files = FigureFiles {
-        svg: stem.with_extension("svg"),
-        png: stem.with_extension("png"),
-    };
-    let context = |path: &Path, e: String| format!("plot {}: {e}", path.display());
-    draw(SVGBackend::new(&files.svg, SIZE).into_drawing_area(), h)
-        .map_err(|e| context(&files.svg, e))?;
-    draw(BitMapBackend::new(&files.png, SIZE).into_drawing_area(), h)
-        .map_err(|e| context(&files.png, e))?;
-    Ok(files)
+    write_svg_and_png(h, stem)
 }

@@ -18,7 +18,7 @@ const FONT_FILES: [&str; 2] = [
 ];
 
 /// Registers the font once; the error says which files were tried.
-pub(super) fn font() -> Result<(), String> {
+fn font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         let bytes = FONT_FILES
@@ -64,7 +64,7 @@ pub struct FigureFiles {
     pub png: PathBuf,
 }
 
-pub(super) const SIZE: (u32, u32) = (960, 540);
+const SIZE: (u32, u32) = (960, 540);
 
 /// Decades a log-scale figure shows below its largest value.
 const LOG_DECADES: f64 = 5.0;
@@ -187,23 +187,49 @@ where
     root.present().map_err(err)
 }
 
-/// Writes `figure` to `<stem>.svg` and `<stem>.png`.
-pub fn write_figure(figure: &Figure<'_>, stem: &Path) -> Result<FigureFiles, String> {
+/// A picture `plotters` can draw on any backend, so that it is written as SVG and PNG alike.
+pub(super) trait Drawing {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+impl Drawing for Figure<'_> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self)
+    }
+}
+
+/// Writes `drawing` to `<stem>.svg` and `<stem>.png`.
+pub(super) fn write_svg_and_png(
+    drawing: &impl Drawing,
+    stem: &Path,
+) -> Result<FigureFiles, String> {
     font()?;
     let files = FigureFiles {
         svg: stem.with_extension("svg"),
         png: stem.with_extension("png"),
     };
     let context = |path: &Path, e: String| format!("plot {}: {e}", path.display());
-    draw(
-        SVGBackend::new(&files.svg, SIZE).into_drawing_area(),
-        figure,
-    )
-    .map_err(|e| context(&files.svg, e))?;
-    draw(
-        BitMapBackend::new(&files.png, SIZE).into_drawing_area(),
-        figure,
-    )
-    .map_err(|e| context(&files.png, e))?;
+    drawing
+        .draw_on(SVGBackend::new(&files.svg, SIZE).into_drawing_area())
+        .map_err(|e| context(&files.svg, e))?;
+    drawing
+        .draw_on(BitMapBackend::new(&files.png, SIZE).into_drawing_area())
+        .map_err(|e| context(&files.png, e))?;
     Ok(files)
+}
+
+/// Writes `figure` to `<stem>.svg` and `<stem>.png`.
+pub fn write_figure(figure: &Figure<'_>, stem: &Path) -> Result<FigureFiles, String> {
+    write_svg_and_png(figure, stem)
 }

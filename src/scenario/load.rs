@@ -407,14 +407,13 @@ impl Checker<'_> {
             Some(name) => {
                 self.remember("plant.integrator", name);
                 Some(Integrator::from_name(name.get_ref()).ok_or_else(|| {
-                    let all: Vec<&str> = Integrator::ALL.iter().map(|i| i.name()).collect();
                     self.error(
                         name.span(),
                         "plant.integrator",
                         format!(
                             "{:?} is not an integrator of libmujoco 2.2.2; it has {}",
                             name.get_ref(),
-                            all.join(", ")
+                            Integrator::list()
                         ),
                     )
                 })?)

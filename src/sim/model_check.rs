@@ -13,6 +13,7 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
+use super::truth::world_inertia;
 use crate::mujoco::{
     Arm, Data, EndEffector, EndEffectorName, Model, MujocoError, ObjectKind, actuator_name,
 };
@@ -148,7 +149,7 @@ pub fn check_model(
                 rng.random_range(lo..hi)
             })
             .collect();
-        write_arm(&mut data, &arm, &q);
+        arm.write_positions(data.qpos_mut(), &q);
         data.kinematics()?;
         let kin = chain.kinematics(&q);
         let (p, r) = data.frame_pose(&frame)?;
@@ -177,14 +178,6 @@ pub fn check_model(
         orientation_deviation: orientation,
         inertias,
     })
-}
-
-/// Writes the arm's angles into `qpos`, leaving the other joints where they are.
-fn write_arm(data: &mut Data, arm: &Arm, q: &[f64]) {
-    let qpos = data.qpos_mut();
-    for (&adr, &x) in arm.qpos.iter().zip(q) {
-        qpos[adr] = x;
-    }
 }
 
 /// The joint-torque limit an arm joint's actuator imposes, as far as the model says: its force
@@ -234,7 +227,7 @@ fn compare_inertias(
 ) -> Result<Vec<InertiaComparison>, MujocoError> {
     let model = data.model().clone();
     let q = vec![0.0; chain.dof()];
-    write_arm(data, arm, &q);
+    arm.write_positions(data.qpos_mut(), &q);
     data.kinematics()?;
     let kin = chain.kinematics(&q);
     let mut plant = vec![RigidInertia::zero(); chain.dof()];
@@ -242,14 +235,7 @@ fn compare_inertias(
         let Some(j) = arm.joint_moving(&model, body) else {
             continue;
         };
-        let (com, frame) = data.body_inertia_frame(body)?;
-        let frame = Matrix3::from_row_slice(&frame);
-        let principal = Vector3::from_row_slice(&model.body_inertia()[3 * body..3 * body + 3]);
-        plant[j] = plant[j].combine(&RigidInertia {
-            mass: model.body_mass()[body],
-            com: Vector3::from(com),
-            inertia_com: frame * Matrix3::from_diagonal(&principal) * frame.transpose(),
-        });
+        plant[j] = plant[j].combine(&world_inertia(data, body)?);
     }
     Ok(chain
         .joints()

@@ -3,7 +3,7 @@
 
 use nalgebra::{DVector, Matrix3, Vector3};
 
-use crate::mujoco::{MujocoError, MujocoPlant};
+use crate::mujoco::{Data, MujocoError, MujocoPlant};
 use crate::robot::Chain;
 use crate::robot::parameters::{self, RigidInertia};
 
@@ -29,14 +29,7 @@ pub fn true_parameters(
         let Some(j) = arm.joint_moving(&model, body) else {
             continue; // fixed to the base
         };
-        let (com, frame) = data.body_inertia_frame(body)?;
-        let frame = Matrix3::from_row_slice(&frame);
-        let principal = Vector3::from_row_slice(&model.body_inertia()[3 * body..3 * body + 3]);
-        let world = RigidInertia {
-            mass: model.body_mass()[body],
-            com: Vector3::from(com),
-            inertia_com: frame * Matrix3::from_diagonal(&principal) * frame.transpose(),
-        };
+        let world = world_inertia(data, body)?;
         // World → link j frame: the inverse of (R_j, o_j).
         let r = kin.rotations[j];
         let in_link = world.in_parent_frame(&r.transpose(), &(-(r.transpose() * kin.origins[j])));
@@ -48,4 +41,18 @@ pub fn true_parameters(
         &of_arm(model.dof_damping()),
         &of_arm(model.dof_armature()),
     ))
+}
+
+/// A MuJoCo body's inertia in the world frame, from the last kinematics pass: its mass, centre of
+/// mass, and principal moments turned by its principal axes.
+pub(super) fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, MujocoError> {
+    let model = data.model();
+    let (com, frame) = data.body_inertia_frame(body)?;
+    let frame = Matrix3::from_row_slice(&frame);
+    let principal = Vector3::from_row_slice(&model.body_inertia()[3 * body..3 * body + 3]);
+    Ok(RigidInertia {
+        mass: model.body_mass()[body],
+        com: Vector3::from(com),
+        inertia_com: frame * Matrix3::from_diagonal(&principal) * frame.transpose(),
+    })
 }

@@ -60,11 +60,24 @@ fn the_pass_rate_interval_is_clopper_pearsons() {
     assert!((quantile(&sorted, 0.95) - 4.8).abs() < 1e-12);
 }
 
-fn campaign_scenario(extra: &str) -> mjharness::scenario::Scenario {
+fn campaign_scenario() -> mjharness::scenario::Scenario {
     let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
-        .expect("campaign-default")
-        .replace("samples = 40", &format!("samples = 40\n{extra}"));
+        .expect("campaign-default");
     load_scenario_str("campaign.toml", &text, Path::new("")).expect("scenario")
+}
+
+/// The quick campaign cut down: `samples` runs of `seconds` (a 1 s final window), `worst` re-run.
+fn small_campaign(samples: usize, seconds: f64, worst: usize) -> String {
+    std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign-default")
+        .replace("samples = 40", &format!("samples = {samples}"))
+        .replace("duration = 10.0\n", &format!("duration = {seconds:?}\n"))
+        .replace(
+            "duration = 10.0\nposition",
+            &format!("duration = {seconds:?}\nposition"),
+        )
+        .replace("worst = 3", &format!("worst = {worst}"))
+        .replace("final_window = 2.0", "final_window = 1.0")
 }
 
 /// Sample k's draws depend on (seed, k) only, and land in the plant the campaign says: the true
@@ -72,7 +85,7 @@ fn campaign_scenario(extra: &str) -> mjharness::scenario::Scenario {
 /// offset keeps its length in the drawn direction; the controller's URDF model is untouched.
 #[test]
 fn a_samples_draws_depend_on_seed_and_index_only_and_reach_the_plant() {
-    let scenario = campaign_scenario("");
+    let scenario = campaign_scenario();
     let randomization = scenario.randomize.clone().expect("a campaign");
     let nominal = Run::prepare(scenario.clone()).expect("nominal");
     let at = |k: usize| {
@@ -184,13 +197,7 @@ fn mjharness(args: &[&str]) -> std::process::Output {
 #[test]
 fn a_campaign_is_the_same_whatever_the_jobs_and_its_samples_replay() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
-        .expect("campaign-default")
-        .replace("samples = 40", "samples = 6")
-        .replace("duration = 10.0\n", "duration = 4.0\n")
-        .replace("duration = 10.0\nposition", "duration = 4.0\nposition")
-        .replace("worst = 3", "worst = 2")
-        .replace("final_window = 2.0", "final_window = 1.0");
+    let text = small_campaign(6, 4.0, 2);
     let file = dir.path().join("small.toml");
     std::fs::write(&file, text).expect("write");
     let file = file.to_str().expect("utf-8");
@@ -355,13 +362,7 @@ fn randomize_keys_are_checked_naming_their_line() {
 #[test]
 fn shards_merge_into_the_single_machine_result() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
-        .expect("campaign-default")
-        .replace("samples = 40", "samples = 7")
-        .replace("duration = 10.0\n", "duration = 3.0\n")
-        .replace("duration = 10.0\nposition", "duration = 3.0\nposition")
-        .replace("final_window = 2.0", "final_window = 1.0")
-        .replace("worst = 3", "worst = 1")
+    let text = small_campaign(7, 3.0, 1)
         + "\n[matrix.gain.low]\n\n[matrix.gain.high]\ncontroller = { gains = { k1 = 12.0 } }\n";
     let file = dir.path().join("small.toml");
     std::fs::write(&file, text).expect("write");
@@ -400,7 +401,7 @@ fn shards_merge_into_the_single_machine_result() {
         "--out",
         &path("p1"),
     ]));
-    let merged = ok(mjharness(&[
+    ok(mjharness(&[
         "merge",
         &path("merged"),
         &path("p0"),
@@ -409,7 +410,6 @@ fn shards_merge_into_the_single_machine_result() {
         "--junit",
         &path("merged.xml"),
     ]));
-    assert!(merged.status.success() || merged.status.code() == Some(1));
     for f in [
         "campaign-default-low/campaign.json",
         "campaign-default-high/campaign-summary.json",
@@ -454,7 +454,7 @@ fn shards_merge_into_the_single_machine_result() {
         &std::fs::read(at("single/campaign-default-high/campaign.json")).expect("rows"),
     )
     .expect("json");
-    let o = ok(mjharness(&[
+    ok(mjharness(&[
         "run",
         file,
         "--cell",
@@ -466,7 +466,6 @@ fn shards_merge_into_the_single_machine_result() {
         "--out",
         &path("replay"),
     ]));
-    let _ = o;
     let replay: serde_json::Value =
         serde_json::from_str(&read(&at("replay/summary.json"))).expect("json");
     for criterion in replay["report"]["criteria"].as_array().expect("criteria") {

@@ -381,7 +381,7 @@ fn plant_and_initial_keys_for_published_models_are_checked_on_load() {
             ),
             "integrator = ",
             "plant.integrator",
-            "Euler, RK4, implicit",
+            "Euler, RK4 and implicit",
         ),
         (
             DEFAULT_SCENARIO.replace(
