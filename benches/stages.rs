@@ -187,6 +187,8 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
                 controller
                     .step(1.3, black_box(&Q), &QD, &desired, 1e-3)
                     .expect("regular")
+                    .output
+                    .torque[0]
             })
         });
     }
@@ -304,6 +306,7 @@ fn bench_baseline_ticks(group: &mut BenchmarkGroup<'_, WallTime>) {
                 controller
                     .tick(1.3, black_box(&Q), &QD, &desired, 1e-3)
                     .expect("regular")
+                    .torque[0]
             })
         });
     }

@@ -46,7 +46,8 @@ pub enum ControlError {
     },
 }
 
-/// What every controller reports of one tick, for the harness to log and measure.
+/// What every controller reports of one tick, for the harness to log and measure. A controller
+/// keeps one and overwrites it each tick.
 #[derive(Debug, Clone)]
 pub struct TickOutput {
     /// The commanded τ, before any actuator saturation.
@@ -66,6 +67,27 @@ pub struct TickOutput {
     pub sub_task: Option<SubTaskEvaluation>,
     /// ‖r‖ of a law with a filtered tracking error (the adaptive law's r = u_d − θ̇ (31)).
     pub filtered_error: Option<f64>,
+}
+
+impl TickOutput {
+    /// The output of no tick yet, for n joints.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            torque: DVector::zeros(n),
+            errors: TrackingErrors {
+                e_p: Vector3::zeros(),
+                e0: 1.0,
+                e_v: Vector3::zeros(),
+            },
+            position: Vector3::zeros(),
+            quaternion: Quaternion::new(1.0, 0.0, 0.0, 0.0),
+            desired_quaternion: Quaternion::new(1.0, 0.0, 0.0, 0.0),
+            jacobian: Jacobian::zeros(n),
+            self_motion: DVector::zeros(n),
+            sub_task: None,
+            filtered_error: None,
+        }
+    }
 }
 
 /// The parts of a law's Lyapunov function at its last tick that need no knowledge of the plant.
@@ -115,7 +137,10 @@ pub trait Controller {
         qd: &[f64],
         desired: &DesiredState,
         dt: f64,
-    ) -> Result<TickOutput, ControlError>;
+    ) -> Result<&TickOutput, ControlError>;
+
+    /// What the last successful tick reported ([`TickOutput::zeros`] before the first).
+    fn last_output(&self) -> &TickOutput;
 
     /// Whether ticks report a filtered error ([`TickOutput::filtered_error`]).
     fn has_filtered_error(&self) -> bool {

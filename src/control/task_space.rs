@@ -185,12 +185,14 @@ pub struct Baseline<L> {
     null_space: NullSpaceInput,
     pose: PoseErrorTracker,
     law: L,
+    output: TickOutput,
 }
 
 impl<L: TaskSpaceLaw + Default> Baseline<L> {
     /// The law on `chain`'s nominal model (its URDF inertias, damping and nominal armature).
     pub fn new(chain: Chain, gains: TaskSpaceGains, null_space: NullSpaceInput) -> Self {
         Self {
+            output: TickOutput::zeros(chain.dof()),
             model: NominalModel {
                 nominal: chain.nominal_parameters(),
                 chain,
@@ -223,11 +225,16 @@ impl<L: TaskSpaceLaw> Controller for Baseline<L> {
         qd: &[f64],
         desired: &DesiredState,
         _dt: f64,
-    ) -> Result<TickOutput, ControlError> {
+    ) -> Result<&TickOutput, ControlError> {
         let chain = &self.model.chain;
         let task = TaskSpaceTick::at(chain, &mut self.pose, t, q, qd, desired)?;
         let (w, sub_task) = self.null_space.evaluate(chain, &task.geometry, q, qd);
         let torque = self.law.torque(&self.model, &task, t, q, qd, w)?;
-        Ok(task.output(torque, qd, sub_task))
+        self.output = task.output(torque, qd, sub_task);
+        Ok(&self.output)
+    }
+
+    fn last_output(&self) -> &TickOutput {
+        &self.output
     }
 }

@@ -3,6 +3,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, RealField, Vector6};
 
+use super::PerJoint;
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT};
 use super::quaternion::skew;
@@ -39,9 +40,25 @@ impl Chain {
     /// I^c_{i−1} += Xᵢᵀ I^c_i Xᵢ, then M_ij = S_jᵀ X…ᵀ I^c_i S_i for j ≤ i.
     pub fn mass_matrix<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DMatrix<T> {
         let n = self.dof();
+        let mut m = DMatrix::zeros(n, n);
+        self.mass_matrix_into(q, phi, &mut m);
+        m
+    }
+
+    /// [`Chain::mass_matrix`] into an n×n matrix (resized if its shape differs).
+    pub fn mass_matrix_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        phi: &DVector<f64>,
+        m: &mut DMatrix<T>,
+    ) {
+        let n = self.dof();
         assert!(q.len() == n && phi.len() == self.parameter_count());
+        if m.shape() != (n, n) {
+            *m = DMatrix::zeros(n, n);
+        }
         let block = |i: usize| &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
-        let transforms: Vec<Matrix6<T>> = self
+        let transforms: PerJoint<Matrix6<T>> = self
             .joints
             .iter()
             .zip(q)
@@ -50,7 +67,7 @@ impl Chain {
                 motion_transform(&r, &lift_vector::<T>(&joint.origin_translation))
             })
             .collect();
-        let axes: Vec<Vector6<T>> = self
+        let axes: PerJoint<Vector6<T>> = self
             .joints
             .iter()
             .map(|j| {
@@ -58,12 +75,12 @@ impl Chain {
                 Vector6::new(a.x, a.y, a.z, T::zero(), T::zero(), T::zero())
             })
             .collect();
-        let mut composite: Vec<Matrix6<T>> = (0..n).map(|i| spatial_inertia(block(i))).collect();
+        let mut composite: PerJoint<Matrix6<T>> =
+            (0..n).map(|i| spatial_inertia(block(i))).collect();
         for i in (1..n).rev() {
             let carried = transforms[i].transpose() * composite[i] * transforms[i];
             composite[i - 1] += carried;
         }
-        let mut m = DMatrix::zeros(n, n);
         for i in 0..n {
             let mut force = composite[i] * axes[i];
             m[(i, i)] = axes[i].dot(&force) + lift::<T>(block(i)[ARMATURE]);
@@ -74,6 +91,5 @@ impl Chain {
                 m[(j, i)] = mij;
             }
         }
-        m
     }
 }

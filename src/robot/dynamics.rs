@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, RealField, Vector3};
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
 use super::spatial::{Force, Motion, axis_angle, lift, lift_matrix, lift_vector};
+use super::{PerJoint, per_joint};
 
 /// Body-frame quantities of one link from the forward pass.
 #[derive(Debug, Clone, Copy)]
@@ -37,10 +38,10 @@ impl Chain {
         v: &[T],
         a: &[T],
         with_gravity: bool,
-    ) -> Vec<LinkMotion<T>> {
+    ) -> PerJoint<LinkMotion<T>> {
         let n = self.dof();
         assert!(q.len() == n && qd.len() == n && v.len() == n && a.len() == n);
-        let mut out = Vec::with_capacity(n);
+        let mut out = PerJoint::with_capacity(n);
         let mut velocity = Motion::zero();
         let mut reference_velocity = Motion::zero();
         let mut reference_acceleration = Motion {
@@ -107,10 +108,27 @@ impl Chain {
         phi: &DVector<f64>,
         terms: Terms,
     ) -> DVector<T> {
+        let mut tau = DVector::zeros(self.dof());
+        self.slotine_li_torque_into(q, qd, v, a, phi, terms, tau.as_mut_slice());
+        tau
+    }
+
+    /// [`Chain::slotine_li_torque`] into `tau` (n entries), without allocating.
+    #[allow(clippy::too_many_arguments)]
+    fn slotine_li_torque_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        a: &[T],
+        phi: &DVector<f64>,
+        terms: Terms,
+        tau: &mut [T],
+    ) {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        assert_eq!(tau.len(), n, "τ has one entry per joint");
         let links = self.forward_pass(q, qd, v, a, terms.gravity);
-        let mut tau = DVector::zeros(n);
         let mut carried = Force::<T>::zero();
         for i in (0..n).rev() {
             let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
@@ -129,7 +147,6 @@ impl Chain {
             }
             carried = total.in_parent_frame(&link.rotation, &link.origin);
         }
-        tau
     }
 
     /// M(θ)a in one Newton–Euler pass (armature included), without forming M.
@@ -139,14 +156,39 @@ impl Chain {
         a: &[T],
         phi: &DVector<f64>,
     ) -> DVector<T> {
-        let zero = vec![T::zero(); self.dof()];
-        self.slotine_li_torque(q, &zero, &zero, a, phi, Terms::INERTIAL)
+        let mut out = DVector::zeros(self.dof());
+        self.mass_times_into(q, a, phi, out.as_mut_slice());
+        out
+    }
+
+    /// [`Chain::mass_times`] into `out`, without allocating.
+    pub fn mass_times_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        a: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
+        let zero = per_joint(T::zero(), self.dof());
+        self.slotine_li_torque_into(q, &zero, &zero, a, phi, Terms::INERTIAL, out);
     }
 
     /// The gravity torque G(θ) (1): the torque that holds the arm at rest.
     pub fn gravity_torque<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DVector<T> {
-        let zero = vec![T::zero(); self.dof()];
-        self.slotine_li_torque(q, &zero, &zero, &zero, phi, Terms::GRAVITY)
+        let mut out = DVector::zeros(self.dof());
+        self.gravity_torque_into(q, phi, out.as_mut_slice());
+        out
+    }
+
+    /// [`Chain::gravity_torque`] into `out`, without allocating.
+    pub fn gravity_torque_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
+        let zero = per_joint(T::zero(), self.dof());
+        self.slotine_li_torque_into(q, &zero, &zero, &zero, phi, Terms::GRAVITY, out);
     }
 
     /// V_m(θ, θ̇) v, the Coriolis/centripetal term of (1) applied to v.
@@ -157,8 +199,22 @@ impl Chain {
         v: &[T],
         phi: &DVector<f64>,
     ) -> DVector<T> {
-        let zero = vec![T::zero(); self.dof()];
-        self.slotine_li_torque(q, qd, v, &zero, phi, Terms::INERTIAL)
+        let mut out = DVector::zeros(self.dof());
+        self.coriolis_times_into(q, qd, v, phi, out.as_mut_slice());
+        out
+    }
+
+    /// [`Chain::coriolis_times`] into `out`, without allocating.
+    pub fn coriolis_times_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        v: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
+        let zero = per_joint(T::zero(), self.dof());
+        self.slotine_li_torque_into(q, qd, v, &zero, phi, Terms::INERTIAL, out);
     }
 
     /// The Coriolis matrix V_m(θ, θ̇) of (1), column by column.

@@ -1,42 +1,60 @@
 //! Forward kinematics and the geometric Jacobian (13)–(14), generic over the scalar.
 
+use std::ops::Deref;
+
 use nalgebra::{Dyn, Matrix3, OMatrix, RealField, U6, Vector3};
 
 use super::chain::Chain;
 use super::spatial::{axis_angle, lift_matrix, lift_vector};
+use super::{PerJoint, per_joint};
 
 /// The 6×n geometric Jacobian J = [J_p; J_ω] in the root frame.
 pub type Jacobian<T> = OMatrix<T, U6, Dyn>;
 
-/// Every joint frame, the tip pose and the Jacobian at one configuration.
+/// Every joint frame and the tip pose at one configuration, on the stack for chains of up to
+/// [`super::STACK_JOINTS`] joints.
 #[derive(Debug, Clone)]
-pub struct Kinematics<T: RealField + Copy> {
+pub struct Frames<T: RealField + Copy> {
     /// Rotation of each joint frame in the root frame.
-    pub rotations: Vec<Matrix3<T>>,
+    pub rotations: PerJoint<Matrix3<T>>,
     /// Origin of each joint frame in the root frame.
-    pub origins: Vec<Vector3<T>>,
+    pub origins: PerJoint<Vector3<T>>,
     /// Each joint axis in the root frame.
-    pub axes: Vec<Vector3<T>>,
+    pub axes: PerJoint<Vector3<T>>,
     /// Tip position p.
     pub tip_position: Vector3<T>,
     /// Tip rotation R.
     pub tip_rotation: Matrix3<T>,
+}
+
+/// [`Frames`] with the Jacobian.
+#[derive(Debug, Clone)]
+pub struct Kinematics<T: RealField + Copy> {
+    pub frames: Frames<T>,
     /// [ṗ; ω] = J θ̇, J = [z_i × (p − o_i); z_i] column by column.
     pub jacobian: Jacobian<T>,
 }
 
+impl<T: RealField + Copy> Deref for Kinematics<T> {
+    type Target = Frames<T>;
+
+    fn deref(&self) -> &Frames<T> {
+        &self.frames
+    }
+}
+
 impl Chain {
-    /// Forward kinematics and the geometric Jacobian at `q` (length n).
-    pub fn kinematics<T: RealField + Copy>(&self, q: &[T]) -> Kinematics<T> {
+    /// The joint frames and the tip pose at `q` (length n), without the Jacobian.
+    pub fn frames<T: RealField + Copy>(&self, q: &[T]) -> Frames<T> {
         let n = self.dof();
         assert_eq!(
             q.len(),
             n,
             "configuration length must equal the joint count"
         );
-        let mut rotations = Vec::with_capacity(n);
-        let mut origins = Vec::with_capacity(n);
-        let mut axes = Vec::with_capacity(n);
+        let mut rotations = PerJoint::with_capacity(n);
+        let mut origins = PerJoint::with_capacity(n);
+        let mut axes = PerJoint::with_capacity(n);
         let mut rotation = Matrix3::<T>::identity();
         let mut origin = Vector3::<T>::zeros();
         for (joint, &angle) in self.joints.iter().zip(q) {
@@ -47,33 +65,70 @@ impl Chain {
             rotations.push(rotation);
             origins.push(origin);
         }
-        let tip_position = origin + rotation * lift_vector::<T>(&self.tip_translation);
-        let tip_rotation = rotation * lift_matrix::<T>(&self.tip_rotation);
-        let mut jacobian = Jacobian::<T>::zeros(n);
-        for i in 0..n {
-            let z = axes[i];
-            let linear = z.cross(&(tip_position - origins[i]));
-            jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
-            jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
-        }
-        Kinematics {
+        Frames {
+            tip_position: origin + rotation * lift_vector::<T>(&self.tip_translation),
+            tip_rotation: rotation * lift_matrix::<T>(&self.tip_rotation),
             rotations,
             origins,
             axes,
-            tip_position,
-            tip_rotation,
-            jacobian,
+        }
+    }
+
+    /// Forward kinematics and the geometric Jacobian at `q` (length n).
+    pub fn kinematics<T: RealField + Copy>(&self, q: &[T]) -> Kinematics<T> {
+        let frames = self.frames(q);
+        let mut jacobian = Jacobian::<T>::zeros(q.len());
+        frames.jacobian_into(&mut jacobian);
+        Kinematics { frames, jacobian }
+    }
+
+    /// [`Chain::kinematics`] into `out`, reusing its Jacobian's storage.
+    pub fn kinematics_into<T: RealField + Copy>(&self, q: &[T], out: &mut Kinematics<T>) {
+        out.frames = self.frames(q);
+        out.frames.jacobian_into(&mut out.jacobian);
+    }
+}
+
+impl<T: RealField + Copy> Frames<T> {
+    /// p − o_i, the lever from joint i's origin to the tip.
+    pub fn lever(&self, i: usize) -> Vector3<T> {
+        self.tip_position - self.origins[i]
+    }
+
+    /// Column i of J: (z_i × (p − o_i), z_i).
+    pub fn jacobian_column(&self, i: usize) -> (Vector3<T>, Vector3<T>) {
+        let z = self.axes[i];
+        (z.cross(&self.lever(i)), z)
+    }
+
+    /// J into a 6×n matrix (resized if its shape differs).
+    pub fn jacobian_into(&self, out: &mut Jacobian<T>) {
+        let n = self.axes.len();
+        if out.shape() != (6, n) {
+            *out = Jacobian::zeros(n);
+        }
+        for i in 0..n {
+            let (linear, angular) = self.jacobian_column(i);
+            out.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
+            out.fixed_view_mut::<3, 1>(3, i).copy_from(&angular);
         }
     }
 }
 
-impl Kinematics<f64> {
+impl Frames<f64> {
     /// J̇ at joint velocities `qd`, analytically: ż_i = ω_i × z_i and the derivative of
     /// z_i × (p − o_i), with ω_i and ȯ_i accumulated along the chain.
     pub fn jacobian_derivative(&self, qd: &[f64]) -> Jacobian<f64> {
+        let mut out = Jacobian::zeros(self.axes.len());
+        self.jacobian_derivative_into(qd, &mut out);
+        out
+    }
+
+    /// [`Frames::jacobian_derivative`] into a 6×n matrix (resized if its shape differs).
+    pub fn jacobian_derivative_into(&self, qd: &[f64], out: &mut Jacobian<f64>) {
         let n = self.axes.len();
-        let mut omega = Vec::with_capacity(n);
-        let mut origin_velocity = Vec::with_capacity(n);
+        let mut omega = per_joint(Vector3::zeros(), n);
+        let mut origin_velocity = per_joint(Vector3::zeros(), n);
         let mut w = Vector3::zeros();
         let mut v = Vector3::zeros();
         for (i, (axis, &rate)) in self.axes.iter().zip(qd).enumerate() {
@@ -81,11 +136,13 @@ impl Kinematics<f64> {
                 v += w.cross(&(self.origins[i] - self.origins[i - 1]));
             }
             w += axis * rate;
-            omega.push(w);
-            origin_velocity.push(v);
+            omega[i] = w;
+            origin_velocity[i] = v;
         }
         let tip_velocity = v + w.cross(&(self.tip_position - self.origins[n - 1]));
-        let mut out = Jacobian::<f64>::zeros(n);
+        if out.shape() != (6, n) {
+            *out = Jacobian::zeros(n);
+        }
         for i in 0..n {
             let z_dot = omega[i].cross(&self.axes[i]);
             let lever = self.tip_position - self.origins[i];
@@ -94,6 +151,5 @@ impl Kinematics<f64> {
             out.fixed_view_mut::<3, 1>(0, i).copy_from(&linear);
             out.fixed_view_mut::<3, 1>(3, i).copy_from(&z_dot);
         }
-        out
     }
 }

@@ -33,7 +33,20 @@ pub const RIGHT_INVERSE_TOLERANCE: f64 = 1e-10;
 pub fn pseudo_inverse<T: RealField + Copy>(
     j: &Jacobian<T>,
 ) -> Result<PseudoInverse<T>, SingularJacobian> {
-    let jjt: Matrix6<T> = j * j.transpose();
+    let mut pinv = PseudoInverse::zeros(j.ncols());
+    let mut scratch = j.clone();
+    pseudo_inverse_into(j, &mut pinv, &mut scratch)?;
+    Ok(pinv)
+}
+
+/// [`pseudo_inverse`] into `out` (n×6), with `scratch` (6×n) for (J⁺)ᵀ: no allocation once
+/// both have their shapes. `out` is unspecified on error.
+pub fn pseudo_inverse_into<T: RealField + Copy>(
+    j: &Jacobian<T>,
+    out: &mut PseudoInverse<T>,
+    scratch: &mut Jacobian<T>,
+) -> Result<(), SingularJacobian> {
+    let jjt = gram(j);
     let largest = (0..6).map(|i| jjt[(i, i)]).fold(T::zero(), |a, b| a.max(b));
     let cholesky = jjt.cholesky().ok_or(SingularJacobian)?;
     let l = cholesky.l_dirty();
@@ -43,13 +56,25 @@ pub fn pseudo_inverse<T: RealField + Copy>(
     if smallest_pivot <= largest * T::from_subset(&SINGULAR_PIVOT) {
         return Err(SingularJacobian);
     }
-    let pinv: PseudoInverse<T> = cholesky.solve(j).transpose();
-    let residual: Matrix6<T> = j * &pinv - Matrix6::identity();
+    if scratch.shape() != j.shape() {
+        *scratch = j.clone();
+    } else {
+        scratch.copy_from(j);
+    }
+    cholesky.solve_mut(scratch);
+    if out.nrows() != j.ncols() {
+        *out = PseudoInverse::zeros(j.ncols());
+    }
+    scratch.transpose_to(out);
+    // J J⁺ − I, as a sum of outer products (a dynamic-size matrix product would allocate).
+    let residual = (0..j.ncols()).fold(-Matrix6::identity(), |acc, k| {
+        acc + j.column(k) * out.row(k)
+    });
     let tolerance = T::from_subset(&RIGHT_INVERSE_TOLERANCE);
     if !residual.iter().all(|x| x.abs() <= tolerance) {
         return Err(SingularJacobian);
     }
-    Ok(pinv)
+    Ok(())
 }
 
 /// N = Iₙ − J⁺J (18): symmetric, idempotent, J N = 0.
@@ -58,11 +83,38 @@ pub fn null_space_projector<T: RealField + Copy>(
     j_pinv: &PseudoInverse<T>,
 ) -> DMatrix<T> {
     let n = j.ncols();
-    DMatrix::identity(n, n) - j_pinv * j
+    let mut out = DMatrix::zeros(n, n);
+    null_space_projector_into(j, j_pinv, &mut out);
+    out
+}
+
+/// [`null_space_projector`] into an n×n matrix.
+pub fn null_space_projector_into<T: RealField + Copy>(
+    j: &Jacobian<T>,
+    j_pinv: &PseudoInverse<T>,
+    out: &mut DMatrix<T>,
+) {
+    let n = j.ncols();
+    if out.shape() != (n, n) {
+        *out = DMatrix::zeros(n, n);
+    }
+    for c in 0..n {
+        let column = j.column(c);
+        for r in 0..n {
+            let product = j_pinv.row(r).transpose().dot(&column);
+            out[(r, c)] = if r == c { T::one() } else { T::zero() } - product;
+        }
+    }
+}
+
+/// JJᵀ as Σ_c J_c J_cᵀ: a 6×6 result with no heap temporary.
+pub fn gram<T: RealField + Copy>(j: &Jacobian<T>) -> Matrix6<T> {
+    j.column_iter()
+        .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose())
 }
 
 /// The smallest singular value of J: √λ_min(JJᵀ).
 pub fn smallest_singular_value(j: &Jacobian<f64>) -> f64 {
-    let jjt: Matrix6<f64> = j * j.transpose();
+    let jjt = gram(j);
     jjt.symmetric_eigenvalues().min().max(0.0).sqrt()
 }

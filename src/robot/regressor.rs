@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
 use super::spatial::{Force, Motion};
+use super::{PerJoint, per_joint};
 
 impl Chain {
     /// Y(θ, θ̇, v, a), an n × 12n matrix (φ layout in `parameters`).
@@ -41,7 +42,7 @@ impl Chain {
         y.fill(0.0);
         let links = self.forward_pass(q, qd, v, a, true);
         // Axes of joints 0..=i in the coordinates of body i, carried down the chain.
-        let mut axes: Vec<Motion<f64>> = Vec::with_capacity(n);
+        let mut axes: PerJoint<Motion<f64>> = PerJoint::with_capacity(n);
         for (i, link) in links.iter().enumerate() {
             for axis in axes.iter_mut() {
                 *axis = axis.in_child_frame(&link.rotation, &link.origin);
@@ -94,14 +95,7 @@ impl Chain {
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert!(r.len() == n && torque.len() == n && ytr.len() == self.parameter_count());
         let links = self.forward_pass(q, qd, v, a, true);
-        let mut own_forces = [Force::zero(); MAX_LINKS];
-        let mut own_forces_heap = Vec::new();
-        let own: &mut [Force<f64>] = if n <= MAX_LINKS {
-            &mut own_forces[..n]
-        } else {
-            own_forces_heap.resize(n, Force::zero());
-            &mut own_forces_heap
-        };
+        let mut own = per_joint(Force::zero(), n);
         let mut z = Motion::zero();
         for (i, link) in links.iter().enumerate() {
             z = z.in_child_frame(&link.rotation, &link.origin).add_scaled(
@@ -139,9 +133,6 @@ impl Chain {
         }
     }
 }
-
-/// Chains up to this many joints keep their per-body forces on the stack.
-const MAX_LINKS: usize = 16;
 
 /// K with K φ_i = I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)], column by column in closed
 /// form. With v = [ω; u], v_r = [ω_r; u_r], α = a_r − ½ v × v_r and

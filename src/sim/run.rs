@@ -325,16 +325,13 @@ impl Run {
                 })
             })
             .collect();
-            let out = match self.controller.tick(t, q_seen, qd_seen, &desired, dt) {
-                Ok(out) => out,
-                Err(err) => {
-                    end = RunEnd::Singular {
-                        time: t,
-                        reason: err.to_string(),
-                    };
-                    break;
-                }
-            };
+            if let Err(err) = self.controller.tick(t, q_seen, qd_seen, &desired, dt) {
+                end = RunEnd::Singular {
+                    time: t,
+                    reason: err.to_string(),
+                };
+                break;
+            }
             let lyapunov = self
                 .controller
                 .lyapunov_terms()
@@ -352,6 +349,7 @@ impl Run {
                     }
                 },
             };
+            let out = self.controller.last_output();
             let sigma_min = sigma.observe(&out.jacobian, exact_sigma);
             let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
                 Ok(s) => s,
@@ -435,7 +433,7 @@ impl Run {
                 q: &q,
                 qd: &qd,
                 desired: &desired,
-                output: &out,
+                output: out,
                 applied_torque: &applied,
                 saturated: &saturated,
                 phi_hat: self.controller.parameter_estimate(),

@@ -146,9 +146,10 @@ fn check_ud_dot(sub_task: Option<SubTask>) {
         let t = plant.time();
         let (q, qd) = (plant.positions().to_vec(), plant.velocities().to_vec());
         let desired = scenario.trajectory.sample(t);
-        let out = controller
+        let signals = controller
             .step(t, &q, &qd, &desired, 1e-3)
             .expect("regular");
+        let (u_d_dot, torque) = (signals.u_d_dot.clone(), signals.output.torque.clone());
         if tick % 250 == 100 {
             let shifted = |s: f64| {
                 let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, v)| a + s * v).collect();
@@ -157,19 +158,17 @@ fn check_ud_dot(sub_task: Option<SubTask>) {
                     .expect("regular")
             };
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
-            let scale = out.u_d_dot.amax().max(1.0);
-            let err = (&fd - &out.u_d_dot).amax() / scale;
+            let scale = u_d_dot.amax().max(1.0);
+            let err = (&fd - &u_d_dot).amax() / scale;
             assert!(
                 err < 1e-6,
                 "t = {t}: exact u̇_d {} vs central difference {}",
-                out.u_d_dot,
+                u_d_dot,
                 fd
             );
             checked += 1;
         }
-        plant
-            .apply_torques(out.output.torque.as_slice())
-            .expect("finite");
+        plant.apply_torques(torque.as_slice()).expect("finite");
         plant.step().expect("steps");
     }
     assert_eq!(checked, 12);

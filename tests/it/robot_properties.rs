@@ -188,8 +188,9 @@ fn a_singular_jacobian_is_detected() {
     let chain = panda_chain();
     // All joints at zero: the axes of joints 1, 3 and 5 lie on one vertical line, so three columns
     // of J coincide and J loses rank (Remark 1 fails).
+    // λ_min(JJᵀ) is then rounding, ~1e-16 ‖JJᵀ‖, so σ_min(J) comes out near 1e-8, not 0.
     let j = chain.kinematics(&[0.0; 7]).jacobian;
-    assert!(smallest_singular_value(&j) < 1e-9);
+    assert!(smallest_singular_value(&j) < 1e-7);
     assert!(pseudo_inverse(&j).is_err());
     // Slightly away from it, J⁺ exists again.
     let j = chain

@@ -8,6 +8,7 @@ use crate::common::{
 };
 use mjharness::mujoco::{Data, Model, ObjectKind};
 use mjharness::robot::Chain;
+use mjharness::robot::smallest_singular_value;
 use nalgebra::DMatrix;
 
 /// Tip pose and Jacobian of the chain and of MuJoCo's `flange` site agree on random
@@ -196,6 +197,12 @@ fn a_six_joint_arm_matches_mujoco_and_has_no_null_space() {
     assert!(rel <= 1e-6, "relative deviation {rel}\n{ours}\n{theirs}");
     assert_eq!(phi.len(), 72);
 
+    // A square J has no null space wherever it is regular: N = I − J⁺J = 0. The check is made
+    // where J⁺ is accurate to 1e-10 (σ_min(J) ≥ 1e-2, inside Remark 1's regime), not at the
+    // near-singular draw above (σ_min ≈ 6e-4).
+    let q = std::iter::repeat_with(|| random_configuration(&model, &mut rng))
+        .find(|q| smallest_singular_value(&chain.kinematics(q).jacobian) >= 1e-2)
+        .expect("a regular configuration");
     let kin = chain.kinematics(&q);
     let pinv = mjharness::robot::pseudo_inverse(&kin.jacobian).expect("regular");
     let projector = mjharness::robot::null_space_projector(&kin.jacobian, &pinv);

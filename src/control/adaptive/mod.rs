@@ -4,26 +4,26 @@
 
 mod gains;
 
-use nalgebra::{DVector, Matrix3, Vector6};
+use nalgebra::{DVector, DVectorView, Matrix3, Vector6};
 
 pub use gains::{Gains, LambdaConvention, UdDotMethod};
 
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, TrackingErrors};
-use super::subtask::SubTask;
+use super::subtask::{SubTask, SubTaskEvaluation, SubTaskWorkspace};
 use super::{ControlError, Controller, LyapunovStateTerms, LyapunovTerms, TickOutput, singular_at};
 use crate::robot::quaternion::skew;
-use crate::robot::{Chain, Kinematics};
+use crate::robot::{Chain, Jacobian};
 use crate::trajectory::DesiredState;
 
 /// One tick of the adaptive law: what every controller reports, plus the law's own signals.
-#[derive(Debug, Clone)]
-pub struct AdaptiveTick {
-    pub output: TickOutput,
+#[derive(Debug, Clone, Copy)]
+pub struct AdaptiveTick<'a> {
+    pub output: &'a TickOutput,
     /// u_d (32), u̇_d and r = u_d − θ̇ (31).
-    pub u_d: DVector<f64>,
-    pub u_d_dot: DVector<f64>,
-    pub r: DVector<f64>,
+    pub u_d: &'a DVector<f64>,
+    pub u_d_dot: &'a DVector<f64>,
+    pub r: &'a DVector<f64>,
 }
 
 /// The adaptive controller: gains, its URDF model and the estimate φ̂.
@@ -34,17 +34,31 @@ pub struct TrackingController {
     ud_dot: UdDotMethod,
     adapt: bool,
     phi_hat: DVector<f64>,
-    /// Γ⁻¹, and φ̂, r and the tracking part of V as of the last tick, for the Lyapunov probe.
+    /// Γ⁻¹, and φ̂ and the tracking part of V as of the last tick, for the Lyapunov probe.
     gamma_inverse: DVector<f64>,
     last_phi_hat: DVector<f64>,
-    last_r: DVector<f64>,
     last_tracking_energy: f64,
     pose: PoseErrorTracker,
-    previous_ud: Option<(f64, DVector<f64>)>,
-    /// Y φ̂ and Yᵀ r of the last tick (`Chain::regressor_products`), kept to reuse their storage.
+    sub_task: Option<(SubTask, SubTaskWorkspace)>,
+    /// What the last tick computed; every tick overwrites it in place, allocating nothing.
+    geometry: Geometry,
+    output: TickOutput,
+    signals: Signals,
+}
+
+/// The law's vectors of the last tick, kept to reuse their storage.
+struct Signals {
+    u_d: DVector<f64>,
+    u_d_dot: DVector<f64>,
+    r: DVector<f64>,
+    /// The time of the last tick, for the backward difference of u_d.
+    previous_time: Option<f64>,
+    previous_u_d: DVector<f64>,
+    /// Y φ̂ and Yᵀ r (`Chain::regressor_products`).
     y_phi: DVector<f64>,
     y_transpose_r: DVector<f64>,
-    sub_task: Option<SubTask>,
+    /// h and ḣ when there is no sub-task.
+    zero: DVector<f64>,
 }
 
 impl TrackingController {
@@ -71,8 +85,9 @@ impl TrackingController {
         );
         let parameters = chain.parameter_count();
         let gamma_inverse = gains.gamma.map(|g| 1.0 / g);
+        let geometry = Geometry::for_chain(&chain);
+        let output = TickOutput::zeros(n);
         Self {
-            chain,
             gains,
             lambda,
             ud_dot,
@@ -80,24 +95,35 @@ impl TrackingController {
             last_phi_hat: phi0.clone(),
             phi_hat: phi0,
             gamma_inverse,
-            last_r: DVector::zeros(n),
             last_tracking_energy: 0.0,
             pose: PoseErrorTracker::default(),
-            previous_ud: None,
-            y_phi: DVector::zeros(n),
-            y_transpose_r: DVector::zeros(parameters),
             sub_task: None,
+            geometry,
+            output,
+            signals: Signals {
+                u_d: DVector::zeros(n),
+                u_d_dot: DVector::zeros(n),
+                r: DVector::zeros(n),
+                previous_time: None,
+                previous_u_d: DVector::zeros(n),
+                y_phi: DVector::zeros(n),
+                y_transpose_r: DVector::zeros(parameters),
+                zero: DVector::zeros(n),
+            },
+            chain,
         }
     }
 
     /// Adds the null-space sub-task controller (39)–(47): h of (32) then comes from it.
     pub fn with_sub_task(mut self, sub_task: SubTask) -> Self {
-        self.sub_task = Some(sub_task);
+        let n = self.chain.dof();
+        self.sub_task = Some((sub_task, SubTaskWorkspace::new(n)));
+        self.output.sub_task = Some(SubTaskEvaluation::zeros(n));
         self
     }
 
     pub fn sub_task(&self) -> Option<&SubTask> {
-        self.sub_task.as_ref()
+        self.sub_task.as_ref().map(|(s, _)| s)
     }
 
     pub fn chain(&self) -> &Chain {
@@ -113,7 +139,8 @@ impl TrackingController {
         &self.phi_hat
     }
 
-    /// One control tick at time `t`: τ from (29), then φ̂ advanced by `dt` along (30).
+    /// One control tick at time `t`: τ from (29), then φ̂ advanced by `dt` along (30). Allocates
+    /// nothing: every vector of the tick lives in the controller.
     pub fn step(
         &mut self,
         t: f64,
@@ -121,16 +148,20 @@ impl TrackingController {
         qd: &[f64],
         desired: &DesiredState,
         dt: f64,
-    ) -> Result<AdaptiveTick, ControlError> {
-        let geometry = self.geometry(t, q, qd)?;
-        let sub_task = self
-            .sub_task
-            .as_ref()
-            .map(|s| s.evaluate(&self.chain, &geometry, q, qd));
+    ) -> Result<AdaptiveTick<'_>, ControlError> {
+        if let Err(source) = self.geometry.update(&self.chain, q, qd) {
+            return Err(singular_at(&self.chain, t, q, source));
+        }
+        let geometry = &self.geometry;
         let n = q.len();
-        let (h, h_dot) = match &sub_task {
-            Some(s) => (s.h.clone(), s.h_dot.clone()),
-            None => (DVector::zeros(n), DVector::zeros(n)),
+        let out = &mut self.output;
+        let sig = &mut self.signals;
+        if let (Some((task, ws)), Some(evaluation)) = (&mut self.sub_task, &mut out.sub_task) {
+            task.evaluate_into(&self.chain, geometry, q, qd, ws, evaluation);
+        }
+        let (h, h_dot) = match &out.sub_task {
+            Some(s) => (&s.h, &s.h_dot),
+            None => (&sig.zero, &sig.zero),
         };
         let pose = self.pose.track(
             &geometry.kin.tip_position,
@@ -138,57 +169,81 @@ impl TrackingController {
             desired,
         );
         let errors = pose.errors;
+        let qd_view = DVectorView::from_slice(qd, n);
 
-        let x = self.task_velocity(desired, &errors);
-        let u_d = &geometry.pinv * x + &geometry.projector * &h;
-        let u_d_dot = match self.ud_dot {
-            UdDotMethod::Exact => {
-                self.exact_ud_dot(&geometry, qd, desired, &errors, &x, &h, &h_dot)
-            }
-            UdDotMethod::BackwardDifference => match &self.previous_ud {
-                Some((t_prev, prev)) if t > *t_prev => (&u_d - prev) / (t - t_prev),
-                _ => DVector::zeros(u_d.len()),
+        let x = task_velocity(&self.gains, self.lambda, desired, &errors);
+        // u_d = J⁺x + Nh (32).
+        sig.u_d.gemv(1.0, &geometry.pinv, &x, 0.0);
+        sig.u_d.gemv(1.0, &geometry.projector, h, 1.0);
+        match self.ud_dot {
+            UdDotMethod::Exact => exact_ud_dot(
+                &self.gains,
+                self.lambda,
+                geometry,
+                qd,
+                desired,
+                &errors,
+                &x,
+                h,
+                h_dot,
+                &mut sig.u_d_dot,
+            ),
+            UdDotMethod::BackwardDifference => match sig.previous_time {
+                Some(t_prev) if t > t_prev => {
+                    sig.u_d_dot.copy_from(&sig.u_d);
+                    sig.u_d_dot -= &sig.previous_u_d;
+                    sig.u_d_dot /= t - t_prev;
+                }
+                _ => sig.u_d_dot.fill(0.0),
             },
-        };
-        self.previous_ud = Some((t, u_d.clone()));
-        let qd_vec = DVector::from_column_slice(qd);
-        let r = &u_d - &qd_vec;
+        }
+        sig.previous_time = Some(t);
+        sig.previous_u_d.copy_from(&sig.u_d);
+        sig.r.copy_from(&sig.u_d);
+        sig.r -= &qd_view;
 
         // Y(θ, θ̇, u_d, u̇_d) φ̂ of (29) and Yᵀr of (30), recursively without forming Y.
         self.chain.regressor_products(
             q,
             qd,
-            u_d.as_slice(),
-            u_d_dot.as_slice(),
+            sig.u_d.as_slice(),
+            sig.u_d_dot.as_slice(),
             &self.phi_hat,
-            r.as_slice(),
-            &mut self.y_phi,
-            &mut self.y_transpose_r,
+            sig.r.as_slice(),
+            &mut sig.y_phi,
+            &mut sig.y_transpose_r,
         );
-        let feedback = self.error_feedback(&geometry.kin, desired, &errors);
-        let torque = &self.y_phi + self.gains.kr.component_mul(&r) + feedback;
+        // τ = Yφ̂ + K_r r + (ΛJ)ᵀ[e_p; e_v] (29).
+        out.torque.copy_from(&sig.y_phi);
+        for ((tau, r), k) in out.torque.iter_mut().zip(&sig.r).zip(&self.gains.kr) {
+            *tau += k * r;
+        }
+        add_error_feedback(
+            &geometry.kin.jacobian,
+            self.lambda,
+            desired,
+            &errors,
+            &mut out.torque,
+        );
         self.last_phi_hat.copy_from(&self.phi_hat);
         self.last_tracking_energy = tracking_energy(&errors);
         if self.adapt {
-            let update = self.y_transpose_r.component_mul(&self.gains.gamma) * dt;
-            self.phi_hat += update;
+            // φ̂ += Γ Yᵀr dt (30).
+            sig.y_transpose_r.component_mul_assign(&self.gains.gamma);
+            self.phi_hat.axpy(dt, &sig.y_transpose_r, 1.0);
         }
-        let self_motion = &geometry.projector * &qd_vec;
+        out.errors = errors;
+        out.position = geometry.kin.tip_position;
+        out.quaternion = pose.quaternion;
+        out.desired_quaternion = pose.desired_quaternion;
+        out.jacobian.copy_from(&geometry.kin.jacobian);
+        geometry.projector.mul_to(&qd_view, &mut out.self_motion);
+        out.filtered_error = Some(sig.r.norm());
         Ok(AdaptiveTick {
-            output: TickOutput {
-                torque,
-                errors,
-                position: geometry.kin.tip_position,
-                quaternion: pose.quaternion,
-                desired_quaternion: pose.desired_quaternion,
-                jacobian: geometry.kin.jacobian.clone(),
-                self_motion,
-                sub_task,
-                filtered_error: Some(r.norm()),
-            },
-            u_d,
-            u_d_dot,
-            r,
+            output: &self.output,
+            u_d: &self.signals.u_d,
+            u_d_dot: &self.signals.u_d_dot,
+            r: &self.signals.r,
         })
     }
 
@@ -201,9 +256,10 @@ impl TrackingController {
         desired: &DesiredState,
     ) -> Result<DVector<f64>, ControlError> {
         let zero = vec![0.0; q.len()];
-        let geometry = self.geometry(t, q, &zero)?;
+        let geometry = Geometry::at(&self.chain, q, &zero)
+            .map_err(|source| singular_at(&self.chain, t, q, source))?;
         let h = match &self.sub_task {
-            Some(s) => s.evaluate(&self.chain, &geometry, q, &zero).h,
+            Some((s, _)) => s.evaluate(&self.chain, &geometry, q, &zero).h,
             None => DVector::zeros(q.len()),
         };
         let errors = self.pose.peek(
@@ -211,77 +267,83 @@ impl TrackingController {
             &geometry.kin.tip_rotation,
             desired,
         );
-        let x = self.task_velocity(desired, &errors);
+        let x = task_velocity(&self.gains, self.lambda, desired, &errors);
         Ok(&geometry.pinv * x + &geometry.projector * h)
     }
+}
 
-    fn geometry(&self, t: f64, q: &[f64], qd: &[f64]) -> Result<Geometry, ControlError> {
-        Geometry::at(&self.chain, q, qd).map_err(|source| singular_at(&self.chain, t, q, source))
+/// Λ⁻¹[ṗ_d + K₁e_p; −R_dᵀω_d + K₂e_v] of (32) = s[ṗ_d + K₁e_p; ω_d − R_d K₂ e_v], with s = 1
+/// for the corrected Λ and −1 as printed.
+fn task_velocity(
+    gains: &Gains,
+    lambda: LambdaConvention,
+    desired: &DesiredState,
+    errors: &TrackingErrors,
+) -> Vector6<f64> {
+    let linear = desired.velocity + gains.k1.component_mul(&errors.e_p);
+    let angular = desired.angular_velocity - desired.rotation * gains.k2.component_mul(&errors.e_v);
+    let mut x = Vector6::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(&linear);
+    x.fixed_rows_mut::<3>(3).copy_from(&angular);
+    x * lambda.sign()
+}
+
+/// τ += (ΛJ)ᵀ[e_p; e_v] of (29) = s(J_pᵀe_p − J_ωᵀR_d e_v).
+fn add_error_feedback(
+    jacobian: &Jacobian<f64>,
+    lambda: LambdaConvention,
+    desired: &DesiredState,
+    errors: &TrackingErrors,
+    torque: &mut DVector<f64>,
+) {
+    let rotated = desired.rotation * errors.e_v;
+    for (i, column) in jacobian.column_iter().enumerate() {
+        let linear = column.fixed_rows::<3>(0).dot(&errors.e_p);
+        let angular = column.fixed_rows::<3>(3).dot(&rotated);
+        torque[i] += (linear - angular) * lambda.sign();
     }
+}
 
-    /// Λ⁻¹[ṗ_d + K₁e_p; −R_dᵀω_d + K₂e_v] of (32) = s[ṗ_d + K₁e_p; ω_d − R_d K₂ e_v], with s = 1
-    /// for the corrected Λ and −1 as printed.
-    fn task_velocity(&self, desired: &DesiredState, errors: &TrackingErrors) -> Vector6<f64> {
-        let linear = desired.velocity + self.gains.k1.component_mul(&errors.e_p);
-        let angular =
-            desired.angular_velocity - desired.rotation * self.gains.k2.component_mul(&errors.e_v);
-        let mut x = Vector6::zeros();
-        x.fixed_rows_mut::<3>(0).copy_from(&linear);
-        x.fixed_rows_mut::<3>(3).copy_from(&angular);
-        x * self.lambda.sign()
-    }
+/// u̇_d exactly, into `out`: d/dt(J⁺x + Nh) = J̇⁺x + J⁺ẋ + Ṅh + Nḣ (`Geometry` gives J̇⁺ and Ṅ
+/// applied to vectors), with ẋ from ė_p = ṗ_d − J_pθ̇, ė_v = ½(e₀I − e_v^×)R_dᵀ(ω − ω_d),
+/// Ṙ_d = ω_d^×R_d.
+#[allow(clippy::too_many_arguments)]
+fn exact_ud_dot(
+    gains: &Gains,
+    lambda: LambdaConvention,
+    geometry: &Geometry,
+    qd: &[f64],
+    desired: &DesiredState,
+    errors: &TrackingErrors,
+    x: &Vector6<f64>,
+    h: &DVector<f64>,
+    h_dot: &DVector<f64>,
+    out: &mut DVector<f64>,
+) {
+    let kin = &geometry.kin;
+    let twist: Vector6<f64> = &kin.jacobian * DVectorView::from_slice(qd, qd.len());
+    let p_dot = twist.fixed_rows::<3>(0).into_owned();
+    let omega = twist.fixed_rows::<3>(3).into_owned();
 
-    /// (ΛJ)ᵀ[e_p; e_v] of (29) = s(J_pᵀe_p − J_ωᵀR_d e_v).
-    fn error_feedback(
-        &self,
-        kin: &Kinematics<f64>,
-        desired: &DesiredState,
-        errors: &TrackingErrors,
-    ) -> DVector<f64> {
-        let j = &kin.jacobian;
-        let jp = j.fixed_rows::<3>(0);
-        let jw = j.fixed_rows::<3>(3);
-        (jp.tr_mul(&errors.e_p) - jw.tr_mul(&(desired.rotation * errors.e_v))) * self.lambda.sign()
-    }
+    let e_p_dot = desired.velocity - p_dot;
+    let rel = desired.rotation.transpose() * (omega - desired.angular_velocity);
+    let e_v_dot = (Matrix3::identity() * errors.e0 - skew(&errors.e_v)) * rel * 0.5;
+    let k2_ev = desired.rotation * gains.k2.component_mul(&errors.e_v);
+    let linear = desired.acceleration + gains.k1.component_mul(&e_p_dot);
+    let angular = desired.angular_acceleration
+        - desired.angular_velocity.cross(&k2_ev)
+        - desired.rotation * gains.k2.component_mul(&e_v_dot);
+    let mut x_dot = Vector6::zeros();
+    x_dot.fixed_rows_mut::<3>(0).copy_from(&linear);
+    x_dot.fixed_rows_mut::<3>(3).copy_from(&angular);
+    x_dot *= lambda.sign();
 
-    /// u̇_d exactly: d/dt(J⁺x + Nh) = J̇⁺x + J⁺ẋ + Ṅh + Nḣ (`Geometry` gives J̇⁺ and Ṅ applied to
-    /// vectors), with ẋ from ė_p = ṗ_d − J_pθ̇, ė_v = ½(e₀I − e_v^×)R_dᵀ(ω − ω_d), Ṙ_d = ω_d^×R_d.
-    #[allow(clippy::too_many_arguments)]
-    fn exact_ud_dot(
-        &self,
-        geometry: &Geometry,
-        qd: &[f64],
-        desired: &DesiredState,
-        errors: &TrackingErrors,
-        x: &Vector6<f64>,
-        h: &DVector<f64>,
-        h_dot: &DVector<f64>,
-    ) -> DVector<f64> {
-        let kin = &geometry.kin;
-        let qd_vec = DVector::from_column_slice(qd);
-        let twist = &kin.jacobian * &qd_vec;
-        let p_dot = twist.fixed_rows::<3>(0).into_owned();
-        let omega = twist.fixed_rows::<3>(3).into_owned();
-
-        let e_p_dot = desired.velocity - p_dot;
-        let rel = desired.rotation.transpose() * (omega - desired.angular_velocity);
-        let e_v_dot = (Matrix3::identity() * errors.e0 - skew(&errors.e_v)) * rel * 0.5;
-        let k2_ev = desired.rotation * self.gains.k2.component_mul(&errors.e_v);
-        let linear = desired.acceleration + self.gains.k1.component_mul(&e_p_dot);
-        let angular = desired.angular_acceleration
-            - desired.angular_velocity.cross(&k2_ev)
-            - desired.rotation * self.gains.k2.component_mul(&e_v_dot);
-        let mut x_dot = Vector6::zeros();
-        x_dot.fixed_rows_mut::<3>(0).copy_from(&linear);
-        x_dot.fixed_rows_mut::<3>(3).copy_from(&angular);
-        x_dot *= self.lambda.sign();
-
-        let mut out =
-            geometry.pinv_dot_times(x) + &geometry.pinv * x_dot + &geometry.projector * h_dot;
-        if h.iter().any(|&v| v != 0.0) {
-            out += geometry.projector_dot_times(h);
-        }
-        out
+    out.fill(0.0);
+    geometry.add_pinv_dot_times(x, 1.0, out);
+    out.gemv(1.0, &geometry.pinv, &x_dot, 1.0);
+    out.gemv(1.0, &geometry.projector, h_dot, 1.0);
+    if h.iter().any(|&v| v != 0.0) {
+        geometry.add_projector_dot_times(h, 1.0, out);
     }
 }
 
@@ -300,7 +362,7 @@ impl Controller for TrackingController {
     }
 
     fn sub_task(&self) -> Option<&SubTask> {
-        self.sub_task.as_ref()
+        TrackingController::sub_task(self)
     }
 
     fn tick(
@@ -310,10 +372,12 @@ impl Controller for TrackingController {
         qd: &[f64],
         desired: &DesiredState,
         dt: f64,
-    ) -> Result<TickOutput, ControlError> {
-        let tick = self.step(t, q, qd, desired, dt)?;
-        self.last_r = tick.r;
-        Ok(tick.output)
+    ) -> Result<&TickOutput, ControlError> {
+        Ok(self.step(t, q, qd, desired, dt)?.output)
+    }
+
+    fn last_output(&self) -> &TickOutput {
+        &self.output
     }
 
     fn has_filtered_error(&self) -> bool {
@@ -327,7 +391,7 @@ impl Controller for TrackingController {
     fn lyapunov_terms(&self) -> Option<LyapunovTerms<'_>> {
         Some(LyapunovTerms {
             tracking: self.last_tracking_energy,
-            r: &self.last_r,
+            r: &self.signals.r,
             phi_hat: &self.last_phi_hat,
             gamma_inverse: &self.gamma_inverse,
         })

@@ -1,10 +1,10 @@
 //! Singularity avoidance: Yoshikawa's manipulability β = √det(JJᵀ).
 
-use nalgebra::{DVector, Matrix6, RealField, Vector3};
+use nalgebra::{Matrix6, RealField, Vector3, Vector6};
 use num_dual::Dual64;
 
 use super::BetaDerivatives;
-use crate::robot::Chain;
+use crate::robot::{Chain, Frames, PerJoint};
 
 /// β = √det(JJᵀ) = Π Lᵢᵢ for the Cholesky factor L of JJᵀ (0 at a singularity).
 pub fn beta<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {
@@ -19,46 +19,57 @@ pub fn beta<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {
     }
 }
 
+/// Column c of J as one 6-vector.
+fn column<T: RealField + Copy>(frames: &Frames<T>, c: usize) -> Vector6<T> {
+    let (l, a) = frames.jacobian_column(c);
+    Vector6::new(l.x, l.y, l.z, a.x, a.y, a.z)
+}
+
 /// β and ∇β analytically: ∂β/∂θᵢ = β ⟨(JJᵀ)⁻¹J, ∂J/∂θᵢ⟩ (from ∂ log det A = tr(A⁻¹∂A)), with the
 /// geometric Jacobian's own derivative, column j of ∂J/∂θᵢ being
 /// [zᵢ × (z_j × (p − o_j)); zᵢ × z_j] for i ≤ j and [z_j × (zᵢ × (p − oᵢ)); 0] for i > j.
-/// `None` at a singularity.
-fn beta_and_gradient<T: RealField + Copy>(chain: &Chain, q: &[T]) -> Option<(T, DVector<T>)> {
-    let kin = chain.kinematics(q);
-    let j = &kin.jacobian;
+/// `gradient` gets ∇β (n entries); `None` at a singularity. Allocates nothing.
+fn beta_and_gradient<T: RealField + Copy>(chain: &Chain, q: &[T], gradient: &mut [T]) -> Option<T> {
+    let kin = chain.frames(q);
     let n = q.len();
-    let jjt: Matrix6<T> = j * j.transpose();
+    let columns: PerJoint<Vector6<T>> = (0..n).map(|c| column(&kin, c)).collect();
+    let jjt: Matrix6<T> = columns
+        .iter()
+        .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose());
     let cholesky = jjt.cholesky()?;
     let l = cholesky.l_dirty();
     let beta = (0..6).fold(T::one(), |acc, i| acc * l[(i, i)]);
-    let weights = cholesky.solve(j); // (JJᵀ)⁻¹J, 6 × n
-    let lever: Vec<Vector3<T>> = (0..n).map(|k| kin.tip_position - kin.origins[k]).collect();
-    let gradient = DVector::from_fn(n, |i, _| {
+    // (JJᵀ)⁻¹J, column by column.
+    let weights: PerJoint<Vector6<T>> = columns.iter().map(|c| cholesky.solve(c)).collect();
+    for (i, out) in gradient.iter_mut().enumerate() {
         let zi = kin.axes[i];
         let mut sum = T::zero();
-        for c in 0..n {
+        for (c, w) in weights.iter().enumerate() {
             let (linear, angular) = if i <= c {
                 let zc = kin.axes[c];
-                (zi.cross(&zc.cross(&lever[c])), zi.cross(&zc))
+                (zi.cross(&zc.cross(&kin.lever(c))), zi.cross(&zc))
             } else {
-                (kin.axes[c].cross(&zi.cross(&lever[i])), Vector3::zeros())
+                (
+                    kin.axes[c].cross(&zi.cross(&kin.lever(i))),
+                    Vector3::zeros(),
+                )
             };
-            let w = weights.column(c);
             sum += w[0] * linear.x + w[1] * linear.y + w[2] * linear.z;
             sum += w[3] * angular.x + w[4] * angular.y + w[5] * angular.z;
         }
-        sum * beta
-    });
-    Some((beta, gradient))
+        *out = sum * beta;
+    }
+    Some(beta)
 }
 
-/// β, ∇β and ∇²βθ̇ in one dual-number evaluation of the analytic gradient along θ̇.
-pub fn derivatives(chain: &Chain, q: &[f64], qd: &[f64]) -> Option<BetaDerivatives> {
-    let along: Vec<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-    let (beta, gradient) = beta_and_gradient(chain, &along)?;
-    Some(BetaDerivatives {
-        beta: beta.re,
-        gradient: gradient.map(|g| g.re),
-        hessian_times_velocity: gradient.map(|g| g.eps),
-    })
+/// β, ∇β and ∇²βθ̇ into `out`, in one dual-number evaluation of the analytic gradient along θ̇;
+/// false at a singularity.
+pub fn derivatives_into(chain: &Chain, q: &[f64], qd: &[f64], out: &mut BetaDerivatives) -> bool {
+    let along: PerJoint<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
+    let mut gradient: PerJoint<Dual64> = along.iter().map(|_| Dual64::from_re(0.0)).collect();
+    let Some(beta) = beta_and_gradient(chain, &along, &mut gradient) else {
+        return false;
+    };
+    out.set(beta.re, &gradient);
+    true
 }

@@ -13,11 +13,11 @@ mod posture;
 mod potential_energy;
 pub mod theorem2;
 
-use nalgebra::{DVector, RealField, Vector3};
+use nalgebra::{DVector, DVectorView, RealField, Vector3};
 use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
-use crate::robot::Chain;
+use crate::robot::{Chain, PerJoint};
 
 pub use joint_limits::minimum_margin as joint_limit_margin;
 pub use potential_energy::potential as potential_energy;
@@ -69,27 +69,32 @@ impl Objective {
     /// β, ∇β and ∇²βθ̇ for any measure: β at θ + ε₁eᵢ + ε₂θ̇ with hyper-dual numbers, one
     /// evaluation per joint; ε₁ gives ∂ᵢβ and ε₁ε₂ gives (∇²βθ̇)ᵢ.
     pub fn hyper_dual_derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
-        let n = q.len();
-        let mut gradient = DVector::zeros(n);
-        let mut hessian_times_velocity = DVector::zeros(n);
-        let mut beta = 0.0;
-        let mut point: Vec<HyperDual64> = q
+        let mut out = BetaDerivatives::zeros(q.len());
+        self.hyper_dual_derivatives_into(chain, q, qd, &mut out);
+        out
+    }
+
+    /// [`Objective::hyper_dual_derivatives`] into `out`; allocates nothing for a measure whose
+    /// β allocates nothing (joint limits, posture).
+    pub fn hyper_dual_derivatives_into(
+        &self,
+        chain: &Chain,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut BetaDerivatives,
+    ) {
+        let mut point: PerJoint<HyperDual64> = q
             .iter()
             .zip(qd)
             .map(|(&x, &v)| HyperDual64::new(x, 0.0, v, 0.0))
             .collect();
-        for i in 0..n {
+        for i in 0..q.len() {
             point[i].eps1 = 1.0;
             let b = self.beta(chain, &point);
             point[i].eps1 = 0.0;
-            beta = b.re;
-            gradient[i] = b.eps1;
-            hessian_times_velocity[i] = b.eps1eps2;
-        }
-        BetaDerivatives {
-            beta,
-            gradient,
-            hessian_times_velocity,
+            out.beta = b.re;
+            out.gradient[i] = b.eps1;
+            out.hessian_times_velocity[i] = b.eps1eps2;
         }
     }
 }
@@ -101,6 +106,46 @@ pub struct BetaDerivatives {
     pub gradient: DVector<f64>,
     /// ∇²β θ̇ = d(∇β)/dt.
     pub hessian_times_velocity: DVector<f64>,
+}
+
+impl BetaDerivatives {
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            beta: 0.0,
+            gradient: DVector::zeros(n),
+            hessian_times_velocity: DVector::zeros(n),
+        }
+    }
+
+    /// β, and ∇β with ∇²βθ̇ from the gradient evaluated in dual numbers along θ̇.
+    fn set(&mut self, beta: f64, gradient_along_velocity: &[Dual64]) {
+        self.beta = beta;
+        for (i, g) in gradient_along_velocity.iter().enumerate() {
+            self.gradient[i] = g.re;
+            self.hessian_times_velocity[i] = g.eps;
+        }
+    }
+}
+
+/// What a sub-task's evaluation keeps between ticks so that it allocates nothing.
+#[derive(Debug, Clone)]
+pub struct SubTaskWorkspace {
+    derivatives: BetaDerivatives,
+    /// N∇β.
+    projected: DVector<f64>,
+    scratch: DVector<f64>,
+    impact_force: impact_force::ImpactForceWorkspace,
+}
+
+impl SubTaskWorkspace {
+    pub fn new(n: usize) -> Self {
+        Self {
+            derivatives: BetaDerivatives::zeros(n),
+            projected: DVector::zeros(n),
+            scratch: DVector::zeros(n),
+            impact_force: impact_force::ImpactForceWorkspace::new(n),
+        }
+    }
 }
 
 /// A sub-task: its measure and the constants of (39), (43), (46), (47).
@@ -144,30 +189,44 @@ impl SubTask {
         theorem2::decay_rate(self) > 0.0
     }
 
-    /// β, ∇β and ∇²βθ̇ exactly, by [`Objective::hyper_dual_derivatives`]. The potential energy
-    /// has a cheaper exact form: ∇P = G(θ), the
-    /// gravity torque (one Newton–Euler pass), and ∇²Pθ̇ = Ġ (one dual-number pass along θ̇).
+    /// β, ∇β and ∇²βθ̇ exactly, by [`Objective::hyper_dual_derivatives`], except where a
+    /// measure has a cheaper exact form: manipulability and impact force differentiate their
+    /// analytic gradients along θ̇ in dual numbers, and the potential energy has ∇P = G(θ), the
+    /// gravity torque (one Newton–Euler pass), and ∇²Pθ̇ = Ġ (the same pass in dual numbers).
     pub fn derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
-        if let Objective::Manipulability = self.objective
-            && let Some(d) = manipulability::derivatives(chain, q, qd)
-        {
-            return d;
+        let mut ws = SubTaskWorkspace::new(q.len());
+        self.derivatives_into(chain, q, qd, &mut ws);
+        ws.derivatives
+    }
+
+    /// [`SubTask::derivatives`] into `ws.derivatives`, without allocating.
+    fn derivatives_into(&self, chain: &Chain, q: &[f64], qd: &[f64], ws: &mut SubTaskWorkspace) {
+        let out = &mut ws.derivatives;
+        match &self.objective {
+            Objective::Manipulability if manipulability::derivatives_into(chain, q, qd, out) => {}
+            Objective::ImpactForce { direction, nominal }
+                if impact_force::derivatives_into(
+                    chain,
+                    nominal,
+                    direction,
+                    q,
+                    qd,
+                    &mut ws.impact_force,
+                    out,
+                ) => {}
+            Objective::PotentialEnergy { p_max, nominal } => {
+                let along: PerJoint<Dual64> =
+                    q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
+                let mut g = along.clone();
+                chain.gravity_torque_into(&along, nominal, &mut g);
+                out.beta = potential_energy::beta(chain, *p_max, q);
+                for (i, g) in g.iter().enumerate() {
+                    out.gradient[i] = -g.re;
+                    out.hessian_times_velocity[i] = -g.eps;
+                }
+            }
+            objective => objective.hyper_dual_derivatives_into(chain, q, qd, out),
         }
-        if let Objective::ImpactForce { direction, nominal } = &self.objective
-            && let Some(d) = impact_force::derivatives(chain, nominal, direction, q, qd)
-        {
-            return d;
-        }
-        if let Objective::PotentialEnergy { p_max, nominal } = &self.objective {
-            let along: Vec<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-            let g = chain.gravity_torque(&along, nominal);
-            return BetaDerivatives {
-                beta: potential_energy::beta(chain, *p_max, q),
-                gradient: -g.map(|x| x.re),
-                hessian_times_velocity: -g.map(|x| x.eps),
-            };
-        }
-        self.objective.hyper_dual_derivatives(chain, q, qd)
     }
 
     /// y_a, h = k_s1 α y_a² N∇β (43) (zero when inactive) and ḣ = k_s1 α [2y_aẏ_a N∇β + y_a²(Ṅ∇β + N∇²βθ̇)], with
@@ -179,38 +238,82 @@ impl SubTask {
         q: &[f64],
         qd: &[f64],
     ) -> SubTaskEvaluation {
-        let d = self.derivatives(chain, q, qd);
-        let qd = DVector::from_column_slice(qd);
+        let mut out = SubTaskEvaluation::zeros(q.len());
+        self.evaluate_into(
+            chain,
+            geometry,
+            q,
+            qd,
+            &mut SubTaskWorkspace::new(q.len()),
+            &mut out,
+        );
+        out
+    }
+
+    /// [`SubTask::evaluate`] into `out`, allocating nothing.
+    pub fn evaluate_into(
+        &self,
+        chain: &Chain,
+        geometry: &Geometry,
+        q: &[f64],
+        qd: &[f64],
+        ws: &mut SubTaskWorkspace,
+        out: &mut SubTaskEvaluation,
+    ) {
+        self.derivatives_into(chain, q, qd, ws);
+        let d = &ws.derivatives;
+        let qd = DVectorView::from_slice(qd, qd.len());
         let y_a = (-self.alpha * d.beta).exp();
         let y_a_dot = -self.alpha * y_a * d.gradient.dot(&qd);
-        let projected = &geometry.projector * &d.gradient;
+        let projected = &mut ws.projected;
+        geometry.projector.mul_to(&d.gradient, projected);
         let scale = if self.active {
             self.gain * self.alpha
         } else {
             0.0
         };
-        let h = &projected * (scale * y_a * y_a);
-        let h_dot = if self.active {
-            (&projected * (2.0 * y_a * y_a_dot)
-                + (geometry.projector_dot_times(&d.gradient)
-                    + &geometry.projector * &d.hessian_times_velocity)
-                    * (y_a * y_a))
-                * scale
+        out.h.copy_from(projected);
+        out.h *= scale * y_a * y_a;
+        if self.active {
+            // Ṅ∇β + N∇²βθ̇, then the whole bracket of ḣ.
+            let bracket = &mut ws.scratch;
+            geometry
+                .projector
+                .mul_to(&d.hessian_times_velocity, bracket);
+            geometry.add_projector_dot_times(&d.gradient, 1.0, bracket);
+            out.h_dot.copy_from(projected);
+            out.h_dot *= 2.0 * y_a * y_a_dot;
+            out.h_dot.axpy(y_a * y_a, bracket, 1.0);
+            out.h_dot *= scale;
         } else {
-            DVector::zeros(q.len())
-        };
+            out.h_dot.fill(0.0);
+        }
         // J_s N = −α y_a (N∇β)ᵀ.
         let js_n_norm_sq = (self.alpha * y_a).powi(2) * projected.norm_squared();
-        let disturbance = -self.alpha * y_a * d.gradient.dot(&(&qd - &h));
-        SubTaskEvaluation {
-            beta: d.beta,
-            y_a,
-            y_a_dot,
-            h,
-            h_dot,
-            js_n_norm_sq,
-            condition_46: js_n_norm_sq > self.delta_bar,
-            disturbance,
+        ws.scratch.copy_from(&qd);
+        ws.scratch -= &out.h;
+        let disturbance = -self.alpha * y_a * d.gradient.dot(&ws.scratch);
+        out.beta = d.beta;
+        out.y_a = y_a;
+        out.y_a_dot = y_a_dot;
+        out.js_n_norm_sq = js_n_norm_sq;
+        out.condition_46 = js_n_norm_sq > self.delta_bar;
+        out.disturbance = disturbance;
+    }
+}
+
+impl SubTaskEvaluation {
+    /// An evaluation of n joints, to be filled by [`SubTask::evaluate_into`].
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            beta: 0.0,
+            y_a: 0.0,
+            y_a_dot: 0.0,
+            h: DVector::zeros(n),
+            h_dot: DVector::zeros(n),
+            js_n_norm_sq: 0.0,
+            condition_46: false,
+            disturbance: 0.0,
         }
     }
 }

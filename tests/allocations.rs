@@ -1,0 +1,149 @@
+//! The control tick and the physics step allocate nothing in steady state: a counting global
+//! allocator (this test binary's own, so it counts only here) watches the adaptive law with
+//! each shipped sub-task, and MuJoCo's step with the plant's torque path, on the shipped
+//! scenarios.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::Path;
+
+use mjharness::plant::Plant;
+use mjharness::scenario::load_scenario_file;
+use mjharness::sim::Run;
+
+/// The system allocator, counting the allocations of the current thread (tests run on threads
+/// of their own, so they do not see each other's).
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded to `System`, which upholds the `GlobalAlloc` contract; the
+// counter is a const-initialised thread-local `Cell`, which itself never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
+
+/// Allocations of the controller's ticks and of the plant's torque-and-step path, each summed
+/// over `ticks` control ticks after `warm_up` ticks of the scenario's closed loop.
+struct Counts {
+    ticks: u64,
+    controller: u64,
+    plant: u64,
+}
+
+fn count(scenario: &str, warm_up: usize, ticks: usize) -> Counts {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(scenario);
+    let scenario = load_scenario_file(&path).expect("a shipped scenario loads");
+    let mut run = Run::prepare(scenario).expect("a shipped scenario sets up");
+    let dt = run.control_period();
+    let steps = (dt / run.plant.timestep()).round() as usize;
+    let n = run.plant.dof();
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    let mut counts = Counts {
+        ticks: ticks as u64,
+        controller: 0,
+        plant: 0,
+    };
+    for k in 0..warm_up + ticks {
+        let t = run.plant.time();
+        q.copy_from_slice(run.plant.positions());
+        qd.copy_from_slice(run.plant.velocities());
+        let desired = run.scenario.trajectory.sample(t);
+        let before = allocations();
+        let torque = run
+            .controller
+            .tick(t, &q, &qd, &desired, dt)
+            .expect("the shipped scenario stays regular")
+            .torque
+            .as_slice();
+        let ticked = allocations();
+        run.plant.apply_torques(torque).expect("finite torques");
+        for _ in 0..steps {
+            run.plant.step().expect("the shipped scenario steps");
+        }
+        let stepped = allocations();
+        if k >= warm_up {
+            counts.controller += ticked - before;
+            counts.plant += stepped - ticked;
+        }
+    }
+    counts
+}
+
+fn assert_allocation_free(scenario: &str) {
+    let counts = count(scenario, 200, 2000);
+    assert_eq!(
+        (counts.controller, counts.plant),
+        (0, 0),
+        "{scenario}: {} allocations in {} controller ticks, {} in the plant's steps",
+        counts.controller,
+        counts.ticks,
+        counts.plant
+    );
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1.0_f64; 7]);
+    assert_eq!(allocations() - before, 1);
+    drop(v);
+}
+
+#[test]
+fn the_adaptive_tick_and_the_physics_step_allocate_nothing() {
+    assert_allocation_free("default.toml");
+}
+
+#[test]
+fn the_manipulability_sub_task_allocates_nothing() {
+    assert_allocation_free("subtask-manipulability.toml");
+}
+
+#[test]
+fn the_joint_limit_sub_task_allocates_nothing() {
+    assert_allocation_free("subtask-joint-limits.toml");
+}
+
+#[test]
+fn the_impact_force_sub_task_allocates_nothing() {
+    assert_allocation_free("subtask-impact-force.toml");
+}
+
+#[test]
+fn the_potential_energy_sub_task_allocates_nothing() {
+    assert_allocation_free("subtask-potential-energy.toml");
+}
+
+#[test]
+fn the_posture_sub_task_allocates_nothing() {
+    assert_allocation_free("subtask-posture.toml");
+}
