@@ -6,10 +6,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
+use std::sync::atomic::AtomicBool;
 
 use mjharness::plant::Plant;
 use mjharness::scenario::load_scenario_file;
-use mjharness::sim::Run;
+use mjharness::sim::{Run, RunEnd};
 
 /// The system allocator, counting the allocations of the current thread (tests run on threads
 /// of their own, so they do not see each other's).
@@ -98,6 +99,16 @@ fn count(scenario: &str, warm_up: usize, ticks: usize) -> Counts {
     counts
 }
 
+/// The adaptive law alone and with each of its shipped sub-tasks.
+const SCENARIOS: [&str; 6] = [
+    "default.toml",
+    "subtask-manipulability.toml",
+    "subtask-joint-limits.toml",
+    "subtask-impact-force.toml",
+    "subtask-potential-energy.toml",
+    "subtask-posture.toml",
+];
+
 fn assert_allocation_free(scenario: &str) {
     let counts = count(scenario, 200, 2000);
     assert_eq!(
@@ -146,4 +157,33 @@ fn the_potential_energy_sub_task_allocates_nothing() {
 #[test]
 fn the_posture_sub_task_allocates_nothing() {
     assert_allocation_free("subtask-posture.toml");
+}
+
+/// Allocations of a whole closed loop without observers (set-up included), `duration` long.
+fn closed_loop_allocations(scenario: &str, duration: f64) -> u64 {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(scenario);
+    let mut scenario = load_scenario_file(&path).expect("a shipped scenario loads");
+    scenario.duration = duration;
+    let before = allocations();
+    let run = Run::prepare(scenario).expect("a shipped scenario sets up");
+    let report = run.execute(&mut [], &AtomicBool::new(false));
+    assert!(matches!(report.end, RunEnd::Completed), "{:?}", report.end);
+    allocations() - before
+}
+
+#[test]
+fn the_closed_loop_allocates_nothing_per_tick() {
+    // Metrics, the σ monitor and the Lyapunov probe included: two seconds more cost nothing.
+    for scenario in SCENARIOS {
+        let (short, long) = (
+            closed_loop_allocations(scenario, 1.0),
+            closed_loop_allocations(scenario, 3.0),
+        );
+        assert_eq!(
+            short, long,
+            "{scenario}: {short} allocations in 1 s, {long} in 3 s"
+        );
+    }
 }

@@ -17,7 +17,7 @@ use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
 use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
-use crate::robot::RobotModelError;
+use crate::robot::{RobotModelError, per_joint};
 use crate::scenario::{Disturbance, Scenario, ScenarioError};
 use crate::trajectory::DesiredState;
 
@@ -165,14 +165,19 @@ impl Run {
     /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃, the law's terms completed with the
     /// plant's true M (at the true θ) and φ, which only the harness knows.
     fn lyapunov(&self, q: &[f64], terms: &LyapunovTerms<'_>) -> f64 {
-        let mr = self
-            .controller
+        let mut mr = per_joint(0.0, q.len());
+        self.controller
             .chain()
-            .mass_times(q, terms.r.as_slice(), &self.true_phi);
-        let phi_tilde = &self.true_phi - terms.phi_hat;
-        terms.tracking
-            + 0.5 * terms.r.dot(&mr)
-            + 0.5 * phi_tilde.component_mul(&phi_tilde).dot(terms.gamma_inverse)
+            .mass_times_into(q, terms.r.as_slice(), &self.true_phi, &mut mr);
+        let kinetic: f64 = terms.r.iter().zip(&mr).map(|(r, m)| r * m).sum();
+        let estimation: f64 = self
+            .true_phi
+            .iter()
+            .zip(terms.phi_hat)
+            .zip(terms.gamma_inverse)
+            .map(|((phi, phi_hat), g)| (phi - phi_hat).powi(2) * g)
+            .sum();
+        terms.tracking + 0.5 * kinetic + 0.5 * estimation
     }
 
     /// Whether the run reports the plant's true errors beside the measured ones (it does when
@@ -278,6 +283,8 @@ impl Run {
         let wall = Instant::now();
         let mut end = RunEnd::Completed;
 
+        // Room for more events than one tick has in practice: pushing them allocates nothing.
+        let mut events: Vec<Event> = Vec::with_capacity(4 * n + 8);
         'ticks: for k in 0..ticks {
             let t = self.plant.time();
             if cancel.load(Ordering::Relaxed) {
@@ -315,7 +322,9 @@ impl Run {
                 None => (q.as_slice(), qd.as_slice()),
             };
             let desired = self.scenario.trajectory.sample(t);
-            let jumps_here: Vec<Event> = std::iter::from_fn(|| {
+            // This tick's events, in storage kept across ticks.
+            events.clear();
+            events.extend(std::iter::from_fn(|| {
                 let jump = jumps.get(next_jump).filter(|j| j.time <= t + 1e-12)?;
                 next_jump += 1;
                 Some(Event::TrajectoryJump {
@@ -323,8 +332,8 @@ impl Run {
                     size: jump.size,
                     segment: jump.segment,
                 })
-            })
-            .collect();
+            }));
+            let trajectory_jump = !events.is_empty();
             if let Err(err) = self.controller.tick(t, q_seen, qd_seen, &desired, dt) {
                 end = RunEnd::Singular {
                     time: t,
@@ -376,7 +385,7 @@ impl Run {
                 sigma_min,
                 phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
                 truth,
-                trajectory_jump: !jumps_here.is_empty(),
+                trajectory_jump,
                 lyapunov,
                 torque: &applied,
                 self_motion: out.self_motion.norm(),
@@ -384,7 +393,6 @@ impl Run {
                 sub_task: out.sub_task.as_ref(),
             });
 
-            let mut events = jumps_here;
             for j in 0..n {
                 if saturated[j] && !was_saturated[j] {
                     events.push(Event::SaturationStarted { joint: j });
