@@ -1,38 +1,66 @@
 //! The joint-space inertia matrix M(θ) by the composite-rigid-body algorithm, generic over the
-//! scalar (the impact-force sub-task differentiates it twice with hyper-dual numbers).
+//! scalar (tests differentiate it with dual numbers).
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, RealField, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, RealField, Vector3};
 
 use super::PerJoint;
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT};
 use super::quaternion::skew;
-use super::spatial::{axis_angle, lift, lift_matrix, lift_vector};
+use super::spatial::{Force, axis_angle, lift, lift_matrix, lift_vector};
 
-/// The 6×6 spatial inertia of 10 standard parameters about the frame origin, ordered
-/// (angular; linear): [[I_o, h^×], [h^×ᵀ, m·1]].
-fn spatial_inertia<T: RealField + Copy>(p: &[f64]) -> Matrix6<T> {
-    let [xx, yy, zz, xy, xz, yz]: [T; 6] = std::array::from_fn(|k| lift(p[4 + k]));
-    let io = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-    let h = skew(&nalgebra::Vector3::new(lift(p[1]), lift(p[2]), lift(p[3])));
-    let mut out = Matrix6::zeros();
-    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&io);
-    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&h);
-    out.fixed_view_mut::<3, 3>(3, 0).copy_from(&h.transpose());
-    out.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(Matrix3::identity() * lift::<T>(p[0])));
-    out
+/// A rigid body's inertia about a frame's origin, in that frame's coordinates: mass m, first
+/// moment h = m c and rotational inertia I_o.
+#[derive(Debug, Clone, Copy)]
+struct BodyInertia<T: RealField + Copy> {
+    mass: T,
+    first_moment: Vector3<T>,
+    rotational: Matrix3<T>,
 }
 
-/// The motion transform from a parent frame to a child frame with rotation R and origin p in the
-/// parent: ω_c = Rᵀω, v_c = Rᵀ(v + ω × p), i.e. [[Rᵀ, 0], [−Rᵀp^×, Rᵀ]].
-fn motion_transform<T: RealField + Copy>(r: &Matrix3<T>, p: &nalgebra::Vector3<T>) -> Matrix6<T> {
-    let rt = r.transpose();
-    let mut x = Matrix6::zeros();
-    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&rt);
-    x.fixed_view_mut::<3, 3>(3, 3).copy_from(&rt);
-    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-(rt * skew(p))));
-    x
+impl<T: RealField + Copy> BodyInertia<T> {
+    /// The 10 standard parameters (m, h, I_xx, I_yy, I_zz, I_xy, I_xz, I_yz) of one link.
+    fn from_parameters(p: &[f64]) -> Self {
+        let [xx, yy, zz, xy, xz, yz]: [T; 6] = std::array::from_fn(|k| lift(p[4 + k]));
+        Self {
+            mass: lift(p[0]),
+            first_moment: Vector3::new(lift(p[1]), lift(p[2]), lift(p[3])),
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
+    }
+
+    /// The same body seen from a parent frame in which this frame has rotation R and origin p:
+    /// h' = Rh + m p and I'_o = R I_o Rᵀ − m p^×p^× − p^×(Rh)^× − (Rh)^×p^× (from
+    /// I_O = −Σ m r^×r^× with r = p + r'). This is Xᵀ I X for the motion transform X from the
+    /// parent to this frame, at a fraction of the cost of the 6×6 products.
+    fn in_parent_frame(&self, rotation: &Matrix3<T>, origin: &Vector3<T>) -> Self {
+        let h = rotation * self.first_moment;
+        let (p, hx) = (skew(origin), skew(&h));
+        Self {
+            mass: self.mass,
+            first_moment: h + origin * self.mass,
+            rotational: rotation * self.rotational * rotation.transpose()
+                - p * p * self.mass
+                - p * hx
+                - hx * p,
+        }
+    }
+
+    fn add(&self, other: &Self) -> Self {
+        Self {
+            mass: self.mass + other.mass,
+            first_moment: self.first_moment + other.first_moment,
+            rotational: self.rotational + other.rotational,
+        }
+    }
+
+    /// The spatial force I S of a rotation about `axis` through the origin: [I_o a; a × h].
+    fn times_axis(&self, axis: &Vector3<T>) -> Force<T> {
+        Force {
+            moment: self.rotational * axis,
+            force: axis.cross(&self.first_moment),
+        }
+    }
 }
 
 impl Chain {
@@ -58,35 +86,34 @@ impl Chain {
             *m = DMatrix::zeros(n, n);
         }
         let block = |i: usize| &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
-        let transforms: PerJoint<Matrix6<T>> = self
+        // Each link's rotation and origin in its parent's frame.
+        let frames: PerJoint<(Matrix3<T>, Vector3<T>)> = self
             .joints
             .iter()
             .zip(q)
             .map(|(joint, &angle)| {
-                let r = lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle);
-                motion_transform(&r, &lift_vector::<T>(&joint.origin_translation))
+                (
+                    lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle),
+                    lift_vector::<T>(&joint.origin_translation),
+                )
             })
             .collect();
-        let axes: PerJoint<Vector6<T>> = self
-            .joints
-            .iter()
-            .map(|j| {
-                let a = lift_vector::<T>(&j.axis);
-                Vector6::new(a.x, a.y, a.z, T::zero(), T::zero(), T::zero())
-            })
+        let axes: PerJoint<Vector3<T>> = self.joints.iter().map(|j| lift_vector(&j.axis)).collect();
+        let mut composite: PerJoint<BodyInertia<T>> = (0..n)
+            .map(|i| BodyInertia::from_parameters(block(i)))
             .collect();
-        let mut composite: PerJoint<Matrix6<T>> =
-            (0..n).map(|i| spatial_inertia(block(i))).collect();
         for i in (1..n).rev() {
-            let carried = transforms[i].transpose() * composite[i] * transforms[i];
-            composite[i - 1] += carried;
+            let (rotation, origin) = &frames[i];
+            let carried = composite[i].in_parent_frame(rotation, origin);
+            composite[i - 1] = composite[i - 1].add(&carried);
         }
         for i in 0..n {
-            let mut force = composite[i] * axes[i];
-            m[(i, i)] = axes[i].dot(&force) + lift::<T>(block(i)[ARMATURE]);
+            let mut force = composite[i].times_axis(&axes[i]);
+            m[(i, i)] = axes[i].dot(&force.moment) + lift::<T>(block(i)[ARMATURE]);
             for j in (0..i).rev() {
-                force = transforms[j + 1].transpose() * force;
-                let mij = axes[j].dot(&force);
+                let (rotation, origin) = &frames[j + 1];
+                force = force.in_parent_frame(rotation, origin);
+                let mij = axes[j].dot(&force.moment);
                 m[(i, j)] = mij;
                 m[(j, i)] = mij;
             }

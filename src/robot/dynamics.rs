@@ -30,7 +30,8 @@ pub(super) struct LinkMotion<T: RealField + Copy> {
 }
 
 impl Chain {
-    /// Forward pass in body coordinates: v_i, v_r,i = J_i v and a_r,i = J_i a + J̇_i v (− g).
+    /// Forward pass in body coordinates into `out`: v_i, v_r,i = J_i v and a_r,i = J_i a + J̇_i v
+    /// (− g). Filled in place, since a returned array of links would be copied.
     pub(super) fn forward_pass<T: RealField + Copy>(
         &self,
         q: &[T],
@@ -38,10 +39,11 @@ impl Chain {
         v: &[T],
         a: &[T],
         with_gravity: bool,
-    ) -> PerJoint<LinkMotion<T>> {
+        out: &mut PerJoint<LinkMotion<T>>,
+    ) {
         let n = self.dof();
         assert!(q.len() == n && qd.len() == n && v.len() == n && a.len() == n);
-        let mut out = PerJoint::with_capacity(n);
+        out.clear();
         let mut velocity = Motion::zero();
         let mut reference_velocity = Motion::zero();
         let mut reference_acceleration = Motion {
@@ -83,7 +85,6 @@ impl Chain {
                 reference_acceleration,
             });
         }
-        out
     }
 
     /// M(θ)a + V_m(θ, θ̇)v + G(θ) + F_d θ̇ with parameters φ (layout in `parameters`).
@@ -128,7 +129,8 @@ impl Chain {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert_eq!(tau.len(), n, "τ has one entry per joint");
-        let links = self.forward_pass(q, qd, v, a, terms.gravity);
+        let mut links = PerJoint::new();
+        self.forward_pass(q, qd, v, a, terms.gravity, &mut links);
         let mut carried = Force::<T>::zero();
         for i in (0..n).rev() {
             let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
@@ -215,6 +217,46 @@ impl Chain {
     ) {
         let zero = per_joint(T::zero(), self.dof());
         self.slotine_li_torque_into(q, qd, v, &zero, phi, Terms::INERTIAL, out);
+    }
+
+    /// ∂T/∂θ for the kinetic energy T = ½xᵀM(θ)x at joint velocity x, in O(n) and without M:
+    /// (∂T/∂θ)ᵢ = (vᵢ × Sᵢ)·Hᵢ, with vᵢ the spatial velocity of body i at x, Sᵢ joint i's axis and
+    /// Hᵢ = Σ_{k≥i} I_k v_k the momentum of the bodies it carries (all in body i's coordinates).
+    /// It follows from ∂S_j/∂θᵢ = Sᵢ × S_j (j ≥ i) and ∂I_k/∂θᵢ = Sᵢ×*I_k − I_k Sᵢ× in a fixed
+    /// frame: the terms of every k ≥ i collapse to −(Sᵢ × vᵢ)·I_k v_k. The armature's ½I_a xᵢ²
+    /// does not depend on θ. `out` gets n entries; allocates nothing.
+    pub fn kinetic_energy_gradient_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        x: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
+        let n = self.dof();
+        assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        assert_eq!(out.len(), n, "∂T/∂θ has one entry per joint");
+        // Velocities only: the general forward pass would also carry two zero motions.
+        let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
+        let mut velocity = Motion::zero();
+        for ((joint, &angle), &rate) in self.joints.iter().zip(q).zip(x) {
+            let rotation =
+                lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle);
+            let origin = lift_vector::<T>(&joint.origin_translation);
+            velocity = velocity.in_child_frame(&rotation, &origin);
+            velocity.angular += lift_vector::<T>(&joint.axis) * rate;
+            links.push((rotation, origin, velocity));
+        }
+        let mut carried = Force::<T>::zero();
+        for i in (0..n).rev() {
+            let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let (rotation, origin, velocity) = &links[i];
+            let momentum = inertia_times(block, velocity).add(&carried);
+            // v × S for S = (a, 0): (ω × a, u × a).
+            let axis = lift_vector::<T>(&self.joints[i].axis);
+            let (angular, linear) = (velocity.angular.cross(&axis), velocity.linear.cross(&axis));
+            out[i] = angular.dot(&momentum.moment) + linear.dot(&momentum.force);
+            carried = momentum.in_parent_frame(rotation, origin);
+        }
     }
 
     /// The Coriolis matrix V_m(θ, θ̇) of (1), column by column.

@@ -46,32 +46,34 @@ impl<T: RealField + Copy> Deref for Kinematics<T> {
 impl Chain {
     /// The joint frames and the tip pose at `q` (length n), without the Jacobian.
     pub fn frames<T: RealField + Copy>(&self, q: &[T]) -> Frames<T> {
+        let mut frames = Frames::empty();
+        self.frames_into(q, &mut frames);
+        frames
+    }
+
+    /// [`Chain::frames`] into `out`, in place (a returned `Frames` would be copied).
+    pub fn frames_into<T: RealField + Copy>(&self, q: &[T], out: &mut Frames<T>) {
         let n = self.dof();
         assert_eq!(
             q.len(),
             n,
             "configuration length must equal the joint count"
         );
-        let mut rotations = PerJoint::with_capacity(n);
-        let mut origins = PerJoint::with_capacity(n);
-        let mut axes = PerJoint::with_capacity(n);
+        out.rotations.clear();
+        out.origins.clear();
+        out.axes.clear();
         let mut rotation = Matrix3::<T>::identity();
         let mut origin = Vector3::<T>::zeros();
         for (joint, &angle) in self.joints.iter().zip(q) {
             origin += rotation * lift_vector::<T>(&joint.origin_translation);
             rotation *= lift_matrix::<T>(&joint.origin_rotation);
-            axes.push(rotation * lift_vector::<T>(&joint.axis));
+            out.axes.push(rotation * lift_vector::<T>(&joint.axis));
             rotation *= axis_angle(&joint.axis, angle);
-            rotations.push(rotation);
-            origins.push(origin);
+            out.rotations.push(rotation);
+            out.origins.push(origin);
         }
-        Frames {
-            tip_position: origin + rotation * lift_vector::<T>(&self.tip_translation),
-            tip_rotation: rotation * lift_matrix::<T>(&self.tip_rotation),
-            rotations,
-            origins,
-            axes,
-        }
+        out.tip_position = origin + rotation * lift_vector::<T>(&self.tip_translation);
+        out.tip_rotation = rotation * lift_matrix::<T>(&self.tip_rotation);
     }
 
     /// Forward kinematics and the geometric Jacobian at `q` (length n).
@@ -84,12 +86,23 @@ impl Chain {
 
     /// [`Chain::kinematics`] into `out`, reusing its Jacobian's storage.
     pub fn kinematics_into<T: RealField + Copy>(&self, q: &[T], out: &mut Kinematics<T>) {
-        out.frames = self.frames(q);
+        self.frames_into(q, &mut out.frames);
         out.frames.jacobian_into(&mut out.jacobian);
     }
 }
 
 impl<T: RealField + Copy> Frames<T> {
+    /// No frames yet, for [`Chain::frames_into`].
+    pub fn empty() -> Self {
+        Self {
+            rotations: PerJoint::new(),
+            origins: PerJoint::new(),
+            axes: PerJoint::new(),
+            tip_position: Vector3::zeros(),
+            tip_rotation: Matrix3::identity(),
+        }
+    }
+
     /// p − o_i, the lever from joint i's origin to the tip.
     pub fn lever(&self, i: usize) -> Vector3<T> {
         self.tip_position - self.origins[i]

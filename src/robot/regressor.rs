@@ -40,7 +40,8 @@ impl Chain {
             "regressor has the wrong shape"
         );
         y.fill(0.0);
-        let links = self.forward_pass(q, qd, v, a, true);
+        let mut links = PerJoint::new();
+        self.forward_pass(q, qd, v, a, true, &mut links);
         // Axes of joints 0..=i in the coordinates of body i, carried down the chain.
         let mut axes: PerJoint<Motion<f64>> = PerJoint::with_capacity(n);
         for (i, link) in links.iter().enumerate() {
@@ -94,7 +95,8 @@ impl Chain {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert!(r.len() == n && torque.len() == n && ytr.len() == self.parameter_count());
-        let links = self.forward_pass(q, qd, v, a, true);
+        let mut links = PerJoint::new();
+        self.forward_pass(q, qd, v, a, true, &mut links);
         let mut own = per_joint(Force::zero(), n);
         let mut z = Motion::zero();
         for (i, link) in links.iter().enumerate() {

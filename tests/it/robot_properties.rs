@@ -134,6 +134,37 @@ fn recursive_regressor_products_equal_the_explicit_regressor() {
 }
 
 #[test]
+fn the_kinetic_energy_gradient_matches_differences_of_the_mass_matrix() {
+    // ∂(½xᵀM(θ)x)/∂θ by the O(n) recursion against central differences of the composite-
+    // rigid-body M, with random inertias (so no symmetry of the Panda's hides an error).
+    let chain = panda_chain();
+    let mut rng = Lcg::new(31);
+    let h = 1e-6;
+    for _ in 0..20 {
+        let (q, x) = random_state(&chain, &mut rng);
+        let phi = random_parameters(&chain, &mut rng);
+        let mut gradient = vec![0.0; 7];
+        chain.kinetic_energy_gradient_into(&q, &x, &phi, &mut gradient);
+        let x_vec = DVector::from_column_slice(&x);
+        let energy = |q: &[f64]| 0.5 * x_vec.dot(&(chain.mass_matrix(q, &phi) * &x_vec));
+        let differences: Vec<f64> = (0..7)
+            .map(|i| {
+                let (mut up, mut down) = (q.clone(), q.clone());
+                up[i] += h;
+                down[i] -= h;
+                (energy(&up) - energy(&down)) / (2.0 * h)
+            })
+            .collect();
+        let scale = differences.iter().fold(1.0_f64, |a, b| a.max(b.abs()));
+        let err = max_abs_diff(&gradient, &differences) / scale;
+        assert!(
+            err < 1e-7,
+            "relative error {err}: {gradient:?} vs {differences:?}"
+        );
+    }
+}
+
+#[test]
 fn the_analytic_jacobian_derivative_matches_dual_numbers() {
     let chain = panda_chain();
     let mut rng = Lcg::new(12);

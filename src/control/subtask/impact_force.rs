@@ -3,11 +3,11 @@
 //! the URDF's nominal inertias: larger β, a lighter arm along u, a smaller impact force.
 
 use nalgebra::{Cholesky, DMatrix, DVector, RealField, Vector3};
-use num_dual::{Dual64, HyperDual64};
+use num_dual::Dual64;
 
 use super::BetaDerivatives;
 use crate::robot::spatial::lift_vector;
-use crate::robot::{Chain, PerJoint};
+use crate::robot::{Chain, Frames, PerJoint, per_joint};
 
 pub fn beta<T: RealField + Copy>(
     chain: &Chain,
@@ -26,87 +26,38 @@ pub fn beta<T: RealField + Copy>(
     }
 }
 
-/// The storage β's derivatives need: M₀ and x = M₀⁻¹J_pᵀu in dual numbers.
+/// The storage β's derivatives need: M₀, x = M₀⁻¹J_pᵀu and ẋ.
 #[derive(Debug, Clone)]
 pub struct ImpactForceWorkspace {
-    mass: DMatrix<Dual64>,
-    x: DVector<Dual64>,
+    mass: DMatrix<f64>,
+    x: DVector<f64>,
+    x_dot: DVector<f64>,
 }
 
 impl ImpactForceWorkspace {
     pub fn new(n: usize) -> Self {
         Self {
-            mass: DMatrix::from_element(n, n, Dual64::from_re(0.0)),
-            x: DVector::from_element(n, Dual64::from_re(0.0)),
+            mass: DMatrix::zeros(n, n),
+            x: DVector::zeros(n),
+            x_dot: DVector::zeros(n),
         }
     }
 }
 
-/// β and ∇β analytically. With w = J_pᵀu and x = M₀⁻¹w, β = wᵀx and
-/// ∂β/∂θᵢ = 2(∂J_p/∂θᵢ x)·u − xᵀ(∂M₀/∂θᵢ)x, where column c of ∂J_p/∂θᵢ is zᵢ × (z_c × (p − o_c))
-/// for i ≤ c and z_c × (zᵢ × (p − oᵢ)) for i > c, and xᵀ(∂M₀/∂θᵢ)x = 2[(Ṁ₀x)ᵢ − c(θ, x)ᵢ]: Ṁ₀
-/// along x (a dual-number pass of M₀x) minus the Coriolis/centripetal torque at velocity x, from
-/// ½∂(xᵀM₀x)/∂θ = Ṁ₀x − c(θ, x). `gradient` gets ∇β; `None` if M₀ is not positive definite.
-/// Allocates nothing once `ws` has its shapes (a failed factorisation drops M₀'s storage).
-fn beta_and_gradient(
-    chain: &Chain,
-    nominal: &DVector<f64>,
-    direction: &Vector3<f64>,
-    q: &[Dual64],
-    ws: &mut ImpactForceWorkspace,
-    gradient: &mut [Dual64],
-) -> Option<Dual64> {
-    type T = Dual64;
-    let n = q.len();
-    let kin = chain.frames(q);
-    let u = lift_vector::<T>(direction);
-    let w: PerJoint<T> = (0..n).map(|i| kin.jacobian_column(i).0.dot(&u)).collect();
-    chain.mass_matrix_into(q, nominal, &mut ws.mass);
-    let mass = std::mem::replace(&mut ws.mass, DMatrix::zeros(0, 0));
-    let cholesky = Cholesky::new(mass)?;
-    ws.x.as_mut_slice().copy_from_slice(&w);
-    cholesky.solve_mut(&mut ws.x);
-    ws.mass = cholesky.unpack_dirty();
-    let x = &ws.x;
-    let beta = w
-        .iter()
-        .zip(x.iter())
-        .fold(T::from_re(0.0), |acc, (a, b)| acc + *a * *b);
-    // Ṁ₀x along x: M₀(θ + εx)x, differentiated in ε.
-    // Hyper-dual numbers carry both directions: ε₁ along x (for Ṁ₀x), ε₂ along time (θ̇, ẋ).
-    let along: PerJoint<HyperDual64> = q
-        .iter()
-        .zip(x.iter())
-        .map(|(a, v)| HyperDual64::new(a.re, v.re, a.eps, v.eps))
-        .collect();
-    let x_h: PerJoint<HyperDual64> = x
-        .iter()
-        .map(|v| HyperDual64::new(v.re, 0.0, v.eps, 0.0))
-        .collect();
-    let mut m_x: PerJoint<HyperDual64> = x_h.clone();
-    chain.mass_times_into(&along, &x_h, nominal, &mut m_x);
-    let mut coriolis: PerJoint<T> = w.clone();
-    chain.coriolis_times_into(q, x.as_slice(), x.as_slice(), nominal, &mut coriolis);
-    let two = Dual64::from_re(2.0);
-    for (i, out) in gradient.iter_mut().enumerate() {
-        let zi = kin.axes[i];
-        let mut dj_x = Vector3::<T>::zeros();
-        for c in 0..n {
-            let column = if i <= c {
-                zi.cross(&kin.axes[c].cross(&kin.lever(c)))
-            } else {
-                kin.axes[c].cross(&zi.cross(&kin.lever(i)))
-            };
-            dj_x += column * x[c];
-        }
-        let m_dot_x = Dual64::new(m_x[i].eps1, m_x[i].eps1eps2);
-        *out = two * dj_x.dot(&u) - two * (m_dot_x - coriolis[i]);
-    }
-    Some(beta)
-}
-
-/// β, ∇β and ∇²βθ̇ into `out`, in one dual-number evaluation of the analytic gradient along θ̇;
-/// false if M₀ is not positive definite.
+/// β, ∇β and ∇²βθ̇ into `out`; false if M₀ is not positive definite. Allocates nothing once
+/// `ws` has its shapes (a failed factorisation drops M₀'s storage).
+///
+/// With w = J_pᵀu and x = M₀⁻¹w, β = wᵀx and
+/// ∂β/∂θᵢ = 2(∂J_p/∂θᵢ x)·u − xᵀ(∂M₀/∂θᵢ)x, where
+/// * ∂J_p/∂θᵢ x = zᵢ × Aᵢ + Bᵢ × (zᵢ × (p − oᵢ)), with Aᵢ = Σ_{c≥i} x_c z_c × (p − o_c) and
+///   Bᵢ = Σ_{c<i} x_c z_c (column c of ∂J_p/∂θᵢ is zᵢ × (z_c × (p − o_c)) for i ≤ c and
+///   z_c × (zᵢ × (p − oᵢ)) for i > c), and
+/// * ½xᵀ(∂M₀/∂θᵢ)x is the kinetic-energy gradient at velocity x
+///   ([`Chain::kinetic_energy_gradient_into`], O(n)).
+///
+/// ∇²βθ̇ is the derivative of that gradient along θ̇: the gradient is evaluated in dual numbers
+/// at θ + εθ̇, with x + εẋ from ẋ = M₀⁻¹(ẇ − Ṁ₀x) (Ṁ₀x by one dual-number pass of M₀x), so M₀
+/// is formed and factorised once, in plain numbers.
 pub fn derivatives_into(
     chain: &Chain,
     nominal: &DVector<f64>,
@@ -116,11 +67,54 @@ pub fn derivatives_into(
     ws: &mut ImpactForceWorkspace,
     out: &mut BetaDerivatives,
 ) -> bool {
-    let along: PerJoint<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-    let mut gradient = along.clone();
-    let Some(beta) = beta_and_gradient(chain, nominal, direction, &along, ws, &mut gradient) else {
+    type D = Dual64;
+    let n = q.len();
+    let along: PerJoint<D> = q.iter().zip(qd).map(|(&x, &v)| D::new(x, v)).collect();
+    let mut kin = Frames::empty();
+    chain.frames_into(&along, &mut kin);
+    let u = lift_vector::<D>(direction);
+    // w = J_pᵀu and ẇ.
+    let w: PerJoint<D> = (0..n).map(|i| kin.jacobian_column(i).0.dot(&u)).collect();
+    chain.mass_matrix_into(q, nominal, &mut ws.mass);
+    let mass = std::mem::replace(&mut ws.mass, DMatrix::zeros(0, 0));
+    let Some(cholesky) = Cholesky::new(mass) else {
         return false;
     };
-    out.set(beta.re, &gradient);
+    for (x, w) in ws.x.iter_mut().zip(&w) {
+        *x = w.re;
+    }
+    cholesky.solve_mut(&mut ws.x);
+    // Ṁ₀x: M₀(θ + εθ̇)x, differentiated in ε.
+    let x_fixed: PerJoint<D> = ws.x.iter().map(|&v| D::from_re(v)).collect();
+    let mut m_x = x_fixed.clone();
+    chain.mass_times_into(&along, &x_fixed, nominal, &mut m_x);
+    for ((x_dot, w), m_x) in ws.x_dot.iter_mut().zip(&w).zip(&m_x) {
+        *x_dot = w.eps - m_x.eps;
+    }
+    cholesky.solve_mut(&mut ws.x_dot);
+    ws.mass = cholesky.unpack_dirty();
+    let x: PerJoint<D> =
+        ws.x.iter()
+            .zip(&ws.x_dot)
+            .map(|(&v, &v_dot)| D::new(v, v_dot))
+            .collect();
+    let beta = w.iter().zip(&ws.x).map(|(w, x)| w.re * x).sum();
+
+    let mut gradient = x.clone();
+    chain.kinetic_energy_gradient_into(&along, &x, nominal, &mut gradient);
+    // Aᵢ, from the tip down; Bᵢ accumulates on the way up.
+    let mut suffix = per_joint(Vector3::<D>::zeros(), n + 1);
+    for c in (0..n).rev() {
+        suffix[c] = suffix[c + 1] + kin.jacobian_column(c).0 * x[c];
+    }
+    let two = D::from_re(2.0);
+    let mut prefix = Vector3::<D>::zeros();
+    for (i, g) in gradient.iter_mut().enumerate() {
+        let zi = kin.axes[i];
+        let dj_x = zi.cross(&suffix[i]) + prefix.cross(&zi.cross(&kin.lever(i)));
+        *g = two * dj_x.dot(&u) - two * *g;
+        prefix += zi * x[i];
+    }
+    out.set(beta, &gradient);
     true
 }

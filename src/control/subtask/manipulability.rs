@@ -30,7 +30,8 @@ fn column<T: RealField + Copy>(frames: &Frames<T>, c: usize) -> Vector6<T> {
 /// [zᵢ × (z_j × (p − o_j)); zᵢ × z_j] for i ≤ j and [z_j × (zᵢ × (p − oᵢ)); 0] for i > j.
 /// `gradient` gets ∇β (n entries); `None` at a singularity. Allocates nothing.
 fn beta_and_gradient<T: RealField + Copy>(chain: &Chain, q: &[T], gradient: &mut [T]) -> Option<T> {
-    let kin = chain.frames(q);
+    let mut kin = Frames::empty();
+    chain.frames_into(q, &mut kin);
     let n = q.len();
     let columns: PerJoint<Vector6<T>> = (0..n).map(|c| column(&kin, c)).collect();
     let jjt: Matrix6<T> = columns

@@ -3,12 +3,13 @@
 
 use nalgebra::RealField;
 
-use crate::robot::Chain;
 use crate::robot::spatial::{lift, lift_vector};
+use crate::robot::{Chain, Frames};
 
 /// P(θ) = −Σ mᵢ g·p_cᵢ(θ) (= Σ mᵢ g₀ z_cᵢ for gravity (0, 0, −g₀)).
 pub fn potential<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {
-    let kin = chain.frames(q);
+    let mut kin = Frames::empty();
+    chain.frames_into(q, &mut kin);
     let g = lift_vector::<T>(&chain.gravity());
     (0..chain.dof()).fold(T::zero(), |acc, i| {
         let link = chain.link_inertia(i);
