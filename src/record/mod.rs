@@ -10,6 +10,7 @@ mod plots;
 mod recorder;
 mod run_plots;
 mod scene;
+mod scene_columns;
 mod series;
 mod summary;
 mod verify;

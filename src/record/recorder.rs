@@ -1,16 +1,14 @@
 //! `RerunRecorder`: an [`Observer`] that writes a run to a `.rrd` file (and optionally a viewer).
 
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Vector3};
 use rerun::sink::{FileSink, GrpcSink, LogSink};
-use rerun::{
-    Color, LineStrips3D, RecordingStream, RecordingStreamBuilder, SeriesLines, TextLog, Transform3D,
-};
+use rerun::{Color, RecordingStream, RecordingStreamBuilder, SeriesLines, TextLog};
 
 use super::blueprint::{Contents, blueprint};
 use super::scene::{self, WORLD};
+use super::scene_columns::{Pose, SceneColumns};
 use super::series::{SeriesBuffer, TIMELINE};
 use crate::plant::Plant;
 use crate::robot::quaternion::rotation_from_quaternion;
@@ -97,12 +95,21 @@ pub struct RerunRecorder {
     handles: Option<Handles>,
     series_every: usize,
     tick: usize,
-    trail: VecDeque<[f32; 3]>,
-    trail_length: usize,
+    scene: SceneColumns,
+    scene_handles: Option<SceneHandles>,
     last_tick: Option<LastTick>,
     error: Option<String>,
     /// δ̄ of the sub-task, logged beside ‖J_sN‖².
     delta_bar: f64,
+}
+
+/// Handles of the scene's moving entities in [`SceneColumns`].
+struct SceneHandles {
+    /// (MuJoCo body index, handle) of every body but the world.
+    bodies: Vec<(usize, usize)>,
+    actual: usize,
+    desired: usize,
+    trail: usize,
 }
 
 /// What the scene needs from the most recent tick.
@@ -161,8 +168,8 @@ impl RerunRecorder {
             handles: None,
             series_every: 1,
             tick: 0,
-            trail: VecDeque::new(),
-            trail_length: 1,
+            scene: SceneColumns::default(),
+            scene_handles: None,
             last_tick: None,
             error: None,
             delta_bar: 0.0,
@@ -172,7 +179,7 @@ impl RerunRecorder {
     /// Flushes everything to disk. The file is complete after this, whatever the run's outcome;
     /// a viewer that stops answering gets [`FLUSH_TIMEOUT`], not forever.
     pub fn close(mut self) -> Result<(), RecordError> {
-        self.attempt(|s| s.series.flush(&s.rec).map_err(|e| e.to_string()));
+        self.attempt(|s| s.flush_buffers());
         if let Err(e) = self.rec.flush_with_timeout(FLUSH_TIMEOUT) {
             self.error.get_or_insert(e.to_string());
         }
@@ -186,6 +193,12 @@ impl RerunRecorder {
                 path,
             }),
         }
+    }
+
+    /// Sends the buffered series and scene frames.
+    fn flush_buffers(&mut self) -> Result<(), String> {
+        self.series.flush(&self.rec).map_err(|e| e.to_string())?;
+        self.scene.flush(&self.rec).map_err(|e| e.to_string())
     }
 
     /// Runs a logging step, remembering the first failure (logging never stops the run).
@@ -361,8 +374,23 @@ impl RerunRecorder {
             .record
             .series_rate
             .map_or(1, |rate| ((1.0 / (rate * dt)).round() as usize).max(1));
-        self.trail_length =
+        let trail_length =
             ((TRAIL_SECONDS * run.scenario.record.scene_rate).round() as usize).max(2);
+        let model = run.plant.model();
+        let scene = &mut self.scene;
+        self.scene_handles = Some(SceneHandles {
+            bodies: (1..model.nbody())
+                .map(|body| (body, scene.add_pose(scene::body_entity(model, body))))
+                .collect(),
+            actual: scene.add_pose(format!("{WORLD}/ee/actual")),
+            desired: scene.add_pose(format!("{WORLD}/ee/desired")),
+            trail: scene.add_trail(
+                format!("{WORLD}/actual_trail"),
+                trail_length,
+                Color::from_rgb(255, 140, 40),
+                0.0025,
+            ),
+        });
         Ok(())
     }
 
@@ -432,45 +460,36 @@ impl RerunRecorder {
         time: f64,
         plant: &crate::mujoco::MujocoPlant,
     ) -> Result<(), String> {
-        let rec = &self.rec;
-        let err = |e: rerun::RecordingStreamError| e.to_string();
-        rec.set_duration_secs(TIMELINE, time);
-        scene::log_bodies(rec, plant).map_err(err)?;
-        let Some(last) = &self.last_tick else {
+        let Some(h) = &self.scene_handles else {
             return Ok(());
         };
-        let pose = |p: &Vector3<f64>, r: &Matrix3<f64>| {
-            let rows: [f64; 9] = std::array::from_fn(|k| r[(k / 3, k % 3)]);
-            Transform3D::from_translation_mat3x3(
-                [p.x as f32, p.y as f32, p.z as f32],
-                rerun::datatypes::Mat3x3(scene::column_major(&rows)),
-            )
-        };
-        rec.log(
-            format!("{WORLD}/ee/actual"),
-            &pose(&last.position, &last.rotation),
-        )
-        .map_err(err)?;
-        rec.log(
-            format!("{WORLD}/ee/desired"),
-            &pose(&last.desired_position, &last.desired_rotation),
-        )
-        .map_err(err)?;
-        self.trail.push_back([
-            last.position.x as f32,
-            last.position.y as f32,
-            last.position.z as f32,
-        ]);
-        while self.trail.len() > self.trail_length {
-            self.trail.pop_front();
+        let data = plant.data();
+        for &(body, handle) in &h.bodies {
+            let (p, r) = data.body_pose(body).map_err(|e| e.to_string())?;
+            let translation = [p[0] as f32, p[1] as f32, p[2] as f32];
+            self.scene
+                .pose(handle, time, (translation, scene::column_major(&r)));
         }
-        rec.log(
-            format!("{WORLD}/actual_trail"),
-            &LineStrips3D::new([self.trail.iter().copied().collect::<Vec<_>>()])
-                .with_colors([Color::from_rgb(255, 140, 40)])
-                .with_radii([0.0025]),
-        )
-        .map_err(err)
+        if let Some(last) = &self.last_tick {
+            let pose = |p: &Vector3<f64>, r: &Matrix3<f64>| -> Pose {
+                let rows: [f64; 9] = std::array::from_fn(|k| r[(k / 3, k % 3)]);
+                (
+                    [p.x as f32, p.y as f32, p.z as f32],
+                    scene::column_major(&rows),
+                )
+            };
+            self.scene
+                .pose(h.actual, time, pose(&last.position, &last.rotation));
+            self.scene.pose(
+                h.desired,
+                time,
+                pose(&last.desired_position, &last.desired_rotation),
+            );
+            let p = last.position;
+            self.scene
+                .trail_point(h.trail, time, [p.x as f32, p.y as f32, p.z as f32]);
+        }
+        self.scene.end_frame(&self.rec).map_err(|e| e.to_string())
     }
 }
 
@@ -567,7 +586,7 @@ impl Observer for RerunRecorder {
     fn finish(&mut self, report: &RunReport) {
         let time = report.metrics.simulated_time;
         self.attempt(|s| {
-            s.series.flush(&s.rec).map_err(|e| e.to_string())?;
+            s.flush_buffers()?;
             if !matches!(report.end, crate::sim::RunEnd::Completed) {
                 s.log_text(time, "ERROR", report.end.describe())?;
             }

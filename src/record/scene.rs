@@ -6,7 +6,7 @@ use rerun::{
     RecordingStreamResult, Transform3D, TransformAxes3D, ViewCoordinates,
 };
 
-use crate::mujoco::{GeomShape, Model, MujocoPlant, ObjectKind};
+use crate::mujoco::{GeomShape, Model, ObjectKind};
 use crate::trajectory::Trajectory;
 
 /// Root of the 3D scene.
@@ -176,24 +176,6 @@ pub const AXIS_LENGTH: f32 = 0.08;
 /// Marks the entity as a frame drawn with axes (static, once).
 pub fn log_frame_axes(rec: &RecordingStream, entity: &str) -> RecordingStreamResult<()> {
     rec.log_static(entity, &TransformAxes3D::new(AXIS_LENGTH))
-}
-
-/// Poses of every moving body from the plant.
-pub fn log_bodies(rec: &RecordingStream, plant: &MujocoPlant) -> RecordingStreamResult<()> {
-    let data = plant.data();
-    let model = plant.model();
-    for body in 1..model.nbody() {
-        if let Ok((p, r)) = data.body_pose(body) {
-            rec.log(
-                body_entity(model, body),
-                &Transform3D::from_translation_mat3x3(
-                    [p[0] as f32, p[1] as f32, p[2] as f32],
-                    rerun::datatypes::Mat3x3(column_major(&r)),
-                ),
-            )?;
-        }
-    }
-    Ok(())
 }
 
 /// A row-major 3×3 (MuJoCo, nalgebra row slices) as Rerun's column-major 9 floats.
