@@ -219,6 +219,28 @@ impl Chain {
         self.slotine_li_torque_into(q, qd, v, &zero, phi, Terms::INERTIAL, out);
     }
 
+    /// The kinetic energy T = ½xᵀM(θ)x at joint velocity x, in O(n) and without M: ½Σ v_k·I_k v_k
+    /// over the bodies' spatial velocities at x, plus the rotors' ½I_a xᵢ².
+    pub fn kinetic_energy<T: RealField + Copy>(&self, q: &[T], x: &[T], phi: &DVector<f64>) -> T {
+        assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        assert!(q.len() == self.dof() && x.len() == self.dof());
+        let mut velocity = Motion::zero();
+        let mut twice = T::zero();
+        for (i, ((joint, &angle), &rate)) in self.joints.iter().zip(q).zip(x).enumerate() {
+            let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let rotation =
+                lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle);
+            let origin = lift_vector::<T>(&joint.origin_translation);
+            velocity = velocity.in_child_frame(&rotation, &origin);
+            velocity.angular += lift_vector::<T>(&joint.axis) * rate;
+            let momentum = inertia_times(block, &velocity);
+            twice += velocity.angular.dot(&momentum.moment)
+                + velocity.linear.dot(&momentum.force)
+                + lift::<T>(block[ARMATURE]) * rate * rate;
+        }
+        twice * lift(0.5)
+    }
+
     /// ∂T/∂θ for the kinetic energy T = ½xᵀM(θ)x at joint velocity x, in O(n) and without M:
     /// (∂T/∂θ)ᵢ = (vᵢ × Sᵢ)·Hᵢ, with vᵢ the spatial velocity of body i at x, Sᵢ joint i's axis and
     /// Hᵢ = Σ_{k≥i} I_k v_k the momentum of the bodies it carries (all in body i's coordinates).

@@ -17,7 +17,7 @@ use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
 use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
-use crate::robot::{RobotModelError, per_joint};
+use crate::robot::RobotModelError;
 use crate::scenario::{Disturbance, Scenario, ScenarioError};
 use crate::trajectory::DesiredState;
 
@@ -165,11 +165,11 @@ impl Run {
     /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃, the law's terms completed with the
     /// plant's true M (at the true θ) and φ, which only the harness knows.
     fn lyapunov(&self, q: &[f64], terms: &LyapunovTerms<'_>) -> f64 {
-        let mut mr = per_joint(0.0, q.len());
-        self.controller
+        // ½rᵀMr is the kinetic energy at joint velocity r: one forward pass, no M.
+        let kinetic = self
+            .controller
             .chain()
-            .mass_times_into(q, terms.r.as_slice(), &self.true_phi, &mut mr);
-        let kinetic: f64 = terms.r.iter().zip(&mr).map(|(r, m)| r * m).sum();
+            .kinetic_energy(q, terms.r.as_slice(), &self.true_phi);
         let estimation: f64 = self
             .true_phi
             .iter()
@@ -177,7 +177,7 @@ impl Run {
             .zip(terms.gamma_inverse)
             .map(|((phi, phi_hat), g)| (phi - phi_hat).powi(2) * g)
             .sum();
-        terms.tracking + 0.5 * kinetic + 0.5 * estimation
+        terms.tracking + kinetic + 0.5 * estimation
     }
 
     /// Whether the run reports the plant's true errors beside the measured ones (it does when

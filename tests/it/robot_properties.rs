@@ -134,9 +134,10 @@ fn recursive_regressor_products_equal_the_explicit_regressor() {
 }
 
 #[test]
-fn the_kinetic_energy_gradient_matches_differences_of_the_mass_matrix() {
-    // ∂(½xᵀM(θ)x)/∂θ by the O(n) recursion against central differences of the composite-
-    // rigid-body M, with random inertias (so no symmetry of the Panda's hides an error).
+fn the_kinetic_energy_and_its_gradient_match_the_mass_matrix() {
+    // T = ½xᵀM(θ)x and ∂T/∂θ by the O(n) recursions against the composite-rigid-body M and
+    // central differences of it, with random inertias (so no symmetry of the Panda's hides an
+    // error).
     let chain = panda_chain();
     let mut rng = Lcg::new(31);
     let h = 1e-6;
@@ -147,6 +148,12 @@ fn the_kinetic_energy_gradient_matches_differences_of_the_mass_matrix() {
         chain.kinetic_energy_gradient_into(&q, &x, &phi, &mut gradient);
         let x_vec = DVector::from_column_slice(&x);
         let energy = |q: &[f64]| 0.5 * x_vec.dot(&(chain.mass_matrix(q, &phi) * &x_vec));
+        let recursive = chain.kinetic_energy(&q, &x, &phi);
+        assert!(
+            (recursive - energy(&q)).abs() <= 1e-12 * energy(&q).abs(),
+            "T = {recursive} by the recursion, {} by ½xᵀMx",
+            energy(&q)
+        );
         let differences: Vec<f64> = (0..7)
             .map(|i| {
                 let (mut up, mut down) = (q.clone(), q.clone());
