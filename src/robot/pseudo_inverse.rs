@@ -108,7 +108,7 @@ pub fn null_space_projector_into<T: RealField + Copy>(
 }
 
 /// JJᵀ as Σ_c J_c J_cᵀ: a 6×6 result with no heap temporary.
-pub fn gram<T: RealField + Copy>(j: &Jacobian<T>) -> Matrix6<T> {
+fn gram<T: RealField + Copy>(j: &Jacobian<T>) -> Matrix6<T> {
     j.column_iter()
         .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose())
 }
