@@ -32,9 +32,11 @@ pub(super) struct LinkMotion<T: RealField + Copy> {
 impl Chain {
     /// Forward pass in body coordinates into `out`: v_i, v_r,i = J_i v and a_r,i = J_i a + J̇_i v
     /// (− g). Filled in place, since a returned array of links would be copied.
+    /// `joint_rotations` are the joints' rotations about their axes at θ
+    /// ([`Chain::joint_rotations_into`]).
     pub(super) fn forward_pass<T: RealField + Copy>(
         &self,
-        q: &[T],
+        joint_rotations: &[Matrix3<T>],
         qd: &[T],
         v: &[T],
         a: &[T],
@@ -42,7 +44,7 @@ impl Chain {
         out: &mut PerJoint<LinkMotion<T>>,
     ) {
         let n = self.dof();
-        assert!(q.len() == n && qd.len() == n && v.len() == n && a.len() == n);
+        assert!(joint_rotations.len() == n && qd.len() == n && v.len() == n && a.len() == n);
         out.clear();
         let mut velocity = Motion::zero();
         let mut reference_velocity = Motion::zero();
@@ -54,8 +56,8 @@ impl Chain {
                 Vector3::zeros()
             },
         };
-        for (i, joint) in self.joints.iter().enumerate() {
-            let rotation = lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, q[i]);
+        for (i, (joint, about_axis)) in self.joints.iter().zip(joint_rotations).enumerate() {
+            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
             let origin = lift_vector::<T>(&joint.origin_translation);
             let axis = Motion {
                 angular: lift_vector::<T>(&joint.axis),
@@ -129,8 +131,10 @@ impl Chain {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert_eq!(tau.len(), n, "τ has one entry per joint");
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
         let mut links = PerJoint::new();
-        self.forward_pass(q, qd, v, a, terms.gravity, &mut links);
+        self.forward_pass(&rotations, qd, v, a, terms.gravity, &mut links);
         let mut carried = Force::<T>::zero();
         for i in (0..n).rev() {
             let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];

@@ -15,6 +15,8 @@ pub type Jacobian<T> = OMatrix<T, U6, Dyn>;
 /// [`super::STACK_JOINTS`] joints.
 #[derive(Debug, Clone)]
 pub struct Frames<T: RealField + Copy> {
+    /// Each joint's rotation by θᵢ about its axis ([`Chain::joint_rotations_into`]).
+    pub joint_rotations: PerJoint<Matrix3<T>>,
     /// Rotation of each joint frame in the root frame.
     pub rotations: PerJoint<Matrix3<T>>,
     /// Origin of each joint frame in the root frame.
@@ -53,27 +55,43 @@ impl Chain {
 
     /// [`Chain::frames`] into `out`, in place (a returned `Frames` would be copied).
     pub fn frames_into<T: RealField + Copy>(&self, q: &[T], out: &mut Frames<T>) {
-        let n = self.dof();
-        assert_eq!(
-            q.len(),
-            n,
-            "configuration length must equal the joint count"
-        );
+        self.joint_rotations_into(q, &mut out.joint_rotations);
         out.rotations.clear();
         out.origins.clear();
         out.axes.clear();
         let mut rotation = Matrix3::<T>::identity();
         let mut origin = Vector3::<T>::zeros();
-        for (joint, &angle) in self.joints.iter().zip(q) {
+        for (joint, about_axis) in self.joints.iter().zip(&out.joint_rotations) {
             origin += rotation * lift_vector::<T>(&joint.origin_translation);
             rotation *= lift_matrix::<T>(&joint.origin_rotation);
             out.axes.push(rotation * lift_vector::<T>(&joint.axis));
-            rotation *= axis_angle(&joint.axis, angle);
+            rotation *= about_axis;
             out.rotations.push(rotation);
             out.origins.push(origin);
         }
         out.tip_position = origin + rotation * lift_vector::<T>(&self.tip_translation);
         out.tip_rotation = rotation * lift_matrix::<T>(&self.tip_rotation);
+    }
+
+    /// Each joint's rotation by θᵢ about its axis (Rodrigues): the only part of the kinematics
+    /// that needs sin and cos, shared by the frames and the Newton–Euler passes of a tick.
+    pub fn joint_rotations_into<T: RealField + Copy>(
+        &self,
+        q: &[T],
+        out: &mut PerJoint<Matrix3<T>>,
+    ) {
+        assert_eq!(
+            q.len(),
+            self.dof(),
+            "configuration length must equal the joint count"
+        );
+        out.clear();
+        out.extend(
+            self.joints
+                .iter()
+                .zip(q)
+                .map(|(joint, &angle)| axis_angle(&joint.axis, angle)),
+        );
     }
 
     /// Forward kinematics and the geometric Jacobian at `q` (length n).
@@ -95,6 +113,7 @@ impl<T: RealField + Copy> Frames<T> {
     /// No frames yet, for [`Chain::frames_into`].
     pub fn empty() -> Self {
         Self {
+            joint_rotations: PerJoint::new(),
             rotations: PerJoint::new(),
             origins: PerJoint::new(),
             axes: PerJoint::new(),

@@ -8,7 +8,7 @@
 //! coordinates: τ_j += S_jᵀ K_i φ_i. The armature column of joint i is a_i and its viscous column
 //! θ̇_i.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
@@ -40,8 +40,10 @@ impl Chain {
             "regressor has the wrong shape"
         );
         y.fill(0.0);
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
         let mut links = PerJoint::new();
-        self.forward_pass(q, qd, v, a, true, &mut links);
+        self.forward_pass(&rotations, qd, v, a, true, &mut links);
         // Axes of joints 0..=i in the coordinates of body i, carried down the chain.
         let mut axes: PerJoint<Motion<f64>> = PerJoint::with_capacity(n);
         for (i, link) in links.iter().enumerate() {
@@ -92,11 +94,33 @@ impl Chain {
         torque: &mut DVector<f64>,
         ytr: &mut DVector<f64>,
     ) {
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
+        self.regressor_products_at(&rotations, qd, v, a, phi, r, torque, ytr);
+    }
+
+    /// [`Chain::regressor_products`] at θ given by the joints' rotations about their axes
+    /// ([`Chain::joint_rotations_into`], or [`Frames::joint_rotations`] of a tick that has them
+    /// already: sin and cos of θ are then not evaluated twice).
+    ///
+    /// [`Frames::joint_rotations`]: super::Frames::joint_rotations
+    #[allow(clippy::too_many_arguments)]
+    pub fn regressor_products_at(
+        &self,
+        joint_rotations: &[Matrix3<f64>],
+        qd: &[f64],
+        v: &[f64],
+        a: &[f64],
+        phi: &DVector<f64>,
+        r: &[f64],
+        torque: &mut DVector<f64>,
+        ytr: &mut DVector<f64>,
+    ) {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert!(r.len() == n && torque.len() == n && ytr.len() == self.parameter_count());
         let mut links = PerJoint::new();
-        self.forward_pass(q, qd, v, a, true, &mut links);
+        self.forward_pass(joint_rotations, qd, v, a, true, &mut links);
         let mut own = per_joint(Force::zero(), n);
         let mut z = Motion::zero();
         for (i, link) in links.iter().enumerate() {

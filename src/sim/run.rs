@@ -172,10 +172,11 @@ impl Run {
             .kinetic_energy(q, terms.r.as_slice(), &self.true_phi);
         let estimation: f64 = self
             .true_phi
+            .as_slice()
             .iter()
-            .zip(terms.phi_hat)
-            .zip(terms.gamma_inverse)
-            .map(|((phi, phi_hat), g)| (phi - phi_hat).powi(2) * g)
+            .zip(terms.phi_hat.as_slice())
+            .zip(terms.gamma_inverse.as_slice())
+            .map(|((phi, phi_hat), g)| (phi - phi_hat) * (phi - phi_hat) * g)
             .sum();
         terms.tracking + kinetic + 0.5 * estimation
     }

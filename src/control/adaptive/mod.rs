@@ -203,8 +203,8 @@ impl TrackingController {
         sig.r -= &qd_view;
 
         // Y(θ, θ̇, u_d, u̇_d) φ̂ of (29) and Yᵀr of (30), recursively without forming Y.
-        self.chain.regressor_products(
-            q,
+        self.chain.regressor_products_at(
+            &geometry.kin.joint_rotations,
             qd,
             sig.u_d.as_slice(),
             sig.u_d_dot.as_slice(),
