@@ -177,7 +177,7 @@ impl RerunRecorder {
     }
 
     /// Flushes everything to disk. The file is complete after this, whatever the run's outcome;
-    /// a viewer that stops answering gets [`FLUSH_TIMEOUT`], not forever.
+    /// a viewer that stops answering gets `FLUSH_TIMEOUT` (10 s), not forever.
     pub fn close(mut self) -> Result<(), RecordError> {
         self.attempt(|s| s.flush_buffers());
         if let Err(e) = self.rec.flush_with_timeout(FLUSH_TIMEOUT) {
