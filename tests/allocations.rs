@@ -64,6 +64,12 @@ fn count(scenario: &str, warm_up: usize, ticks: usize) -> Counts {
         .join(scenario);
     let scenario = load_scenario_file(&path).expect("a shipped scenario loads");
     let mut run = Run::prepare(scenario).expect("a shipped scenario sets up");
+    assert_eq!(
+        run.controller.sub_task().is_some_and(|t| t.active),
+        run.scenario.name.starts_with("subtask-"),
+        "{}: the sub-task scenarios run their sub-task, the default none",
+        run.scenario.name
+    );
     let dt = run.control_period();
     let steps = (dt / run.plant.timestep()).round() as usize;
     let n = run.plant.dof();
