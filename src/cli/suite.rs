@@ -248,14 +248,18 @@ fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
         position_error: report.map(|r| r.metrics.position_error.window_max),
         orientation_error: report.map(|r| r.metrics.orientation_error.window_max),
         description: case.description.clone(),
-        variants: case
-            .variants
-            .iter()
-            .map(|(axis, v)| format!("{axis} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", "),
+        variants: variants_label(&case.variants),
         rrd: (recorded && report.is_some()).then_some(rrd),
     }
+}
+
+/// A matrix cell's variants as the verdict table names them: "axis = variant, …".
+fn variants_label(variants: &[(String, String)]) -> String {
+    variants
+        .iter()
+        .map(|(axis, v)| format!("{axis} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A campaign as the HTML report's verdict table shows it.
@@ -277,12 +281,7 @@ fn campaign_verdict_row(case: &CampaignCase, junit: &JunitCase) -> VerdictRow {
             Ok(s) => format!("{} — {}", case.description, s.describe()),
             Err(_) => case.description.clone(),
         },
-        variants: case
-            .variants
-            .iter()
-            .map(|(axis, v)| format!("{axis} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", "),
+        variants: variants_label(&case.variants),
         rrd: None,
     }
 }

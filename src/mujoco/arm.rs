@@ -183,19 +183,18 @@ impl Arm {
 
 /// A joint's name, or `#id` when it has none.
 pub fn joint_name(model: &Model, j: usize) -> String {
-    let name = model.name(ObjectKind::Joint, j);
-    if name.is_empty() {
-        format!("#{j}")
-    } else {
-        name
-    }
+    name_or_id(model, ObjectKind::Joint, j)
 }
 
 /// An actuator's name, or `#id` when it has none.
 pub fn actuator_name(model: &Model, a: usize) -> String {
-    let name = model.name(ObjectKind::Actuator, a);
+    name_or_id(model, ObjectKind::Actuator, a)
+}
+
+fn name_or_id(model: &Model, kind: ObjectKind, id: usize) -> String {
+    let name = model.name(kind, id);
     if name.is_empty() {
-        format!("#{a}")
+        format!("#{id}")
     } else {
         name
     }

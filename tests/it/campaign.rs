@@ -2,13 +2,12 @@
 //! replay alone, and what the suite writes for them.
 
 use std::path::Path;
-use std::process::Command;
 
 use mjharness::campaign::stats::{clopper_pearson, incomplete_beta, quantile};
 use mjharness::scenario::{Distribution, Quantity, load_scenario_str};
 use mjharness::sim::Run;
 
-use crate::common::crate_path;
+use crate::common::{crate_path, mjharness};
 
 /// P(X ≥ x) and P(X ≤ x) for X ~ Binomial(n, p), summed term by term.
 fn binomial_tails(x: usize, n: usize, p: f64) -> (f64, f64) {
@@ -182,13 +181,6 @@ fn distributions_stay_in_their_ranges_and_have_their_moments() {
     let mut sorted = l.clone();
     sorted.sort_by(f64::total_cmp);
     assert!((quantile(&sorted, 0.5) - 1.0).abs() < 0.05);
-}
-
-fn mjharness(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .args(args)
-        .output()
-        .expect("run mjharness")
 }
 
 /// A small campaign through `suite`: the same `campaign.json` whatever `--jobs`, one JUnit case

@@ -1,6 +1,7 @@
 //! Faults and hostile input: one regression test per defect found by trying bad inputs and
 //! faults as a hostile user would. None may panic, hang, lose output or pass silently.
 
+use crate::common::mjharness;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -14,13 +15,6 @@ use mjharness::scenario::{
     DEFAULT_SCENARIO, ScenarioError, expand_scenario_str, load_scenario_str,
 };
 use mjharness::sim::Run;
-
-fn mjharness(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .args(args)
-        .output()
-        .expect("run mjharness")
-}
 
 fn text(out: &Output) -> String {
     format!(

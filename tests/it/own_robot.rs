@@ -3,7 +3,6 @@
 //! from a scenario file alone, and the reductions on both sides are checked against MuJoCo.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use mjharness::mujoco::{
     ActuatorMode, Data, EndEffectorName, Integrator, Model, MujocoPlant, PlantOptions,
@@ -12,7 +11,7 @@ use mjharness::plant::Plant;
 use mjharness::robot::{JointLocks, chain_from_urdf_file_locked};
 use nalgebra::DMatrix;
 
-use crate::common::crate_path;
+use crate::common::{crate_path, mjharness_in};
 
 /// Gripper opening (each finger, m) the fixtures' keyframe and servo hold.
 const OPEN: f64 = 0.04;
@@ -293,14 +292,6 @@ fn the_locked_and_merged_urdf_matches_mujoco_on_the_welded_robot() {
     assert!(gap > 1e-5, "closed fingers change M by only {gap:e}");
 }
 
-fn mjharness(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run mjharness")
-}
-
 #[test]
 fn check_model_accepts_the_pair_and_lists_what_it_locked_and_merged() {
     let dir = franka_pair();
@@ -321,7 +312,7 @@ fn check_model_accepts_the_pair_and_lists_what_it_locked_and_merged() {
         "--lock",
         "panda_finger_joint1=0.04",
     ];
-    let out = mjharness(dir.path(), &args);
+    let out = mjharness_in(dir.path(), &args);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         out.status.code(),
@@ -352,7 +343,7 @@ fn check_model_accepts_the_pair_and_lists_what_it_locked_and_merged() {
         .expect("number");
     assert!(difference < 1e-9, "{link7}");
     // Without the file's integrator replaced, 2.2.2 cannot read it, and says why.
-    let out = mjharness(dir.path(), &args[..3]);
+    let out = mjharness_in(dir.path(), &args[..3]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("--integrator")
@@ -366,7 +357,7 @@ fn check_model_accepts_the_pair_and_lists_what_it_locked_and_merged() {
 #[test]
 fn the_default_circle_passes_on_the_published_shape_pair() {
     let dir = franka_pair();
-    let out = mjharness(
+    let out = mjharness_in(
         dir.path(),
         &["run", "circle.toml", "--out", "out", "--quiet"],
     );

@@ -1,5 +1,6 @@
 //! Recordings are complete and readable with Rerun's own decoder, whatever the run's outcome.
 
+use crate::common::mjharness;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -7,13 +8,6 @@ use std::time::{Duration, Instant};
 use mjharness::models::PANDA_MJCF;
 use mjharness::record::read_rrd;
 use mjharness::scenario::DEFAULT_SCENARIO;
-
-fn mjharness(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .args(args)
-        .output()
-        .expect("run mjharness")
-}
 
 fn path_str(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")

@@ -1,15 +1,9 @@
 //! Reports people read: the JUnit against the JUnit schema (xmllint), the HTML reports as a
 //! browser shows them (headless Chromium), and the figures with axes, units and a legend.
 
+use crate::common::mjharness;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn mjharness(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .args(args)
-        .output()
-        .expect("run mjharness")
-}
+use std::process::Command;
 
 fn path_str(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")

@@ -1,17 +1,9 @@
 //! `mjharness check-model` and `mjharness inspect` on real and broken model pairs.
 
-use std::process::{Command, Output};
 use std::sync::Arc;
 
-use crate::common::{crate_path, panda_model};
+use crate::common::{crate_path, mjharness, panda_model};
 use mjharness::mujoco::{Data, ObjectKind};
-
-fn mjharness(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mjharness"))
-        .args(args)
-        .output()
-        .expect("run mjharness")
-}
 
 fn path(relative: &str) -> String {
     crate_path(relative).display().to_string()

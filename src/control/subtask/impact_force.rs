@@ -74,7 +74,8 @@ pub fn derivatives_into(
     chain.frames_into(&along, &mut kin);
     let u = lift_vector::<D>(direction);
     // w = J_pᵀu and ẇ.
-    let w: PerJoint<D> = (0..n).map(|i| kin.jacobian_column(i).0.dot(&u)).collect();
+    let linear: PerJoint<Vector3<D>> = (0..n).map(|i| kin.jacobian_column(i).0).collect();
+    let w: PerJoint<D> = linear.iter().map(|column| column.dot(&u)).collect();
     chain.mass_matrix_into(q, nominal, &mut ws.mass);
     let mass = std::mem::replace(&mut ws.mass, DMatrix::zeros(0, 0));
     let Some(cholesky) = Cholesky::new(mass) else {
@@ -105,7 +106,7 @@ pub fn derivatives_into(
     // Aᵢ, from the tip down; Bᵢ accumulates on the way up.
     let mut suffix = per_joint(Vector3::<D>::zeros(), n + 1);
     for c in (0..n).rev() {
-        suffix[c] = suffix[c + 1] + kin.jacobian_column(c).0 * x[c];
+        suffix[c] = suffix[c + 1] + linear[c] * x[c];
     }
     let two = D::from_re(2.0);
     let mut prefix = Vector3::<D>::zeros();

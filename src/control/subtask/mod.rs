@@ -17,7 +17,7 @@ use nalgebra::{DVector, DVectorView, RealField, Vector3};
 use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
-use crate::robot::{Chain, PerJoint};
+use crate::robot::{Chain, Frames, PerJoint};
 
 pub use joint_limits::minimum_margin as joint_limit_margin;
 pub use potential_energy::potential as potential_energy;
@@ -195,12 +195,20 @@ impl SubTask {
     /// gravity torque (one Newton–Euler pass), and ∇²Pθ̇ = Ġ (the same pass in dual numbers).
     pub fn derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
         let mut ws = SubTaskWorkspace::new(q.len());
-        self.derivatives_into(chain, q, qd, &mut ws);
+        self.derivatives_into(chain, &chain.frames(q), q, qd, &mut ws);
         ws.derivatives
     }
 
-    /// [`SubTask::derivatives`] into `ws.derivatives`, without allocating.
-    fn derivatives_into(&self, chain: &Chain, q: &[f64], qd: &[f64], ws: &mut SubTaskWorkspace) {
+    /// [`SubTask::derivatives`] into `ws.derivatives`, without allocating; `frames` are the
+    /// joint frames at `q`.
+    fn derivatives_into(
+        &self,
+        chain: &Chain,
+        frames: &Frames<f64>,
+        q: &[f64],
+        qd: &[f64],
+        ws: &mut SubTaskWorkspace,
+    ) {
         let out = &mut ws.derivatives;
         match &self.objective {
             Objective::Manipulability if manipulability::derivatives_into(chain, q, qd, out) => {}
@@ -219,7 +227,7 @@ impl SubTask {
                     q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
                 let mut g = along.clone();
                 chain.gravity_torque_into(&along, nominal, &mut g);
-                out.beta = potential_energy::beta(chain, *p_max, q);
+                out.beta = p_max - potential_energy::potential_at(chain, frames);
                 for (i, g) in g.iter().enumerate() {
                     out.gradient[i] = -g.re;
                     out.hessian_times_velocity[i] = -g.eps;
@@ -260,7 +268,7 @@ impl SubTask {
         ws: &mut SubTaskWorkspace,
         out: &mut SubTaskEvaluation,
     ) {
-        self.derivatives_into(chain, q, qd, ws);
+        self.derivatives_into(chain, &geometry.kin.frames, q, qd, ws);
         let d = &ws.derivatives;
         let qd = DVectorView::from_slice(qd, qd.len());
         let y_a = (-self.alpha * d.beta).exp();

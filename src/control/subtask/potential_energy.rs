@@ -10,6 +10,11 @@ use crate::robot::{Chain, Frames};
 pub fn potential<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {
     let mut kin = Frames::empty();
     chain.frames_into(q, &mut kin);
+    potential_at(chain, &kin)
+}
+
+/// P at the configuration whose joint frames are `kin` (a tick's own frames, not recomputed).
+pub fn potential_at<T: RealField + Copy>(chain: &Chain, kin: &Frames<T>) -> T {
     let g = lift_vector::<T>(&chain.gravity());
     (0..chain.dof()).fold(T::zero(), |acc, i| {
         let link = chain.link_inertia(i);

@@ -7,6 +7,25 @@ use std::sync::Arc;
 use mjharness::models::PANDA_MJCF;
 use mjharness::mujoco::Model;
 
+/// Runs the `mjharness` binary with `args` and waits for it.
+pub fn mjharness(args: &[&str]) -> std::process::Output {
+    mjharness_command(args).output().expect("run mjharness")
+}
+
+/// [`mjharness`] in the working directory `dir`.
+pub fn mjharness_in(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    mjharness_command(args)
+        .current_dir(dir)
+        .output()
+        .expect("run mjharness")
+}
+
+fn mjharness_command(args: &[&str]) -> std::process::Command {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_mjharness"));
+    command.args(args);
+    command
+}
+
 /// Path of a file under the crate root.
 pub fn crate_path(relative: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
