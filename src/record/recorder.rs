@@ -11,7 +11,7 @@ use super::scene::{self, WORLD};
 use super::scene_columns::{Pose, SceneColumns};
 use super::series::{SeriesBuffer, TIMELINE};
 use crate::plant::Plant;
-use crate::robot::quaternion::rotation_from_quaternion;
+use crate::robot::quaternion::{Quaternion, rotation_from_quaternion};
 use crate::sim::{Event, Observer, Run, RunReport, TickSample};
 
 /// Why a recording could not be made.
@@ -115,7 +115,8 @@ struct SceneHandles {
 /// What the scene needs from the most recent tick.
 struct LastTick {
     position: Vector3<f64>,
-    rotation: Matrix3<f64>,
+    /// Turned into a rotation only when a scene frame needs it.
+    quaternion: Quaternion<f64>,
     desired_position: Vector3<f64>,
     desired_rotation: Matrix3<f64>,
 }
@@ -397,7 +398,7 @@ impl RerunRecorder {
     fn record_tick(&mut self, s: &TickSample<'_>) -> Result<(), String> {
         self.last_tick = Some(LastTick {
             position: s.output.position,
-            rotation: rotation_from_quaternion(&s.output.quaternion),
+            quaternion: s.output.quaternion,
             desired_position: s.desired.position,
             desired_rotation: s.desired.rotation,
         });
@@ -478,8 +479,11 @@ impl RerunRecorder {
                     scene::column_major(&rows),
                 )
             };
-            self.scene
-                .pose(h.actual, time, pose(&last.position, &last.rotation));
+            self.scene.pose(
+                h.actual,
+                time,
+                pose(&last.position, &rotation_from_quaternion(&last.quaternion)),
+            );
             self.scene.pose(
                 h.desired,
                 time,
