@@ -182,10 +182,12 @@ fn closed_loop_allocations(scenario: &str, duration: f64) -> u64 {
 #[test]
 fn the_closed_loop_allocates_nothing_per_tick() {
     // Metrics, the σ monitor and the Lyapunov probe included: two seconds more cost nothing.
+    // Both runs reach their final window and Theorem 2's, so the verdict's texts at the end take
+    // the same branches (the 1 s run's windows would start before t = 0).
     for scenario in SCENARIOS {
         let (short, long) = (
-            closed_loop_allocations(scenario, 1.0),
             closed_loop_allocations(scenario, 3.0),
+            closed_loop_allocations(scenario, 5.0),
         );
         assert_eq!(
             short, long,

@@ -1,5 +1,6 @@
 //! `mjharness check-model --mjcf F.xml --urdf F.urdf [--site NAME | --body NAME] [--tip LINK]
-//! [--lock JOINT=VALUE] [--keyframe NAME] [--integrator NAME]`
+//! [--lock JOINT=VALUE] [--keyframe NAME] [--integrator NAME] [--base X,Y,Z,ROLL,PITCH,YAW]
+//! [--tolerance T]`
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -7,7 +8,7 @@ use std::sync::Arc;
 use super::CommandResult;
 use crate::models::BUILTIN_PANDA;
 use crate::mujoco::EndEffectorName;
-use crate::sim::model_check::check_model;
+use crate::sim::model_check::{ROUNDING_TOLERANCE, check_model};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -39,6 +40,35 @@ pub(super) struct Args {
     /// Random configurations to compare.
     #[arg(long, default_value_t = 1000)]
     samples: usize,
+    /// Deviations up to this (m and rad) are reported as the rounding of published constants
+    /// and pass; above it the pair is a mismatch (exit 1).
+    #[arg(long, default_value_t = ROUNDING_TOLERANCE, value_parser = parse_tolerance)]
+    tolerance: f64,
+    /// Place the URDF's root in the plant's world as `[controller] base` does: x, y, z (m), roll,
+    /// pitch, yaw (rad).
+    #[arg(long, value_name = "X,Y,Z,ROLL,PITCH,YAW", value_parser = parse_base)]
+    base: Option<[f64; 6]>,
+}
+
+fn parse_tolerance(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("{text:?} is not a positive number (m and rad)")),
+    }
+}
+
+fn parse_base(text: &str) -> Result<[f64; 6], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{text:?}: six comma-separated numbers (x,y,z,roll,pitch,yaw)"))?;
+    match <[f64; 6]>::try_from(values) {
+        Ok(v) if v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(format!(
+            "{text:?}: six finite comma-separated numbers (x,y,z,roll,pitch,yaw)"
+        )),
+    }
 }
 
 /// Most configurations `--samples` may ask for (about a minute of work).
@@ -54,7 +84,11 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .into());
     }
     let model = Arc::new(super::load_model(&args.mjcf, args.integrator.as_deref())?);
-    let chain = super::load_chain(&args.urdf, args.tip.as_deref(), &args.locks)?;
+    let mut chain = super::load_chain(&args.urdf, args.tip.as_deref(), &args.locks)?;
+    if let Some([x, y, z, roll, pitch, yaw]) = args.base {
+        let rotation = nalgebra::Rotation3::from_euler_angles(roll, pitch, yaw).into_inner();
+        chain.place_base(&rotation, &nalgebra::Vector3::new(x, y, z));
+    }
     let end_effector = match (&args.site, &args.body) {
         (Some(site), _) => EndEffectorName::Site(site.clone()),
         (None, Some(body)) => EndEffectorName::Body(body.clone()),
@@ -67,6 +101,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         &chain,
         args.samples.max(1),
         0x5eed,
+        args.tolerance,
     )?;
     for line in super::reduction_lines(&chain) {
         say!("{line}");

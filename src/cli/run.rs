@@ -48,6 +48,9 @@ pub(super) struct Args {
     /// Run the matrix cell of this name (as `suite` names it, `<name>-<variant>-…`).
     #[arg(long, value_name = "NAME")]
     cell: Option<String>,
+    /// Run even if the gains fail the sampled-data check at the control rate (with a warning).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
@@ -84,6 +87,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
     };
     let mut scenario = scenario;
+    scenario.force = args.force;
     match (&scenario.randomize, args.sample) {
         (Some(r), Some(k)) if k < r.samples => scenario.sample = Some(k),
         (Some(r), Some(k)) => {
@@ -270,20 +274,36 @@ pub(super) fn report_text(report: &RunReport) -> String {
             s.max * scale,
             s.final_value * scale
         );
-        let _ = writeln!(
-            out,
-            "{:<28} {:>12.4e} {:>12.4e}",
-            format!("  last {:.1} s", m.final_window),
-            s.window_rms * scale,
-            s.window_max * scale
-        );
+        let window = format!("  last {:.1} s", m.final_window);
+        let _ = if s.window_max.is_nan() {
+            writeln!(
+                out,
+                "{window:<28} not reached: the run stopped at t = {:.4} s",
+                m.simulated_time
+            )
+        } else {
+            writeln!(
+                out,
+                "{window:<28} {:>12.4e} {:>12.4e}",
+                s.window_rms * scale,
+                s.window_max * scale
+            )
+        };
     };
-    row(&mut out, "‖e_p‖ (m)", &m.position_error, 1.0);
-    row(&mut out, "‖e_v‖", &m.orientation_error, 1.0);
-    if let (Some(p), Some(o)) = (&m.true_position_error, &m.true_orientation_error) {
-        row(&mut out, "true ‖e_p‖ (m)", p, 1.0);
-        row(&mut out, "true ‖e_v‖", o, 1.0);
-    }
+    row(&mut out, "true ‖e_p‖ (m)", &m.position_error, 1.0);
+    row(&mut out, "true ‖e_v‖", &m.orientation_error, 1.0);
+    row(
+        &mut out,
+        "controller's ‖e_p‖ (m)",
+        &m.controller_position_error,
+        1.0,
+    );
+    row(
+        &mut out,
+        "controller's ‖e_v‖",
+        &m.controller_orientation_error,
+        1.0,
+    );
     if let Some(r) = &m.filtered_error {
         row(&mut out, "‖r‖ (rad/s)", r, 1.0);
     }
@@ -330,12 +350,19 @@ pub(super) fn report_text(report: &RunReport) -> String {
             st.y_a_final,
             m.self_motion.rms
         );
+        let _ = writeln!(
+            out,
+            "  on the plant's truth: β {:.5} → {:.5} (gained {:.5})",
+            st.beta_true.initial, st.beta_true.final_value, st.beta_true.gained
+        );
         if st.redundancy == 0 {
             let _ = writeln!(
                 out,
-                "  the arm has no redundancy (n = 6): the sub-task cannot act"
+                "  the arm has no redundancy (n = 6): I − J⁺J = 0 and the sub-task cannot act"
             );
         }
+    }
+    if let Some(st) = m.sub_task.as_ref().filter(|s| s.redundancy > 0) {
         let _ = writeln!(
             out,
             "  (46) ‖J_sN‖² > δ̄ = {:.1e}: failed on {} ticks of the run (min {:.3e}); (47) k_s1 > 1/(δ̄δ₂) with δ₂ = {:.3e}: {}",
@@ -354,7 +381,20 @@ pub(super) fn report_text(report: &RunReport) -> String {
         if let Some(bound) = t2.bound {
             let _ = writeln!(
                 out,
-                "    ultimate bound on |y_a| {bound:.4e} (d̄ = {:.3e}, min ‖J_sN‖² {:.3e}); observed max |y_a| {:.4e}; smallest margin of (45) {}; {} violations",
+                "    ultimate bound on |y_a| {bound:.4e} ({}: {}; decay time 1/(2γ) {} s over a {:.2} s window) (d̄ = {:.3e}, min ‖J_sN‖² {:.3e}); observed max |y_a| {:.4e}; smallest margin of (45) {}; {} violations",
+                if t2.informative {
+                    "informative"
+                } else {
+                    "not informative"
+                },
+                if t2.informative {
+                    "below 1 and below y_a at the window's start"
+                } else {
+                    "not below both 1 and y_a at the window's start"
+                },
+                t2.decay_time
+                    .map_or_else(|| "–".into(), |d| format!("{d:.3e}")),
+                t2.window_length,
                 t2.max_disturbance,
                 t2.min_js_n_norm_sq.unwrap_or(f64::NAN),
                 t2.observed_max_y_a,
@@ -363,6 +403,42 @@ pub(super) fn report_text(report: &RunReport) -> String {
                 t2.violations
             );
         }
+    }
+    if let Some(check) = &report.sampled_data {
+        let _ = writeln!(
+            out,
+            "sampled-data check: {} = {:.4} (limit {})",
+            check.quantity, check.figure, check.limit
+        );
+    }
+    let limits = &m.joint_limits;
+    match (limits.worst_joint, limits.first_at) {
+        (Some(j), Some(t)) => {
+            let _ = writeln!(
+                out,
+                "joint limits: reached on {:.2} % of ticks (first at t = {t:.3} s); worst joint {} ({:.2} %)",
+                100.0 * limits.fraction_any,
+                j + 1,
+                100.0 * limits.fraction_per_joint[j]
+            );
+        }
+        _ => {
+            let _ = writeln!(out, "joint limits: never reached");
+        }
+    }
+    let effort = &m.effort;
+    let _ = writeln!(
+        out,
+        "URDF effort: exceeded on {:.2} % of ticks; largest |τ|/effort {:.3}{}",
+        100.0 * effort.fraction,
+        effort.worst_ratio,
+        match (effort.joint, effort.at) {
+            (Some(j), Some(t)) => format!(" (joint {}, t = {t:.3} s)", j + 1),
+            _ => String::new(),
+        }
+    );
+    for warning in &report.warnings {
+        let _ = writeln!(out, "warning: {warning}");
     }
     let _ = writeln!(
         out,

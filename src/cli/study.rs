@@ -225,7 +225,7 @@ fn sub_task_tables(
         } else {
             format!("sub-task: {group}")
         };
-        md.push_str(&format!("## {title}\n\n| run | RMS ‖e_p‖ (mm) | final-window max ‖e_p‖ (mm) | final β | β gained vs no sub-task | self-motion stalls at (s) | Lyapunov increases | torque use (N·m) |\n|---|---|---|---|---|---|---|---|\n"));
+        md.push_str(&format!("## {title}\n\n| run | RMS ‖e_p‖ (mm) | final-window max ‖e_p‖ (mm) | final β | β gained vs no sub-task | true β gained over the run | self-motion stalls at (s) | Lyapunov increases | torque use (N·m) |\n|---|---|---|---|---|---|---|---|---|\n"));
         for c in &members {
             let label = if others(c).is_empty() {
                 c.name.clone()
@@ -233,16 +233,17 @@ fn sub_task_tables(
                 others(c)
             };
             let Ok(report) = &c.result else {
-                md.push_str(&format!("| {label} | error | | | | | | |\n"));
+                md.push_str(&format!("| {label} | error | | | | | | | |\n"));
                 continue;
             };
             let m = &report.metrics;
             md.push_str(&format!(
-                "| {label} | {:.3} | {:.3} | {} | {} | {} | {} | {} |\n",
+                "| {label} | {:.3} | {:.3} | {} | {} | {} | {} | {} | {} |\n",
                 m.position_error.rms * 1e3,
                 m.position_error.window_max * 1e3,
                 fmt(m.sub_task.as_ref().map(|s| s.beta_final), 4),
                 fmt(beta_gained(c, cases), 4),
+                fmt(m.sub_task.as_ref().map(|s| s.beta_true.gained), 4),
                 fmt(c.series.as_ref().and_then(stall_time), 2),
                 m.lyapunov
                     .map_or_else(|| "–".to_string(), |v| v.increases.to_string()),

@@ -54,6 +54,9 @@ pub(super) struct Args {
     /// job array or a Kubernetes Indexed Job), into a partial result for `mjharness merge`.
     #[arg(long, value_name = "I/N|auto")]
     shard: Option<String>,
+    /// Run scenarios whose gains fail the sampled-data check at their control rate (warned).
+    #[arg(long)]
+    force: bool,
 }
 
 /// One scenario's result.
@@ -125,13 +128,16 @@ enum Job {
 }
 
 /// Every file's scenarios (a matrix expands into many), in order.
-fn jobs(files: &[PathBuf], max_runs: usize) -> Vec<Job> {
+fn jobs(files: &[PathBuf], max_runs: usize, force: bool) -> Vec<Job> {
     let mut jobs = Vec::new();
     for file in files {
         match expand_scenario_file_within(file, max_runs) {
-            Ok(scenarios) => jobs.extend(scenarios.into_iter().map(|s| Job::Run {
-                file: file.clone(),
-                scenario: Box::new(s),
+            Ok(scenarios) => jobs.extend(scenarios.into_iter().map(|mut s| {
+                s.force = force;
+                Job::Run {
+                    file: file.clone(),
+                    scenario: Box::new(s),
+                }
             })),
             Err(e) => jobs.push(Job::Broken {
                 file: file.clone(),
@@ -383,7 +389,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
             &cancel,
         );
     }
-    let all = jobs(&files, args.max_runs);
+    let all = jobs(&files, args.max_runs, args.force);
     check_unique_names(&all)?;
     // Campaigns run their samples in parallel, one campaign after another; the plain scenarios
     // run in parallel with each other.

@@ -5,10 +5,11 @@
 //! with N = I − J⁺J and w from [`super::NullSpaceInput`] (damping of the self-motion, or a
 //! sub-task). With a perfect model the end effector obeys ë + K_d ė + K_p e = 0 exactly (J N = 0).
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::ControlError;
-use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
+use super::geometry::Geometry;
+use super::task_space::{Baseline, ClosedLoop, NominalModel, TaskSpaceLaw, TaskSpaceTick};
 
 /// The computed-torque law.
 #[derive(Debug, Default)]
@@ -34,5 +35,24 @@ impl TaskSpaceLaw for ComputedTorque {
         Ok(model
             .chain
             .inverse_dynamics(q, qd, qd, acceleration.as_slice(), &model.nominal))
+    }
+
+    /// q̈ = −J⁺(K_d J q̇ + K_p J q) − N k q̇: M̂ cancels on the nominal arm.
+    fn closed_loop(
+        &self,
+        model: &NominalModel,
+        geometry: &Geometry,
+        _q: &[f64],
+        null: (f64, f64),
+    ) -> Option<ClosedLoop> {
+        let n = geometry.projector.nrows();
+        let pinv = DMatrix::from_column_slice(n, 6, geometry.pinv.as_slice());
+        Some(ClosedLoop::acceleration_level(
+            &pinv,
+            &geometry.projector,
+            geometry,
+            &model.gains,
+            null,
+        ))
     }
 }

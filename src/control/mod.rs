@@ -15,6 +15,7 @@ mod geometry;
 pub mod osc;
 pub mod pd_gravity;
 mod pose_error;
+pub mod sampled_data;
 pub mod subtask;
 mod task_space;
 
@@ -30,6 +31,7 @@ pub use geometry::Geometry;
 pub use osc::OperationalSpaceController;
 pub use pd_gravity::PdGravityController;
 pub use pose_error::{PoseErrorTracker, PoseErrors, TrackingErrors};
+pub use sampled_data::{SAMPLED_DATA_LIMIT, SampledDataCheck};
 pub use subtask::{Objective, SubTask, SubTaskEvaluation};
 pub use task_space::{
     Baseline, NominalModel, NullSpaceInput, TaskSpaceGains, TaskSpaceLaw, TaskSpaceTick,
@@ -155,6 +157,12 @@ pub trait Controller {
     /// The plant-free terms of the law's Lyapunov function at the last tick, for a law whose
     /// stability proof has one.
     fn lyapunov_terms(&self) -> Option<LyapunovTerms<'_>> {
+        None
+    }
+
+    /// Whether the law's gains suit a control period `dt`: its closed loop linearised at rest at
+    /// θ with the nominal model (see [`sampled_data`]). `None` for a law that offers no check.
+    fn sampled_data(&self, _q: &[f64], _dt: f64) -> Option<SampledDataCheck> {
         None
     }
 

@@ -10,7 +10,8 @@
 
 use nalgebra::{DMatrix, DVector, Dyn, Matrix6, OMatrix, U6};
 
-use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
+use super::geometry::Geometry;
+use super::task_space::{Baseline, ClosedLoop, NominalModel, TaskSpaceLaw, TaskSpaceTick};
 use super::{ControlError, singular_at};
 use crate::robot::{Jacobian, SingularJacobian};
 
@@ -76,5 +77,33 @@ impl TaskSpaceLaw for OperationalSpace {
             .chain
             .inverse_dynamics(q, qd, qd, &vec![0.0; q.len()], &model.nominal);
         Ok(jacobian.tr_mul(&force) + null_torque + bias)
+    }
+
+    /// q̈ = M̂⁻¹τ = −J̄(K_d J q̇ + K_p J q) − (I − J̄J)(k_d q̇ + k_p q) on the nominal arm.
+    fn closed_loop(
+        &self,
+        model: &NominalModel,
+        geometry: &Geometry,
+        q: &[f64],
+        null: (f64, f64),
+    ) -> Option<ClosedLoop> {
+        let jacobian = &geometry.kin.jacobian;
+        let n = jacobian.ncols();
+        let mass_inverse = model
+            .chain
+            .mass_matrix(q, &model.nominal)
+            .cholesky()?
+            .inverse();
+        let lambda = operational_space_inertia(jacobian, &mass_inverse).ok()?;
+        let j_bar = dynamically_consistent_inverse(jacobian, &mass_inverse, &lambda);
+        let null_map = DMatrix::identity(n, n) - &j_bar * jacobian;
+        let j_bar = DMatrix::from_column_slice(n, 6, j_bar.as_slice());
+        Some(ClosedLoop::acceleration_level(
+            &j_bar,
+            &null_map,
+            geometry,
+            &model.gains,
+            null,
+        ))
     }
 }

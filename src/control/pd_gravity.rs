@@ -6,10 +6,11 @@
 //! self-motion, or a sub-task). No model of inertia, Coriolis or friction: what the others have
 //! to beat.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::ControlError;
-use super::task_space::{Baseline, NominalModel, TaskSpaceLaw, TaskSpaceTick};
+use super::geometry::Geometry;
+use super::task_space::{Baseline, ClosedLoop, NominalModel, TaskSpaceLaw, TaskSpaceTick};
 
 /// The PD-plus-gravity law.
 #[derive(Debug, Default)]
@@ -35,5 +36,26 @@ impl TaskSpaceLaw for PdGravity {
         Ok(task.geometry.kin.jacobian.tr_mul(&wrench)
             + model.chain.gravity_torque(q, &model.nominal)
             + &task.geometry.projector * w)
+    }
+
+    /// M̂ q̈ = −Jᵀ(K_d J q̇ + K_p J q) − N k q̇: no inertia is cancelled, so the nominal M̂ sets
+    /// how fast the modes are.
+    fn closed_loop(
+        &self,
+        model: &NominalModel,
+        geometry: &Geometry,
+        q: &[f64],
+        null: (f64, f64),
+    ) -> Option<ClosedLoop> {
+        let jacobian = &geometry.kin.jacobian;
+        let n = jacobian.ncols();
+        let j = DMatrix::from_column_slice(6, n, jacobian.as_slice());
+        let kd = DMatrix::from_diagonal(&DVector::from_column_slice(model.gains.kd.as_slice()));
+        let kp = DMatrix::from_diagonal(&DVector::from_column_slice(model.gains.kp.as_slice()));
+        Some(ClosedLoop {
+            mass: model.chain.mass_matrix(q, &model.nominal),
+            damping: j.transpose() * &kd * &j + &geometry.projector * null.1,
+            stiffness: j.transpose() * &kp * &j + &geometry.projector * null.0,
+        })
     }
 }

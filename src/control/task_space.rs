@@ -1,10 +1,11 @@
 //! What the baseline controllers share: a task-space PD with feed-forward on the pose error, and
 //! the null-space input (self-motion damping, a posture, or a sub-task's h of (43)).
 
-use nalgebra::{DVector, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, PoseErrors};
+use super::sampled_data::{SampledDataCheck, second_order_figure};
 use super::subtask::{SubTask, SubTaskEvaluation};
 use super::{ControlError, Controller, TickOutput, singular_at};
 use crate::robot::Chain;
@@ -68,6 +69,49 @@ impl NullSpaceInput {
         match self {
             Self::SubTask { task, .. } => Some(task),
             _ => None,
+        }
+    }
+
+    /// (stiffness, damping) of w's feedback on the self-motion, linearised at rest: a sub-task's
+    /// h is a slow drift, so only its damping counts.
+    pub fn gains(&self) -> (f64, f64) {
+        match self {
+            Self::Damping { gain } => (0.0, *gain),
+            Self::Posture {
+                stiffness, damping, ..
+            } => (*stiffness, *damping),
+            Self::SubTask { damping, .. } => (0.0, *damping),
+        }
+    }
+}
+
+/// The closed loop of a baseline linearised at rest, M q̈ + D q̇ + K q = 0, for the sampled-data
+/// check.
+pub struct ClosedLoop {
+    pub mass: DMatrix<f64>,
+    pub damping: DMatrix<f64>,
+    pub stiffness: DMatrix<f64>,
+}
+
+impl ClosedLoop {
+    /// An acceleration-level loop q̈ = −P(K_d J q̇ + K_p J q) − Q(k_d q̇ + k_p q) with the task
+    /// map P (J⁺ or J̄) and the null-space map Q (N or I − J̄J): the nominal model cancels M.
+    pub fn acceleration_level(
+        task_map: &DMatrix<f64>,
+        null_map: &DMatrix<f64>,
+        geometry: &Geometry,
+        gains: &TaskSpaceGains,
+        null: (f64, f64),
+    ) -> Self {
+        let jacobian = &geometry.kin.jacobian;
+        let n = jacobian.ncols();
+        let kd = DMatrix::from_diagonal(&DVector::from_column_slice(gains.kd.as_slice()));
+        let kp = DMatrix::from_diagonal(&DVector::from_column_slice(gains.kp.as_slice()));
+        let j = DMatrix::from_column_slice(6, n, jacobian.as_slice());
+        Self {
+            mass: DMatrix::identity(n, n),
+            damping: task_map * &kd * &j + null_map * null.1,
+            stiffness: task_map * &kp * &j + null_map * null.0,
         }
     }
 }
@@ -177,6 +221,16 @@ pub trait TaskSpaceLaw {
         qd: &[f64],
         w: DVector<f64>,
     ) -> Result<DVector<f64>, ControlError>;
+
+    /// The law's closed loop on its nominal model, linearised at rest at θ, with the null-space
+    /// input's (stiffness, damping) `null`; `None` where it cannot be formed (a singular M̂).
+    fn closed_loop(
+        &self,
+        model: &NominalModel,
+        geometry: &Geometry,
+        q: &[f64],
+        null: (f64, f64),
+    ) -> Option<ClosedLoop>;
 }
 
 /// A baseline controller: a [`TaskSpaceLaw`] on the nominal model, with a null-space input.
@@ -236,5 +290,25 @@ impl<L: TaskSpaceLaw> Controller for Baseline<L> {
 
     fn last_output(&self) -> &TickOutput {
         &self.output
+    }
+
+    /// The worst dt·|λ|²/(−Re λ) over the modes of the law's closed loop at rest at θ.
+    fn sampled_data(&self, q: &[f64], dt: f64) -> Option<SampledDataCheck> {
+        let chain = &self.model.chain;
+        let zero = vec![0.0; q.len()];
+        let figure = Geometry::at(chain, q, &zero)
+            .ok()
+            .and_then(|g| {
+                self.law
+                    .closed_loop(&self.model, &g, q, self.null_space.gains())
+            })
+            .map_or(f64::INFINITY, |l| {
+                second_order_figure(&l.mass, &l.damping, &l.stiffness, dt)
+            });
+        Some(SampledDataCheck::new(
+            figure,
+            "dt·|λ|²/(−Re λ) of the fastest closed-loop mode",
+            "raise [controller] rate or lower [controller.gains] kp, kd and null_damping",
+        ))
     }
 }

@@ -206,6 +206,11 @@ impl Data {
         self.call("mj_inverse", ffi::mj_inverse)
     }
 
+    /// `mj_kinematics` alone: the world poses of bodies, sites and geoms at the current `qpos`.
+    pub fn frame_kinematics(&mut self) -> Result<(), MujocoError> {
+        self.call("mj_kinematics", ffi::mj_kinematics)
+    }
+
     /// `mj_kinematics` then `mj_comPos`: frames and the quantities `mj_jacSite` needs.
     pub fn kinematics(&mut self) -> Result<(), MujocoError> {
         self.call("mj_kinematics", ffi::mj_kinematics)?;

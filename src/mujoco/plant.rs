@@ -4,6 +4,8 @@
 
 use std::sync::Arc;
 
+use nalgebra::{Matrix3, Vector3};
+
 use super::arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 use super::data::Data;
 use super::error::MujocoError;
@@ -23,10 +25,13 @@ pub enum ActuatorMode {
 }
 
 /// How to find the arm in a model and what drives it.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PlantOptions {
     pub end_effector: EndEffectorName,
     pub actuators: ActuatorMode,
+    /// Torque limits (N·m, one per arm joint) for arm actuators whose model gives none; where it
+    /// gives one, the tighter of the two applies. `None`: every arm actuator needs its own.
+    pub torque_limits: Option<Vec<f64>>,
 }
 
 /// The plant: the arm's hinge joints, one torque motor each, torques clamped to the model's
@@ -41,6 +46,8 @@ pub struct MujocoPlant {
     /// Gear of that actuator: joint torque = gear · ctrl.
     gear: Vec<f64>,
     torque_limits: Vec<f64>,
+    /// Each arm joint's range, rad (±∞ for an unlimited joint).
+    joint_limits: Vec<[f64; 2]>,
     /// The arm's joint angles and velocities, gathered from `qpos`/`qvel` after every change.
     positions: Vec<f64>,
     velocities: Vec<f64>,
@@ -51,34 +58,61 @@ impl MujocoPlant {
     pub fn new(model: Arc<Model>) -> Result<Self, MujocoError> {
         let end_effector = EndEffector::resolve(&model, &EndEffectorName::Only)
             .map_err(|reason| unsupported(&model, reason))?;
-        Self::build(model, end_effector)
+        Self::build(model, end_effector, None)
     }
 
     /// A plant on the frame `options` names, converting the arm's actuators first if asked.
     pub fn with_options(mut model: Model, options: &PlantOptions) -> Result<Self, MujocoError> {
         let end_effector = EndEffector::resolve(&model, &options.end_effector)
             .map_err(|reason| unsupported(&model, reason))?;
+        let limits = options.torque_limits.as_deref();
+        if let Some(limits) = limits {
+            let arm =
+                Arm::of(&model, end_effector).map_err(|reason| unsupported(&model, reason))?;
+            if limits.len() != arm.dof() {
+                return Err(MujocoError::InvalidArgument(format!(
+                    "{} torque limits for {} arm joints",
+                    limits.len(),
+                    arm.dof()
+                )));
+            }
+        }
         if options.actuators == ActuatorMode::Torque {
             let arm =
                 Arm::of(&model, end_effector).map_err(|reason| unsupported(&model, reason))?;
-            convert_to_torque_motors(&mut model, &arm)
+            convert_to_torque_motors(&mut model, &arm, limits)
                 .map_err(|reason| unsupported(&model, reason))?;
         }
-        Self::build(Arc::new(model), end_effector)
+        Self::build(Arc::new(model), end_effector, limits)
     }
 
-    fn build(model: Arc<Model>, end_effector: EndEffector) -> Result<Self, MujocoError> {
+    fn build(
+        model: Arc<Model>,
+        end_effector: EndEffector,
+        fallback_limits: Option<&[f64]>,
+    ) -> Result<Self, MujocoError> {
         let (arm, layout) = Arm::of(&model, end_effector)
-            .and_then(|arm| ArmLayout::of(&model, &arm).map(|layout| (arm, layout)))
+            .and_then(|arm| {
+                ArmLayout::of(&model, &arm, fallback_limits).map(|layout| (arm, layout))
+            })
             .map_err(|reason| unsupported(&model, reason))?;
         let mut data = Data::new(model.clone())?;
         data.forward()?;
         check_no_coupling(&model, &data, &arm, &layout.actuator_of_joint)
             .map_err(|reason| unsupported(&model, reason))?;
         let n = arm.dof();
+        let joint_limits = arm
+            .joints
+            .iter()
+            .map(|&j| match model.jnt_limited()[j] != 0 {
+                true => [model.jnt_range()[2 * j], model.jnt_range()[2 * j + 1]],
+                false => [f64::NEG_INFINITY, f64::INFINITY],
+            })
+            .collect();
         let mut plant = Self {
             data,
             arm,
+            joint_limits,
             actuator_of_joint: layout.actuator_of_joint,
             gear: layout.gear,
             torque_limits: layout.torque_limits,
@@ -290,6 +324,25 @@ impl Plant for MujocoPlant {
     fn timestep(&self) -> f64 {
         self.data.model().timestep()
     }
+
+    fn joint_limits(&self) -> &[[f64; 2]] {
+        &self.joint_limits
+    }
+
+    /// `mj_kinematics` at the current state, then the end-effector frame's pose.
+    fn end_effector_pose(&mut self) -> Result<(Vector3<f64>, Matrix3<f64>), PlantError> {
+        let engine = |err: MujocoError, time: f64| PlantError::Engine {
+            time,
+            message: err.to_string(),
+        };
+        let time = self.data.time();
+        self.data.frame_kinematics().map_err(|e| engine(e, time))?;
+        let (p, r) = self
+            .data
+            .frame_pose(&self.arm.end_effector)
+            .map_err(|e| engine(e, time))?;
+        Ok((Vector3::from(p), Matrix3::from_row_slice(&r)))
+    }
 }
 
 /// How the arm's joints map onto actuators.
@@ -311,7 +364,7 @@ fn actuators_on_joint(model: &Model, joint: usize) -> Vec<usize> {
 }
 
 impl ArmLayout {
-    fn of(model: &Model, arm: &Arm) -> Result<Self, String> {
+    fn of(model: &Model, arm: &Arm, fallback_limits: Option<&[f64]>) -> Result<Self, String> {
         let timestep = model.timestep();
         if !(timestep.is_finite() && timestep > 0.0) {
             return Err(format!("timestep {timestep} must be positive"));
@@ -320,7 +373,7 @@ impl ArmLayout {
         let mut actuator_of_joint = Vec::with_capacity(n);
         let mut gear = Vec::with_capacity(n);
         let mut torque_limits = Vec::with_capacity(n);
-        for &joint in &arm.joints {
+        for (j, &joint) in arm.joints.iter().enumerate() {
             let a = match actuators_on_joint(model, joint).as_slice() {
                 [a] => *a,
                 [] => {
@@ -347,8 +400,11 @@ impl ArmLayout {
             }
             actuator_of_joint.push(a);
             gear.push(g);
-            torque_limits
-                .push(torque_limit(model, a, g).map_err(|why| format!("actuator {name} {why}"))?);
+            let fallback = fallback_limits.map(|l| l[j]);
+            torque_limits.push(
+                torque_limit(model, a, g, fallback)
+                    .map_err(|why| format!("actuator {name} {why}"))?,
+            );
         }
         Ok(Self {
             actuator_of_joint,
@@ -361,31 +417,40 @@ impl ArmLayout {
 /// `[plant] actuators = "torque"`: each arm joint's actuator that is not already a torque motor
 /// becomes a pure one whose limit is its force range (times its gear, as MuJoCo applies the range
 /// before the gear).
-fn convert_to_torque_motors(model: &mut Model, arm: &Arm) -> Result<(), String> {
-    for &joint in &arm.joints {
+fn convert_to_torque_motors(
+    model: &mut Model,
+    arm: &Arm,
+    fallback_limits: Option<&[f64]>,
+) -> Result<(), String> {
+    for (j, &joint) in arm.joints.iter().enumerate() {
         for a in actuators_on_joint(model, joint) {
             if check_motor(model, a).is_ok() {
                 continue; // already a torque motor: kept with its own gear and limits
             }
             let name = actuator_name(model, a);
-            if model.actuator_forcelimited()[a] == 0 {
-                return Err(format!(
-                    "actuator {name} (arm joint {}) has no forcerange, so the torque motor that \
-                     replaces it would have no limit; libmujoco 2.2.2 has no joint \
-                     actuatorfrcrange to take it from",
-                    joint_name(model, joint)
-                ));
-            }
-            let range = &model.actuator_forcerange()[2 * a..2 * a + 2];
-            let scale = model.actuator_gear()[6 * a].abs();
-            let (lo, hi) = (range[0] * scale, range[1] * scale);
-            if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
-                return Err(format!(
-                    "actuator {name} has force range [{lo}, {hi}] (times its gear); a torque \
-                     motor needs one symmetric about 0"
-                ));
-            }
-            model.make_torque_motor(a, hi);
+            let fallback = fallback_limits.map(|l| l[j]);
+            let limit = if model.actuator_forcelimited()[a] == 0 {
+                fallback.ok_or_else(|| {
+                    format!(
+                        "actuator {name} (arm joint {}) has no forcerange, so the torque motor \
+                         that replaces it would have no limit: set [plant] torque_limits = \
+                         \"urdf\" (the URDF's efforts) or one value per joint (N·m)",
+                        joint_name(model, joint)
+                    )
+                })?
+            } else {
+                let range = &model.actuator_forcerange()[2 * a..2 * a + 2];
+                let scale = model.actuator_gear()[6 * a].abs();
+                let (lo, hi) = (range[0] * scale, range[1] * scale);
+                if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
+                    return Err(format!(
+                        "actuator {name} has force range [{lo}, {hi}] (times its gear); a torque \
+                         motor needs one symmetric about 0"
+                    ));
+                }
+                fallback.map_or(hi, |f| f.min(hi))
+            };
+            model.make_torque_motor(a, limit);
         }
     }
     Ok(())
@@ -456,9 +521,10 @@ fn check_motor(model: &Model, a: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// The joint-torque limit of actuator `a` with total gain `g`: the tighter of its force range and
-/// its control range times the gain. Limits must be symmetric about zero.
-fn torque_limit(model: &Model, a: usize, g: f64) -> Result<f64, String> {
+/// The joint-torque limit of actuator `a` with total gain `g`: the tighter of its force range,
+/// its control range times the gain and the scenario's `fallback`. Limits must be symmetric about
+/// zero; without any, the scenario must give one.
+fn torque_limit(model: &Model, a: usize, g: f64, fallback: Option<f64>) -> Result<f64, String> {
     let mut ranges = Vec::with_capacity(2);
     if model.actuator_forcelimited()[a] != 0 {
         let r = &model.actuator_forcerange()[2 * a..2 * a + 2];
@@ -469,10 +535,14 @@ fn torque_limit(model: &Model, a: usize, g: f64) -> Result<f64, String> {
         let (x, y) = (r[0] * g, r[1] * g);
         ranges.push((x.min(y), x.max(y)));
     }
-    if ranges.is_empty() {
-        return Err("has no torque limit (set ctrlrange or forcerange)".into());
+    if ranges.is_empty() && fallback.is_none() {
+        return Err(
+            "has no torque limit: set its ctrlrange or forcerange, or [plant] torque_limits = \
+             \"urdf\" (the URDF's efforts) or one value per joint (N·m)"
+                .into(),
+        );
     }
-    let mut limit = f64::INFINITY;
+    let mut limit = fallback.unwrap_or(f64::INFINITY);
     for (lo, hi) in ranges {
         if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
             return Err(format!(

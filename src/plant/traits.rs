@@ -2,6 +2,8 @@
 //!
 //! It knows nothing of MuJoCo; `crate::mujoco::MujocoPlant` implements it.
 
+use nalgebra::{Matrix3, Vector3};
+
 /// Joints whose commanded torque was clamped to its limit on the last `apply_torques`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SaturatedJoints(u64);
@@ -61,4 +63,9 @@ pub trait Plant {
     fn time(&self) -> f64;
     /// Physics timestep, s.
     fn timestep(&self) -> f64;
+    /// Each joint's range [lower, upper] as the plant enforces it, rad (±∞ where unlimited).
+    fn joint_limits(&self) -> &[[f64; 2]];
+    /// The true end-effector pose at the current state, in the plant's world frame: what the arm
+    /// really did, which the verdict judges. Never shown to the controller.
+    fn end_effector_pose(&mut self) -> Result<(Vector3<f64>, Matrix3<f64>), PlantError>;
 }

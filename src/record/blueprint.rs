@@ -20,8 +20,6 @@ pub struct Contents {
     pub adaptation: bool,
     /// The controller has a Lyapunov function the harness probes.
     pub lyapunov: bool,
-    /// The measurements are disturbed: the true errors are recorded beside the measured ones.
-    pub true_errors: bool,
 }
 
 /// The views of every run, plus those of the signals this run has.
@@ -41,8 +39,12 @@ pub fn blueprint(contents: Contents) -> Blueprint {
     .with_row_shares([3.0, 1.0]);
     let mut views = vec![
         series(
-            "convergence: log₁₀ ‖e_p‖ (m) and log₁₀ ‖e_v‖",
-            &["/errors/log10"],
+            "convergence: log₁₀ ‖e_p‖ (m) and log₁₀ ‖e_v‖, true and the controller's",
+            &["/errors/log10_true", "/errors/log10"],
+        ),
+        series(
+            "true end-effector errors ‖e_p‖ (m), ‖e_v‖ (judged)",
+            &["/errors/true"],
         ),
         series("position error e_p (m)", &["/errors/position"]),
         series(
@@ -53,12 +55,6 @@ pub fn blueprint(contents: Contents) -> Blueprint {
         series("joint torques τ and limits (N·m)", &["/torque/**"]),
         series("σ_min(J) and self-motion", &["/jacobian/**"]),
     ];
-    if contents.true_errors {
-        views.push(series(
-            "true end-effector errors ‖e_p‖ (m), ‖e_v‖",
-            &["/errors/true"],
-        ));
-    }
     if contents.filtered_error {
         views.push(series("filtered error ‖r‖ (rad/s)", &["/errors/filtered"]));
     }

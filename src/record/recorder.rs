@@ -84,8 +84,9 @@ struct Handles {
     sub_task: Option<(usize, usize, usize, usize)>,
     /// The plant-side friction torque, when the scenario applies one.
     friction: Option<usize>,
-    /// The true ‖e_p‖ and ‖e_v‖, when the measurements are disturbed.
-    true_errors: Option<usize>,
+    /// The true ‖e_p‖ and ‖e_v‖ (MuJoCo's end-effector pose), and their log₁₀.
+    true_errors: usize,
+    log_true_errors: usize,
 }
 
 pub struct RerunRecorder {
@@ -230,7 +231,6 @@ impl RerunRecorder {
             filtered_error: run.controller.has_filtered_error(),
             adaptation: run.controller.parameter_estimate().is_some(),
             lyapunov: run.controller.lyapunov_terms().is_some(),
-            true_errors: run.reports_true_state(),
         };
         blueprint(contents)
             .send(rec, rerun::blueprint::BlueprintActivation::default())
@@ -257,7 +257,18 @@ impl RerunRecorder {
         names("errors/e0", vec!["e₀".into()])?;
         names(
             "errors/log10",
-            vec!["log₁₀ ‖e_p‖ (m)".into(), "log₁₀ ‖e_v‖".into()],
+            vec![
+                "controller's log₁₀ ‖e_p‖ (m)".into(),
+                "controller's log₁₀ ‖e_v‖".into(),
+            ],
+        )?;
+        names(
+            "errors/log10_true",
+            vec!["true log₁₀ ‖e_p‖ (m)".into(), "true log₁₀ ‖e_v‖".into()],
+        )?;
+        names(
+            "errors/true",
+            vec!["true ‖e_p‖ (m)".into(), "true ‖e_v‖".into()],
         )?;
         names("joints/angle", joint_names.clone())?;
         names(
@@ -266,12 +277,6 @@ impl RerunRecorder {
         )?;
         if contents.filtered_error {
             names("errors/filtered", vec!["‖r‖".into()])?;
-        }
-        if contents.true_errors {
-            names(
-                "errors/true",
-                vec!["true ‖e_p‖ (m)".into(), "true ‖e_v‖".into()],
-            )?;
         }
         if contents.adaptation {
             names("adaptation/phi_norm", vec!["‖φ̂‖".into()])?;
@@ -358,7 +363,8 @@ impl RerunRecorder {
             sigma_min: s.add("jacobian/sigma_min", 1),
             self_motion: s.add("jacobian/self_motion", 1),
             friction: run.friction.as_ref().map(|_| s.add("friction/torque", n)),
-            true_errors: contents.true_errors.then(|| s.add("errors/true", 2)),
+            true_errors: s.add("errors/true", 2),
+            log_true_errors: s.add("errors/log10_true", 2),
             sub_task: run.controller.sub_task().map(|_| {
                 (
                     s.add("subtask/beta", 1),
@@ -443,9 +449,18 @@ impl RerunRecorder {
         if let Some(friction) = h.friction {
             b.push(friction, s.friction_torque);
         }
-        if let (Some(handle), Some(truth)) = (h.true_errors, &s.truth) {
-            b.push(handle, &[truth.position_error, truth.orientation_error]);
-        }
+        let truth = &s.truth;
+        b.push(
+            h.true_errors,
+            &[truth.position_error, truth.orientation_error],
+        );
+        b.push(
+            h.log_true_errors,
+            &[
+                truth.position_error.log10(),
+                truth.orientation_error.log10(),
+            ],
+        );
         if let (Some((beta, y_a, condition, margin)), Some(st)) = (h.sub_task, &s.output.sub_task) {
             b.push(beta, &[st.beta]);
             b.push(y_a, &[st.y_a]);
@@ -577,6 +592,32 @@ impl Observer for RerunRecorder {
                 "WARN",
                 format!(
                     "‖J_s(I − J⁺J)‖² = {js_n_norm_sq:.3e} ≤ δ̄ = {delta_bar:.3e}: condition (46) fails"
+                ),
+            ),
+            Event::JointLimitReached {
+                joint,
+                position,
+                limit,
+            } => (
+                "WARN",
+                format!(
+                    "joint {} at {position:.4} rad is on its limit {limit:.4} rad",
+                    joint + 1
+                ),
+            ),
+            Event::JointLimitLeft { joint, position } => (
+                "INFO",
+                format!("joint {} left its limit ({position:.4} rad)", joint + 1),
+            ),
+            Event::EffortExceeded {
+                joint,
+                torque,
+                effort,
+            } => (
+                "WARN",
+                format!(
+                    "joint {} applies {torque:.1} N·m, above its URDF effort of {effort} N·m",
+                    joint + 1
                 ),
             ),
             Event::Condition46Restored { js_n_norm_sq } => (

@@ -140,6 +140,16 @@ impl Chain {
         self.gravity = gravity;
     }
 
+    /// Places the root in another frame (the plant's world): the root's pose there is
+    /// (`rotation`, `translation`), folded into the first joint's origin. Gravity stays as it is,
+    /// now in that frame.
+    pub fn place_base(&mut self, rotation: &Matrix3<f64>, translation: &Vector3<f64>) {
+        if let Some(first) = self.joints.first_mut() {
+            first.origin_translation = translation + rotation * first.origin_translation;
+            first.origin_rotation = rotation * first.origin_rotation;
+        }
+    }
+
     /// Appends a fixed tool transform (rotation, translation in the current tip frame).
     pub fn append_tool_offset(&mut self, rotation: Matrix3<f64>, translation: Vector3<f64>) {
         self.tip_translation += self.tip_rotation * translation;
@@ -165,6 +175,14 @@ impl Chain {
     /// Number of entries of φ.
     pub fn parameter_count(&self) -> usize {
         parameters::PARAMS_PER_JOINT * self.dof()
+    }
+
+    /// Replaces the joints' position limits ([lower, upper] per joint, rad).
+    pub fn set_position_limits(&mut self, limits: &[[f64; 2]]) {
+        for (joint, &[lower, upper]) in self.joints.iter_mut().zip(limits) {
+            joint.lower = lower;
+            joint.upper = upper;
+        }
     }
 
     /// Position limits as (lower, upper) per joint.

@@ -1,6 +1,6 @@
 //! The checked `[controller]` table: the model every law shares, and the law with its gains.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::control::{LambdaConvention, UdDotMethod};
 
@@ -14,6 +14,9 @@ pub struct ControllerSpec {
     pub rate: f64,
     /// Rotor inertia per joint added to the URDF's nominal model (every law uses it).
     pub nominal_armature: Option<Vec<f64>>,
+    /// `[controller] base`: the URDF root's pose in the plant's world (rotation, translation);
+    /// `None`: they coincide.
+    pub base: Option<(Matrix3<f64>, Vector3<f64>)>,
     pub law: ControlLaw,
 }
 

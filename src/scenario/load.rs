@@ -15,6 +15,7 @@ use crate::scenario::{Disturbance, SubTaskKind, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 mod controller_table;
+mod criteria_table;
 mod disturbance_table;
 mod plant_table;
 mod randomize_table;
@@ -339,6 +340,7 @@ impl Checker<'_> {
             variants: Vec::new(),
             randomize,
             sample: None,
+            force: false,
             lines: self.lines,
         })
     }
@@ -438,7 +440,13 @@ impl Checker<'_> {
             .as_ref()
             .map(|f| self.friction(f))
             .transpose()?;
+        let torque_limits = raw
+            .torque_limits
+            .as_ref()
+            .map(|t| self.torque_limits(t))
+            .transpose()?;
         Ok(PlantSpec {
+            torque_limits,
             model: self.model_source("plant.model", &raw.model)?,
             end_effector,
             actuators,
@@ -612,6 +620,19 @@ impl Checker<'_> {
             }
         }
         for (i, d) in disturbances.iter().enumerate() {
+            let start = match d {
+                Disturbance::Payload { time, .. } | Disturbance::ForcePulse { time, .. } => *time,
+                Disturbance::Measurement { .. } => 0.0,
+            };
+            if start >= duration {
+                return Err(self.error(
+                    raw.disturbance[i].span(),
+                    &format!("disturbance[{i}].time"),
+                    format!(
+                        "{start} s is not before the run's end ({duration} s): it would never act"
+                    ),
+                ));
+            }
             if let Disturbance::Measurement { delay_ticks, .. } = d
                 && *delay_ticks as f64 >= ticks
             {
@@ -633,66 +654,6 @@ impl Checker<'_> {
         value: &Option<Spanned<f64>>,
     ) -> Result<Option<f64>, ScenarioError> {
         value.as_ref().map(|v| self.positive(key, v)).transpose()
-    }
-
-    fn criteria(&mut self, raw: &RawCriteria) -> Result<Criteria, ScenarioError> {
-        let max_saturation =
-            self.optional_positive("criteria.max_saturation", &raw.max_saturation)?;
-        if let (Some(s), Some(span)) = (
-            max_saturation,
-            raw.max_saturation.as_ref().map(Spanned::span),
-        ) && s > 1.0
-        {
-            return Err(self.error(
-                span,
-                "criteria.max_saturation",
-                "is a fraction of ticks: at most 1",
-            ));
-        }
-        let final_window = self
-            .optional_positive("criteria.final_window", &raw.final_window)?
-            .unwrap_or(2.0);
-        Ok(Criteria {
-            final_window,
-            max_final_position_error: self.optional_positive(
-                "criteria.max_final_position_error",
-                &raw.max_final_position_error,
-            )?,
-            max_final_orientation_error: self.optional_positive(
-                "criteria.max_final_orientation_error",
-                &raw.max_final_orientation_error,
-            )?,
-            max_saturation,
-            max_lyapunov_increase: self
-                .optional_positive("criteria.max_lyapunov_increase", &raw.max_lyapunov_increase)?,
-            min_sigma: self
-                .optional_positive("criteria.min_sigma", &raw.min_sigma)?
-                .unwrap_or(DEFAULT_MIN_SIGMA),
-            min_final_beta: raw
-                .min_final_beta
-                .as_ref()
-                .map(|v| self.finite("criteria.min_final_beta", v))
-                .transpose()?,
-            min_beta_gain: raw
-                .min_beta_gain
-                .as_ref()
-                .map(|v| self.finite("criteria.min_beta_gain", v))
-                .transpose()?,
-            min_pass_rate: match &raw.min_pass_rate {
-                None => None,
-                Some(v) => {
-                    let rate = self.non_negative("criteria.min_pass_rate", v)?;
-                    if rate > 1.0 {
-                        return Err(self.error(
-                            v.span(),
-                            "criteria.min_pass_rate",
-                            "is a fraction of samples: at most 1",
-                        ));
-                    }
-                    Some(rate)
-                }
-            },
-        })
     }
 
     fn record(&mut self, raw: &RawRecord) -> Result<RecordSpec, ScenarioError> {

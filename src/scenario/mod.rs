@@ -49,6 +49,17 @@ pub struct PlantSpec {
     pub overrides: PlantOverrides,
     /// Friction applied to the plant as joint torques (sizes checked against the model later).
     pub friction: Option<FrictionLaw>,
+    /// `[plant] torque_limits`: where an arm actuator's own model gives no torque limit.
+    pub torque_limits: Option<TorqueLimitSource>,
+}
+
+/// Where the torque limits of arm actuators without one in the model come from.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub enum TorqueLimitSource {
+    /// The URDF's joint efforts.
+    Urdf,
+    /// N·m: one value for every joint, or one per joint.
+    Values(Vec<f64>),
 }
 
 /// Where the arm starts.
@@ -153,10 +164,35 @@ pub fn check_run_name(name: &str) -> Result<(), String> {
 /// Remark 1's δ when a scenario sets no `[criteria] min_sigma`.
 pub const DEFAULT_MIN_SIGMA: f64 = 0.02;
 
+/// How far the controller's URDF may describe another arm than the plant's before a run is
+/// refused: the largest tip-position (m) and tip-orientation or joint-axis (rad) deviation.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ModelMismatch {
+    pub position: f64,
+    pub orientation: f64,
+}
+
+impl Default for ModelMismatch {
+    /// 1 mm and 1 mrad.
+    fn default() -> Self {
+        Self {
+            position: 1e-3,
+            orientation: 1e-3,
+        }
+    }
+}
+
 /// Pass/fail thresholds; a `None` is not checked.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Criteria {
     pub final_window: f64,
+    /// false (`track = false`): a monitoring run, judged on nothing but its own health (σ_min,
+    /// saturation, …); no tracking limits.
+    pub track: bool,
+    /// Checked before the first tick: the URDF and the plant must describe one arm.
+    pub max_model_mismatch: ModelMismatch,
+    /// Largest |τᵢ| / URDF effort limitᵢ allowed over the run.
+    pub max_effort_ratio: Option<f64>,
     pub max_final_position_error: Option<f64>,
     pub max_final_orientation_error: Option<f64>,
     pub max_saturation: Option<f64>,
@@ -205,6 +241,8 @@ pub struct Scenario {
     pub randomize: Option<Randomization>,
     /// Which sample of the campaign this run is (its perturbations are drawn at set-up).
     pub sample: Option<usize>,
+    /// `--force`: run even though the gains fail the sampled-data check, with a warning.
+    pub force: bool,
     /// Lines of the size-dependent keys, for errors found when the models are loaded.
     pub(crate) lines: load::KeyLines,
 }

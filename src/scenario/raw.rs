@@ -105,6 +105,16 @@ pub struct RawPlant {
     pub armature: Option<Spanned<ScalarOrList>>,
     /// Friction applied as joint torques from the plant's velocity (unmodelled by the controller).
     pub friction: Option<RawFriction>,
+    /// Torque limits for arm actuators whose model gives none: "urdf" (the URDF's efforts) or
+    /// N·m, one value or one per joint.
+    pub torque_limits: Option<Spanned<RawTorqueLimits>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum RawTorqueLimits {
+    Named(String),
+    Values(ScalarOrList),
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -152,6 +162,8 @@ pub struct RawController {
     pub rate: Spanned<f64>,
     /// Nominal rotor inertia per joint (URDF has no field for it): part of every law's model.
     pub nominal_armature: Option<Spanned<ScalarOrList>>,
+    /// Where the URDF's root sits in the plant's world.
+    pub base: Option<Spanned<RawBase>>,
     // The adaptive law's options.
     pub lambda: Option<Spanned<RawLambda>>,
     pub ud_dot: Option<Spanned<RawUdDot>>,
@@ -161,6 +173,16 @@ pub struct RawController {
     pub initial_parameters_scale: Option<Spanned<f64>>,
     #[serde(default)]
     pub gains: RawGains,
+}
+
+/// `[controller] base = { xyz = [..], rpy = [..] }` (or `quat_wxyz`): the URDF root's pose in
+/// the plant's world, rpy in radians as URDF writes it.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBase {
+    pub xyz: Option<Vec<f64>>,
+    pub rpy: Option<Vec<f64>>,
+    pub quat_wxyz: Option<Vec<f64>>,
 }
 
 fn yes() -> bool {
@@ -404,6 +426,20 @@ pub struct RawCriteria {
     pub min_beta_gain: Option<Spanned<f64>>,
     /// A campaign passes when the lower end of its pass rate's 95 % interval reaches this.
     pub min_pass_rate: Option<Spanned<f64>>,
+    /// false: the run only monitors (no tracking limits, no tracking verdict).
+    pub track: Option<Spanned<bool>>,
+    /// Largest URDF-vs-plant deviation of the tip pose and joint axes accepted before a run.
+    pub max_model_mismatch: Option<Spanned<RawModelMismatch>>,
+    /// Largest |τ| / URDF effort allowed on any tick.
+    pub max_effort_ratio: Option<Spanned<f64>>,
+}
+
+/// `[criteria] max_model_mismatch = { position = 1e-3, orientation = 1e-3 }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModelMismatch {
+    pub position: Option<Spanned<f64>>,
+    pub orientation: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]

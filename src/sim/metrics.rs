@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use super::limits::{EffortMetrics, JointLimitMetrics};
 use super::lyapunov::{LyapunovAccumulator, LyapunovMetrics};
 use crate::control::subtask::theorem2::{Theorem2Monitor, Theorem2Report};
 use crate::control::{SubTask, SubTaskEvaluation};
@@ -66,15 +67,29 @@ impl Accumulator {
 #[derive(Debug, Clone, Serialize)]
 pub struct Metrics {
     pub ticks: usize,
+    /// The time of the last control tick, s.
     pub simulated_time: f64,
+    /// The duration the scenario asked for, s.
+    pub planned_duration: f64,
     pub final_window: f64,
+    /// ‖e_p‖ and ‖e_v‖ of the plant's true end-effector pose (MuJoCo's kinematics) against the
+    /// desired pose: what the position and orientation criteria judge.
     pub position_error: SignalStats,
     pub orientation_error: SignalStats,
+    /// The same errors as the controller saw them (its URDF model at its measured θ).
+    pub controller_position_error: SignalStats,
+    pub controller_orientation_error: SignalStats,
     /// ‖r‖ of a law with a filtered error.
     pub filtered_error: Option<SignalStats>,
     /// Fraction of ticks with each joint's torque clamped, and with any joint clamped.
     pub saturation_per_joint: Vec<f64>,
     pub saturation_any: f64,
+    /// The first tick with any joint's torque clamped, s.
+    pub saturation_started_at: Option<f64>,
+    /// Ticks with joints at or beyond the ends of their ranges (the plant's).
+    pub joint_limits: JointLimitMetrics,
+    /// Applied torques against the URDF's effort limits.
+    pub effort: EffortMetrics,
     /// Ticks with |θ̇ᵢ| above the URDF's velocity limit, per joint (MuJoCo does not enforce it).
     pub velocity_limit_violations: Vec<usize>,
     /// Largest |θ̇ᵢ| / limit seen.
@@ -93,10 +108,6 @@ pub struct Metrics {
     /// measured, and (with a measurement disturbance) from the plant's true state.
     pub lyapunov: Option<LyapunovMetrics>,
     pub lyapunov_true_state: Option<LyapunovMetrics>,
-    /// With a measurement disturbance: the true end-effector errors (position_error and
-    /// orientation_error are what the controller measured).
-    pub true_position_error: Option<SignalStats>,
-    pub true_orientation_error: Option<SignalStats>,
     /// Mean |τ| over ticks, per joint, N·m.
     pub mean_abs_torque: Vec<f64>,
     /// Self-motion speed ‖(I − J⁺J)θ̇‖, rad/s.
@@ -133,6 +144,28 @@ pub struct SubTaskMetrics {
     pub condition_47: bool,
     /// Theorem 2 over its window: whether it applies, and its bound against the y_a seen.
     pub theorem2: Theorem2Report,
+    /// The same β on the plant's truth (MuJoCo's M, masses, Jacobian, ranges) at the start and
+    /// at the end: whether the sub-task improved the real quantity.
+    pub beta_true: BetaTrue,
+}
+
+/// β on the plant's truth at the start and the end of the run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BetaTrue {
+    pub initial: f64,
+    #[serde(rename = "final")]
+    pub final_value: f64,
+    pub gained: f64,
+}
+
+impl BetaTrue {
+    pub fn new(initial: f64, final_value: f64) -> Self {
+        Self {
+            initial,
+            final_value,
+            gained: final_value - initial,
+        }
+    }
 }
 
 impl SubTaskMetrics {
@@ -154,6 +187,7 @@ impl SubTaskMetrics {
             delta_2: task.delta_2,
             condition_47: task.condition_47(),
             theorem2: theorem2.finish(),
+            beta_true: BetaTrue::new(f64::NAN, f64::NAN),
         }
     }
 
@@ -178,13 +212,17 @@ pub const LYAPUNOV_TOLERANCE: f64 = 1e-6;
 
 /// Builds [`Metrics`] from per-tick samples.
 pub struct MetricsBuilder {
+    duration: f64,
     window_start: f64,
     final_window: f64,
     position: Accumulator,
     orientation: Accumulator,
+    controller_position: Accumulator,
+    controller_orientation: Accumulator,
     filtered: Option<Accumulator>,
     saturated: Vec<usize>,
     saturated_any: usize,
+    saturation_started_at: Option<f64>,
     velocity_violations: Vec<usize>,
     max_velocity_ratio: f64,
     min_sigma: f64,
@@ -196,8 +234,6 @@ pub struct MetricsBuilder {
     last_phi_norm: Option<f64>,
     lyapunov: Option<LyapunovAccumulator>,
     lyapunov_true_state: Option<LyapunovAccumulator>,
-    true_position: Option<Accumulator>,
-    true_orientation: Option<Accumulator>,
     lyapunov_tolerance: f64,
     torque_sum: Vec<f64>,
     self_motion: Accumulator,
@@ -216,7 +252,8 @@ pub struct TickMetrics {
     pub theorem2_margin: Option<f64>,
 }
 
-/// The plant's true state at a tick, as the probe sees it.
+/// The plant's true state at a tick: the true end-effector errors and, with disturbed
+/// measurements, V from the true state.
 #[derive(Debug, Clone, Copy)]
 pub struct TrueStateSample {
     pub position_error: f64,
@@ -227,8 +264,9 @@ pub struct TrueStateSample {
 /// One tick, as the metrics see it.
 pub struct MetricSample<'a> {
     pub time: f64,
-    pub position_error: f64,
-    pub orientation_error: f64,
+    /// The errors as the controller computed them.
+    pub controller_position_error: f64,
+    pub controller_orientation_error: f64,
     pub e0: f64,
     pub filtered_error: Option<f64>,
     pub saturated: &'a [bool],
@@ -237,8 +275,8 @@ pub struct MetricSample<'a> {
     pub sigma_min: f64,
     pub phi_norm: Option<f64>,
     pub lyapunov: Option<f64>,
-    /// With a measurement disturbance: V and the errors from the plant's true state.
-    pub truth: Option<TrueStateSample>,
+    /// The errors from the plant's true pose (and V from its true state, when measured apart).
+    pub truth: TrueStateSample,
     /// The desired trajectory jumps at this tick: V's change is not an increase.
     pub trajectory_jump: bool,
     pub torque: &'a [f64],
@@ -256,13 +294,17 @@ impl MetricsBuilder {
         sub_task: Option<(&SubTask, usize, [f64; 2])>,
     ) -> Self {
         Self {
+            duration,
             window_start: duration - criteria.final_window,
             final_window: criteria.final_window,
             position: Accumulator::default(),
             orientation: Accumulator::default(),
+            controller_position: Accumulator::default(),
+            controller_orientation: Accumulator::default(),
             filtered: None,
             saturated: vec![0; n],
             saturated_any: 0,
+            saturation_started_at: None,
             velocity_violations: vec![0; n],
             max_velocity_ratio: 0.0,
             min_sigma: f64::INFINITY,
@@ -274,15 +316,13 @@ impl MetricsBuilder {
             last_phi_norm: None,
             lyapunov: None,
             lyapunov_true_state: None,
-            true_position: None,
-            true_orientation: None,
             lyapunov_tolerance: criteria.max_lyapunov_increase.unwrap_or(LYAPUNOV_TOLERANCE),
             torque_sum: vec![0.0; n],
             self_motion: Accumulator::default(),
             min_margin: f64::INFINITY,
             last_margin: f64::NAN,
             sub_task: sub_task.map(|(task, redundancy, window)| {
-                let monitor = Theorem2Monitor::new(task, window);
+                let monitor = Theorem2Monitor::new(task, redundancy, window);
                 let metrics = SubTaskMetrics::new(task, redundancy, &monitor);
                 (monitor, metrics)
             }),
@@ -293,8 +333,12 @@ impl MetricsBuilder {
     /// the law has a V, and Theorem 2's margin, while it applies.
     pub fn add(&mut self, s: &MetricSample<'_>) -> TickMetrics {
         let in_window = s.time >= self.window_start - 1e-12;
-        self.position.add(s.position_error, in_window);
-        self.orientation.add(s.orientation_error, in_window);
+        self.position.add(s.truth.position_error, in_window);
+        self.orientation.add(s.truth.orientation_error, in_window);
+        self.controller_position
+            .add(s.controller_position_error, in_window);
+        self.controller_orientation
+            .add(s.controller_orientation_error, in_window);
         if let Some(r) = s.filtered_error {
             self.filtered
                 .get_or_insert_with(Accumulator::default)
@@ -308,6 +352,9 @@ impl MetricsBuilder {
             }
         }
         self.saturated_any += usize::from(any);
+        if any {
+            self.saturation_started_at.get_or_insert(s.time);
+        }
         for (i, (&v, &limit)) in s.velocities.iter().zip(s.velocity_limits).enumerate() {
             let ratio = v.abs() / limit;
             self.max_velocity_ratio = self.max_velocity_ratio.max(ratio);
@@ -342,20 +389,11 @@ impl MetricsBuilder {
                 .get_or_insert_with(|| LyapunovAccumulator::new(tolerance))
                 .add(v, s.trajectory_jump)
         });
-        let mut lyapunov_true_increase = None;
-        if let Some(truth) = &s.truth {
-            self.true_position
-                .get_or_insert_with(Accumulator::default)
-                .add(truth.position_error, in_window);
-            self.true_orientation
-                .get_or_insert_with(Accumulator::default)
-                .add(truth.orientation_error, in_window);
-            lyapunov_true_increase = truth.lyapunov.map(|v| {
-                self.lyapunov_true_state
-                    .get_or_insert_with(|| LyapunovAccumulator::new(tolerance))
-                    .add(v, s.trajectory_jump)
-            });
-        }
+        let lyapunov_true_increase = s.truth.lyapunov.map(|v| {
+            self.lyapunov_true_state
+                .get_or_insert_with(|| LyapunovAccumulator::new(tolerance))
+                .add(v, s.trajectory_jump)
+        });
         TickMetrics {
             lyapunov_increase,
             lyapunov_true_increase,
@@ -374,12 +412,18 @@ impl MetricsBuilder {
         Metrics {
             ticks: self.ticks,
             simulated_time: self.last_time,
+            planned_duration: self.duration,
             final_window: self.final_window,
             position_error: self.position.stats(),
             orientation_error: self.orientation.stats(),
+            controller_position_error: self.controller_position.stats(),
+            controller_orientation_error: self.controller_orientation.stats(),
             filtered_error: self.filtered.as_ref().map(Accumulator::stats),
             saturation_per_joint: self.saturated.iter().map(|&c| fraction(c)).collect(),
             saturation_any: fraction(self.saturated_any),
+            saturation_started_at: self.saturation_started_at,
+            joint_limits: JointLimitMetrics::default(),
+            effort: EffortMetrics::default(),
             velocity_limit_violations: self.velocity_violations.clone(),
             max_velocity_ratio: self.max_velocity_ratio,
             min_sigma: if self.ticks == 0 { 0.0 } else { self.min_sigma },
@@ -392,8 +436,6 @@ impl MetricsBuilder {
                 .lyapunov_true_state
                 .as_ref()
                 .and_then(LyapunovAccumulator::finish),
-            true_position_error: self.true_position.as_ref().map(Accumulator::stats),
-            true_orientation_error: self.true_orientation.as_ref().map(Accumulator::stats),
             mean_abs_torque: self
                 .torque_sum
                 .iter()

@@ -4,6 +4,7 @@
 
 pub mod bench;
 mod initial;
+pub mod limits;
 pub mod lyapunov;
 mod measurement;
 pub mod metrics;

@@ -10,7 +10,7 @@
 use std::fmt;
 use std::sync::Arc;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 use super::truth::world_inertia;
@@ -24,6 +24,11 @@ use crate::robot::{Chain, RigidInertia};
 /// 0.9238795 is 35 nrad from −45°), so a tighter bound would reject faithful pairs; a real
 /// mismatch (a link length or axis wrong) is orders of magnitude larger.
 pub const KINEMATIC_TOLERANCE: f64 = 1e-6;
+
+/// Deviations above [`KINEMATIC_TOLERANCE`] and up to this (m, rad) are reported as rounding:
+/// published files write rotations to 5 digits (1.5708 is 3.7 µrad from π/2) and limits to 6, so
+/// a faithful pair can differ by some 1e-5; a different arm differs by millimetres.
+pub const ROUNDING_TOLERANCE: f64 = 1e-4;
 
 /// One joint pair, plant and controller.
 #[derive(Debug, Clone)]
@@ -68,20 +73,263 @@ pub struct ModelCheckReport {
     pub position_deviation: f64,
     /// Largest tip orientation deviation (angle of R_plantᵀ R_urdf), rad.
     pub orientation_deviation: f64,
+    /// Where the largest deviation was found.
+    pub worst: String,
+    /// Deviations up to this (m, rad) are the rounding of published constants, not another arm
+    /// (`--tolerance`; default [`ROUNDING_TOLERANCE`]).
+    pub tolerance: f64,
+    /// A constant transform of the URDF's root in the plant's world that explains a mismatch,
+    /// when one does.
+    pub base_fit: Option<BaseFit>,
     pub inertias: Vec<InertiaComparison>,
 }
 
-impl ModelCheckReport {
-    /// Whether the two descriptions have the same kinematics and limits.
-    pub fn passes(&self) -> bool {
-        self.failures().is_empty()
+/// The URDF's root placed in the plant's world: `[controller] base`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseFit {
+    pub translation: Vector3<f64>,
+    pub rotation: Matrix3<f64>,
+    /// The largest deviations that remain with the base in place, m and rad.
+    pub residual_position: f64,
+    pub residual_orientation: f64,
+}
+
+impl BaseFit {
+    /// The scenario key to paste: `[controller] base = { xyz = [..], rpy = [..] }` (URDF's
+    /// roll-pitch-yaw about fixed x, y, z).
+    pub fn scenario_key(&self) -> String {
+        let (r, p, y) = Rotation3::from_matrix_unchecked(self.rotation).euler_angles();
+        let t = self.translation;
+        let num = |x: f64| {
+            let x = if x.abs() < 1e-12 { 0.0 } else { x };
+            format!("{x:.9}")
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
+        };
+        format!(
+            "base = {{ xyz = [{}, {}, {}], rpy = [{}, {}, {}] }}",
+            num(t.x),
+            num(t.y),
+            num(t.z),
+            num(r),
+            num(p),
+            num(y)
+        )
+    }
+}
+
+/// The largest kinematic deviations between the plant's arm and the URDF chain over some
+/// configurations, and where each was largest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmDeviation {
+    /// Tip position, m.
+    pub position: f64,
+    /// Tip orientation, rad.
+    pub orientation: f64,
+    /// Joint axis direction, rad.
+    pub axis: f64,
+    /// Joint axis location (distance of the plant's anchor from the URDF's axis line), m.
+    pub anchor: f64,
+    /// Where each of the four was largest, e.g. "tip at configuration 0", "joint joint4 at
+    /// configuration 3", in the order above.
+    pub places: [String; 4],
+}
+
+impl ArmDeviation {
+    /// Whether a position deviation exceeds `position` (m) or an angle `orientation` (rad).
+    pub fn exceeds(&self, position: f64, orientation: f64) -> bool {
+        let over = |value: f64, limit: f64| value.is_nan() || value > limit;
+        over(self.position, position)
+            || over(self.anchor, position)
+            || over(self.orientation, orientation)
+            || over(self.axis, orientation)
     }
 
-    /// What differs beyond [`KINEMATIC_TOLERANCE`].
-    pub fn failures(&self) -> Vec<String> {
+    /// "tip position deviates by 1.070e-1 m (tip at configuration 0)": the largest against the
+    /// limits given.
+    pub fn describe(&self, position: f64, orientation: f64) -> String {
+        let candidates = [
+            (
+                "tip position",
+                self.position,
+                position,
+                "m",
+                &self.places[0],
+            ),
+            (
+                "tip orientation",
+                self.orientation,
+                orientation,
+                "rad",
+                &self.places[1],
+            ),
+            (
+                "joint axis direction",
+                self.axis,
+                orientation,
+                "rad",
+                &self.places[2],
+            ),
+            (
+                "joint axis location",
+                self.anchor,
+                position,
+                "m",
+                &self.places[3],
+            ),
+        ];
+        let (what, value, _, unit, place) = candidates
+            .into_iter()
+            .max_by(|a, b| (a.1 / a.2).total_cmp(&(b.1 / b.2)))
+            .unwrap_or(candidates[0]);
+        format!("{what} deviates by {value:.3e} {unit} ({place})")
+    }
+
+    /// Where the deviation largest against `tolerance` lies.
+    pub fn worst(&self, tolerance: f64) -> String {
+        self.describe(tolerance, tolerance)
+    }
+}
+
+/// `samples` configurations drawn uniformly within the chain's limits (clamped to ±π).
+pub fn random_configurations(chain: &Chain, samples: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..samples)
+        .map(|_| {
+            chain
+                .joints()
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = (
+                        j.lower.max(-std::f64::consts::PI),
+                        j.upper.min(std::f64::consts::PI),
+                    );
+                    rng.random_range(lo..hi)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Compares the plant's arm (in `data`, its other joints where they are) with `chain` at each of
+/// `configurations`: the tip pose, and each joint's world axis and anchor. Moves the arm: callers
+/// restore their state.
+pub fn arm_deviation(
+    data: &mut Data,
+    arm: &Arm,
+    chain: &Chain,
+    configurations: &[Vec<f64>],
+) -> Result<ArmDeviation, MujocoError> {
+    let mut out = ArmDeviation {
+        position: 0.0,
+        orientation: 0.0,
+        axis: 0.0,
+        anchor: 0.0,
+        places: Default::default(),
+    };
+    let note = |value: f64, best: &mut f64, place: &mut String, what: &dyn Fn() -> String| {
+        if value > *best || value.is_nan() || place.is_empty() {
+            *best = if value.is_nan() {
+                f64::INFINITY
+            } else {
+                value.max(*best)
+            };
+            *place = what();
+        }
+    };
+    for (k, q) in configurations.iter().enumerate() {
+        arm.write_positions(data.qpos_mut(), q);
+        data.kinematics()?;
+        let kin = chain.kinematics(q);
+        let (p, r) = data.frame_pose(&arm.end_effector)?;
+        let (p, r) = (Vector3::from(p), Matrix3::from_row_slice(&r));
+        let tip = || format!("tip at configuration {k}");
+        let [at_position, at_orientation, at_axis, at_anchor] = &mut out.places;
+        note(
+            (p - kin.tip_position).norm(),
+            &mut out.position,
+            at_position,
+            &tip,
+        );
+        note(
+            rotation_angle(&(r.transpose() * kin.tip_rotation)),
+            &mut out.orientation,
+            at_orientation,
+            &tip,
+        );
+        for j in 0..chain.dof() {
+            let (anchor, axis) = data.joint_axis(arm.joints[j])?;
+            let (anchor, axis) = (Vector3::from(anchor), Vector3::from(axis));
+            let ours = kin.axes[j];
+            let joint = || format!("joint {} at configuration {k}", chain.joints()[j].name);
+            note(
+                axis.cross(&ours).norm().atan2(axis.dot(&ours)),
+                &mut out.axis,
+                at_axis,
+                &joint,
+            );
+            note(
+                (anchor - kin.origins[j]).cross(&ours).norm(),
+                &mut out.anchor,
+                at_anchor,
+                &joint,
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// The constant placement B of the URDF's root in the plant's world that best explains the
+/// deviations: B = T_plant(q₀) T_urdf(q₀)⁻¹ from the tip poses at the first configuration,
+/// checked on all of them with the axes. Returned when, with B in place, every deviation is
+/// within `tolerance` (m, rad): then the two files describe one arm mounted differently.
+pub fn fit_base(
+    data: &mut Data,
+    arm: &Arm,
+    chain: &Chain,
+    configurations: &[Vec<f64>],
+    tolerance: f64,
+) -> Result<Option<BaseFit>, MujocoError> {
+    let Some(q0) = configurations.first() else {
+        return Ok(None);
+    };
+    arm.write_positions(data.qpos_mut(), q0);
+    data.kinematics()?;
+    let (p, r) = data.frame_pose(&arm.end_effector)?;
+    let (p, r) = (Vector3::from(p), Matrix3::from_row_slice(&r));
+    let kin = chain.kinematics(q0);
+    let rotation = Rotation3::from_matrix(&(r * kin.tip_rotation.transpose())).into_inner();
+    let translation = p - rotation * kin.tip_position;
+    let mut placed = chain.clone();
+    placed.place_base(&rotation, &translation);
+    let residual = arm_deviation(data, arm, &placed, configurations)?;
+    Ok(
+        (!residual.exceeds(tolerance, tolerance)).then_some(BaseFit {
+            translation,
+            rotation,
+            residual_position: residual.position.max(residual.anchor),
+            residual_orientation: residual.orientation.max(residual.axis),
+        }),
+    )
+}
+
+impl ModelCheckReport {
+    /// Whether the two descriptions have the same kinematics and limits (up to rounding).
+    pub fn passes(&self) -> bool {
+        self.failures(self.tolerance).is_empty()
+    }
+
+    /// Whether everything agrees to [`KINEMATIC_TOLERANCE`], with no rounding to report.
+    pub fn exact(&self) -> bool {
+        self.failures(KINEMATIC_TOLERANCE).is_empty()
+    }
+
+    /// What differs beyond `tolerance` (m, rad).
+    pub fn failures(&self, tolerance: f64) -> Vec<String> {
         let mut out = Vec::new();
         let mut check = |what: &str, value: f64| {
-            if value.is_nan() || value > KINEMATIC_TOLERANCE {
+            if value.is_nan() || value > tolerance {
                 out.push(format!("{what} deviates by {value:.3e}"));
             }
         };
@@ -108,6 +356,7 @@ pub fn check_model(
     chain: &Chain,
     samples: usize,
     seed: u64,
+    tolerance: f64,
 ) -> Result<ModelCheckReport, MujocoError> {
     let n = chain.dof();
     let invalid = |m: String| MujocoError::InvalidArgument(m);
@@ -134,36 +383,12 @@ pub fn check_model(
             .ok_or_else(|| invalid(format!("{} has no keyframe {name:?}", model.source_name())))?;
         data.reset_to_keyframe(key)?;
     }
-    let mut rng = StdRng::seed_from_u64(seed);
-    let (mut position, mut orientation, mut axis_angle, mut anchor_distance) =
-        (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for _ in 0..samples {
-        let q: Vec<f64> = chain
-            .joints()
-            .iter()
-            .map(|j| {
-                let (lo, hi) = (
-                    j.lower.max(-std::f64::consts::PI),
-                    j.upper.min(std::f64::consts::PI),
-                );
-                rng.random_range(lo..hi)
-            })
-            .collect();
-        arm.write_positions(data.qpos_mut(), &q);
-        data.kinematics()?;
-        let kin = chain.kinematics(&q);
-        let (p, r) = data.frame_pose(&frame)?;
-        let (p, r) = (Vector3::from(p), Matrix3::from_row_slice(&r));
-        position = position.max((p - kin.tip_position).norm());
-        orientation = orientation.max(rotation_angle(&(r.transpose() * kin.tip_rotation)));
-        for j in 0..n {
-            let (anchor, axis) = data.joint_axis(arm.joints[j])?;
-            let (anchor, axis) = (Vector3::from(anchor), Vector3::from(axis));
-            let ours = kin.axes[j];
-            axis_angle = axis_angle.max(axis.cross(&ours).norm().atan2(axis.dot(&ours)));
-            anchor_distance = anchor_distance.max((anchor - kin.origins[j]).cross(&ours).norm());
-        }
-    }
+    let configurations = random_configurations(chain, samples, seed);
+    let deviation = arm_deviation(&mut data, &arm, chain, &configurations)?;
+    let base_fit = match deviation.exceeds(KINEMATIC_TOLERANCE, KINEMATIC_TOLERANCE) {
+        true => fit_base(&mut data, &arm, chain, &configurations, tolerance)?,
+        false => None,
+    };
     let inertias = compare_inertias(&mut data, &arm, chain)?;
     Ok(ModelCheckReport {
         plant: model.source_name().to_string(),
@@ -172,10 +397,13 @@ pub fn check_model(
         tip: chain.tip_link().to_string(),
         samples,
         joints,
-        axis_deviation: axis_angle,
-        anchor_deviation: anchor_distance,
-        position_deviation: position,
-        orientation_deviation: orientation,
+        axis_deviation: deviation.axis,
+        anchor_deviation: deviation.anchor,
+        position_deviation: deviation.position,
+        orientation_deviation: deviation.orientation,
+        worst: deviation.worst(tolerance),
+        tolerance,
+        base_fit,
         inertias,
     })
 }
@@ -337,18 +565,42 @@ impl fmt::Display for ModelCheckReport {
                 i.link, i.plant_mass, i.urdf_mass, i.com_distance, i.inertia_difference
             )?;
         }
-        let failures = self.failures();
-        if failures.is_empty() {
+        let failures = self.failures(self.tolerance);
+        if self.exact() {
             writeln!(
                 f,
                 "\nverdict: same kinematics and limits (tolerance {KINEMATIC_TOLERANCE:e})"
             )
+        } else if failures.is_empty() {
+            writeln!(
+                f,
+                "\nverdict: same kinematics and limits up to rounding: the largest deviation is \
+                 above {KINEMATIC_TOLERANCE:e} but within {:e} ({}), the rounding of published \
+                 constants, not another arm",
+                self.tolerance, self.worst
+            )
         } else {
-            writeln!(f, "\nverdict: MISMATCH")?;
+            writeln!(f, "\nverdict: MISMATCH (tolerance {:e})", self.tolerance)?;
             for failure in failures {
                 writeln!(f, "  - {failure}")?;
             }
-            Ok(())
+            writeln!(f, "  worst: {}", self.worst)?;
+            match &self.base_fit {
+                Some(fit) => writeln!(
+                    f,
+                    "one constant base transform explains it (residual {:.1e} m, {:.1e} rad): the \
+                     URDF's root sits elsewhere in the plant's world. Paste under [controller]:\n  \
+                     {}",
+                    fit.residual_position,
+                    fit.residual_orientation,
+                    fit.scenario_key()
+                ),
+                None => writeln!(
+                    f,
+                    "no constant base transform explains it: the two files describe different \
+                     arms or end-effector frames"
+                ),
+            }
         }
     }
 }

@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use super::metrics::Metrics;
+use crate::control::SampledDataCheck;
 use crate::scenario::Criteria;
 
 /// Things worth a line in the event log.
@@ -37,6 +38,20 @@ pub enum Event {
     },
     /// An external force pulse at the end effector began.
     ForcePulseStarted { force: [f64; 3], duration: f64 },
+    /// A joint reached an end of its range (the plant's) or went beyond it.
+    JointLimitReached {
+        joint: usize,
+        position: f64,
+        limit: f64,
+    },
+    /// The joint left its limit again.
+    JointLimitLeft { joint: usize, position: f64 },
+    /// A joint's applied torque went above the URDF's effort limit.
+    EffortExceeded {
+        joint: usize,
+        torque: f64,
+        effort: f64,
+    },
 }
 
 /// How a run ended.
@@ -73,6 +88,9 @@ pub struct CriterionResult {
     pub at: Option<f64>,
     /// What a failure means, where the harness can say.
     pub note: Option<String>,
+    /// Why there is no value to judge (the value is then NaN, `null` in JSON): "not reached: the
+    /// run stopped at t = … s" for a window the run never got to.
+    pub reason: Option<String>,
 }
 
 impl CriterionResult {
@@ -85,6 +103,7 @@ impl CriterionResult {
             passed: value.is_finite() && value <= threshold,
             at: None,
             note: None,
+            reason: None,
         }
     }
 
@@ -96,11 +115,16 @@ impl CriterionResult {
         }
     }
 
-    /// "value (limit threshold)", with the time and the note when there are any.
+    /// "value (limit threshold)", with the time and the note when there are any; the reason
+    /// instead of a value that does not exist.
     pub fn describe(&self) -> String {
+        let value = match &self.reason {
+            Some(reason) => reason.clone(),
+            None => format!("{:.4e}", self.value),
+        };
         let mut text = format!(
-            "{}: {:.4e} ({} {:.4e})",
-            self.name, self.value, self.bound, self.threshold
+            "{}: {value} ({} {:.4e})",
+            self.name, self.bound, self.threshold
         );
         if let Some(t) = self.at {
             text.push_str(&format!(", first at t = {t:.3} s"));
@@ -135,48 +159,75 @@ pub struct RunReport {
     /// Joint angles at the start and at the end.
     pub initial_q: Vec<f64>,
     pub final_q: Vec<f64>,
+    /// The law's sampled-data figure at the start (see `control::sampled_data`).
+    pub sampled_data: Option<SampledDataCheck>,
+    /// Warnings given at set-up (a sampled-data check overridden by `--force`).
+    pub warnings: Vec<String>,
 }
 
-/// The scenario's criteria against the metrics.
-pub fn evaluate(criteria: &Criteria, m: &Metrics, has_sub_task: bool) -> Vec<CriterionResult> {
+/// The scenario's criteria against the metrics of a run that ended as `end`.
+pub fn evaluate(
+    criteria: &Criteria,
+    m: &Metrics,
+    end: &RunEnd,
+    has_sub_task: bool,
+) -> Vec<CriterionResult> {
     let mut out = Vec::new();
     let mut at_most = |name: &str, value: f64, threshold: Option<f64>| {
         if let Some(threshold) = threshold {
             out.push(CriterionResult::at_most(name, value, threshold));
         }
     };
-    // With disturbed measurements the criteria judge the true end effector, not the controller's
-    // view of it (which a sensor bias can make look perfect).
-    match (&m.true_position_error, &m.true_orientation_error) {
-        (Some(p), Some(o)) => {
-            at_most(
-                "final-window max true ‖e_p‖ (m)",
-                p.window_max,
-                criteria.max_final_position_error,
-            );
-            at_most(
-                "final-window max true ‖e_v‖",
-                o.window_max,
-                criteria.max_final_orientation_error,
-            );
-        }
-        _ => {
-            at_most(
-                "final-window max ‖e_p‖ (m)",
-                m.position_error.window_max,
-                criteria.max_final_position_error,
-            );
-            at_most(
-                "final-window max ‖e_v‖",
-                m.orientation_error.window_max,
-                criteria.max_final_orientation_error,
-            );
+    // The criteria judge the plant's true end effector (MuJoCo's pose), never the controller's
+    // view of it, which a wrong model or a sensor bias can make look perfect.
+    at_most(
+        "final-window max ‖e_p‖ (m)",
+        m.position_error.window_max,
+        criteria.max_final_position_error,
+    );
+    at_most(
+        "final-window max ‖e_v‖",
+        m.orientation_error.window_max,
+        criteria.max_final_orientation_error,
+    );
+    // A final window the run never reached has no value: say so rather than print NaN.
+    if m.position_error.window_max.is_nan() {
+        let window_start = m.planned_duration - m.final_window;
+        for c in out.iter_mut().filter(|c| c.value.is_nan()) {
+            c.reason = Some(format!(
+                "not reached: the run stopped at t = {:.4} s, before the final window from \
+                 t = {window_start:.4} s",
+                m.simulated_time
+            ));
         }
     }
+    let limits = &m.joint_limits;
+    if let (Some(joint), Some(first)) = (limits.worst_joint, limits.first_at) {
+        let note = format!(
+            "joint {} sat on its limit on {:.1} % of the ticks (a joint first reached one at \
+             t = {first:.3} s): the arm could not follow there",
+            joint + 1,
+            100.0 * limits.fraction_per_joint[joint]
+        );
+        // Only the tracking criteria are pushed so far: those are the ones a limit explains.
+        for c in out.iter_mut().filter(|c| !c.passed) {
+            c.note = Some(note.clone());
+        }
+    }
+    let mut at_most = |name: &str, value: f64, threshold: Option<f64>| {
+        if let Some(threshold) = threshold {
+            out.push(CriterionResult::at_most(name, value, threshold));
+        }
+    };
     at_most(
         "saturated tick fraction",
         m.saturation_any,
         criteria.max_saturation,
+    );
+    at_most(
+        "largest |τ| / URDF effort",
+        m.effort.worst_ratio,
+        criteria.max_effort_ratio,
     );
     if let Some(lyapunov) = &m.lyapunov {
         at_most(
@@ -188,12 +239,8 @@ pub fn evaluate(criteria: &Criteria, m: &Metrics, has_sub_task: bool) -> Vec<Cri
     let mut sigma =
         CriterionResult::at_least("min σ(J) (Remark 1)", m.min_sigma, criteria.min_sigma);
     sigma.at = m.sigma_below_min_at;
-    if !sigma.passed && !has_sub_task {
-        sigma.note = Some(
-            "no sub-task: the self-motion is uncontrolled and drifts; a [sub_task] \
-             (kind = \"posture\" or \"manipulability\") keeps the arm away from singular poses"
-                .into(),
-        );
+    if !sigma.passed {
+        sigma.note = sigma_advice(m, end, has_sub_task);
     }
     out.push(sigma);
     if let Some(st) = &m.sub_task {
@@ -213,4 +260,32 @@ pub fn evaluate(criteria: &Criteria, m: &Metrics, has_sub_task: bool) -> Vec<Cri
         }
     }
     out
+}
+
+/// Why σ_min fell, as far as the run shows: the uncontrolled self-motion only when the loop was
+/// tracking until then (it completed, and it was not saturated on most ticks from before σ
+/// fell); a run that saturated from the start or diverged lost the loop, not the null space.
+fn sigma_advice(m: &Metrics, end: &RunEnd, has_sub_task: bool) -> Option<String> {
+    let fell_at = m.sigma_below_min_at.unwrap_or(f64::INFINITY);
+    if let Some(saturated) = m
+        .saturation_started_at
+        .filter(|&t| t <= fell_at && m.saturation_any > 0.5)
+    {
+        return Some(format!(
+            "the torques saturated from t = {saturated:.3} s, before σ_min fell: the loop had \
+             stopped tracking, so this is not the self-motion (check the gains against the \
+             control rate)"
+        ));
+    }
+    if !matches!(end, RunEnd::Completed) {
+        return Some(format!(
+            "the run did not complete ({}): σ_min fell with it",
+            end.describe()
+        ));
+    }
+    (!has_sub_task).then(|| {
+        "no sub-task: the self-motion is uncontrolled and drifts; a [sub_task] (kind = \
+         \"posture\" or \"manipulability\") keeps the arm away from singular poses"
+            .into()
+    })
 }

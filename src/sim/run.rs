@@ -5,15 +5,16 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 
+use super::limits::LimitMonitor;
 use super::measurement::Measurement;
-use super::metrics::{MetricSample, MetricsBuilder, TrueStateSample};
+use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::sigma::SigmaMonitor;
-use super::truth::true_parameters;
+use super::truth::{true_beta, true_parameters};
 use crate::control::subtask::joint_limit_margin;
-use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, TickOutput};
+use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, SampledDataCheck, TickOutput};
 use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
@@ -55,8 +56,9 @@ pub struct TickSample<'a> {
     pub lyapunov_increase: Option<f64>,
     /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
     pub theorem2_margin: Option<f64>,
-    /// With a measurement disturbance: the errors (and V) from the plant's true state.
-    pub truth: Option<TrueStateSample>,
+    /// The errors from the plant's true end-effector pose (and, with disturbed measurements, V
+    /// from its true state): what the verdict judges.
+    pub truth: TrueStateSample,
 }
 
 /// Watches a run: recorders, progress displays.
@@ -93,12 +95,16 @@ pub struct Run {
     pub sample_parameters: super::sample::SampleParameters,
     /// What the controller measures, when the scenario disturbs it.
     pub(super) measurement: Option<Measurement>,
-    /// With a measurement disturbance: the true end-effector's quaternion branches.
-    pub(super) truth: Option<PoseErrorTracker>,
+    /// The true end effector's quaternion branches.
+    pub(super) truth: PoseErrorTracker,
     pub(super) steps_per_tick: usize,
     pub(super) velocity_limits: Vec<f64>,
     pub(super) initial_position_error: f64,
     pub(super) initial_orientation_error: f64,
+    /// The law's sampled-data figure at the start, when it offers one.
+    pub sampled_data: Option<SampledDataCheck>,
+    /// What the run was warned of at set-up (a forced sampled-data check).
+    pub warnings: Vec<String>,
 }
 
 impl Run {
@@ -152,6 +158,58 @@ impl Run {
         data.xfrc_applied_mut()[6 * body..6 * body + 6].copy_from_slice(&wrench);
     }
 
+    /// The force the pulses apply over the physics step [now, now + h): each pulse's force times
+    /// the fraction of the step it overlaps, so that every pulse delivers exactly the impulse
+    /// F·duration it describes, whatever its start and length against the steps. A pulse's first
+    /// step with some overlap is its start event.
+    fn pulse_force(
+        &self,
+        now: f64,
+        started: &mut [bool],
+        observers: &mut [&mut dyn Observer],
+    ) -> Option<Vector3<f64>> {
+        let h = self.plant.timestep();
+        let mut total: Option<Vector3<f64>> = None;
+        for (i, d) in self.scenario.disturbances.iter().enumerate() {
+            let Disturbance::ForcePulse {
+                time,
+                duration,
+                force,
+            } = d
+            else {
+                continue;
+            };
+            let overlap = (now + h).min(time + duration) - now.max(*time);
+            if overlap <= 0.0 {
+                continue;
+            }
+            if !started[i] {
+                started[i] = true;
+                for o in observers.iter_mut() {
+                    o.event(
+                        now,
+                        &Event::ForcePulseStarted {
+                            force: (*force).into(),
+                            duration: *duration,
+                        },
+                    );
+                }
+            }
+            *total.get_or_insert_with(Vector3::zeros) += force * (overlap.min(h) / h);
+        }
+        total
+    }
+
+    /// The sub-task's β on the plant's truth at the current state (NaN without a sub-task or
+    /// where MuJoCo fails).
+    fn true_beta(&mut self) -> f64 {
+        match self.controller.sub_task() {
+            Some(task) => true_beta(&mut self.plant, &task.objective, self.controller.chain())
+                .unwrap_or(f64::NAN),
+            None => f64::NAN,
+        }
+    }
+
     /// The physics steps the run takes to its end: its work, before it starts.
     pub fn physics_steps(&self) -> f64 {
         self.scenario.duration / self.plant.timestep()
@@ -181,28 +239,31 @@ impl Run {
         terms.tracking + kinetic + 0.5 * estimation
     }
 
-    /// Whether the run reports the plant's true errors beside the measured ones (it does when
-    /// the measurements are disturbed).
-    pub fn reports_true_state(&self) -> bool {
-        self.truth.is_some()
+    /// Whether the controller's measurements are disturbed: then V is also evaluated from the
+    /// plant's true state (`lyapunov_true_state`).
+    pub fn measurements_disturbed(&self) -> bool {
+        self.measurement.is_some()
     }
 
-    /// The errors and V from the plant's true state: the site's pose from MuJoCo's own
-    /// kinematics, V from the law's terms at the true θ, θ̇.
+    /// The errors from the plant's true end-effector pose (MuJoCo's kinematics at the true state)
+    /// against the desired pose, and, with disturbed measurements, V from the law's terms at the
+    /// true θ, θ̇.
     fn true_state(
         &mut self,
         t: f64,
         q: &[f64],
         qd: &[f64],
         desired: &DesiredState,
-    ) -> Result<TrueStateSample, MujocoError> {
-        let frame = self.end_effector;
-        let data = self.plant.data_mut();
-        data.kinematics()?;
-        let (position, rotation) = data.frame_pose(&frame)?;
-        let (position, rotation) = (Vector3::from(position), Matrix3::from_row_slice(&rotation));
-        let tracker = self.truth.as_mut().expect("a truth tracker");
-        let errors = tracker.track(&position, &rotation, desired).errors;
+    ) -> Result<TrueStateSample, PlantError> {
+        let (position, rotation) = self.plant.end_effector_pose()?;
+        let errors = self.truth.track(&position, &rotation, desired).errors;
+        if self.measurement.is_none() {
+            return Ok(TrueStateSample {
+                position_error: errors.e_p.norm(),
+                orientation_error: errors.e_v.norm(),
+                lyapunov: None,
+            });
+        }
         let lyapunov = match (
             self.controller.lyapunov_terms(),
             self.controller.lyapunov_terms_at(t, q, qd, desired),
@@ -261,10 +322,11 @@ impl Run {
             }
         }
         let initial_q = self.plant.positions().to_vec();
+        let beta_true_initial = self.true_beta();
         let mut condition_46 = true;
         let disturbances = self.scenario.disturbances.clone();
         let mut payload_attached = vec![false; disturbances.len()];
-        let mut pulse_active = false;
+        let mut pulse_started = vec![false; disturbances.len()];
         let scene_every = ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1);
         let limits = self.plant.torque_limits().to_vec();
         let mut was_saturated = vec![false; n];
@@ -285,7 +347,15 @@ impl Run {
         let mut end = RunEnd::Completed;
 
         // Room for more events than one tick has in practice: pushing them allocates nothing.
-        let mut events: Vec<Event> = Vec::with_capacity(4 * n + 8);
+        let mut events: Vec<Event> = Vec::with_capacity(8 * n + 8);
+        let efforts: Vec<f64> = self
+            .controller
+            .chain()
+            .joints()
+            .iter()
+            .map(|j| j.effort_limit)
+            .collect();
+        let mut limits_monitor = LimitMonitor::new(self.plant.joint_limits(), &efforts);
         'ticks: for k in 0..ticks {
             let t = self.plant.time();
             if cancel.load(Ordering::Relaxed) {
@@ -346,18 +416,12 @@ impl Run {
                 .controller
                 .lyapunov_terms()
                 .map(|terms| self.lyapunov(&q, &terms));
-            let truth = match self.truth.is_some() {
-                false => None,
-                true => match self.true_state(t, &q, &qd, &desired) {
-                    Ok(sample) => Some(sample),
-                    Err(err) => {
-                        end = RunEnd::Diverged {
-                            time: t,
-                            reason: format!("true state: {err}"),
-                        };
-                        break;
-                    }
-                },
+            let truth = match self.true_state(t, &q, &qd, &desired) {
+                Ok(sample) => sample,
+                Err(err) => {
+                    end = plant_end(t, err);
+                    break;
+                }
             };
             let out = self.controller.last_output();
             let sigma_min = sigma.observe(&out.jacobian, exact_sigma);
@@ -376,8 +440,8 @@ impl Run {
             }
             let derived = metrics.add(&MetricSample {
                 time: t,
-                position_error: out.errors.e_p.norm(),
-                orientation_error: out.errors.e_v.norm(),
+                controller_position_error: out.errors.e_p.norm(),
+                controller_orientation_error: out.errors.e_v.norm(),
                 e0: out.errors.e0,
                 filtered_error: out.filtered_error,
                 saturated: &saturated,
@@ -409,6 +473,7 @@ impl Run {
                 was_fast[j] = fast;
             }
             was_saturated.copy_from_slice(&saturated);
+            limits_monitor.observe(t, &q, &applied, &mut events);
             if out.errors.e0 < 0.0 && !negative_e0 {
                 events.push(Event::NegativeE0 { e0: out.errors.e0 });
             }
@@ -471,29 +536,8 @@ impl Run {
                     break 'ticks;
                 }
                 let now = self.plant.time();
-                let pulse = disturbances.iter().find_map(|d| match d {
-                    Disturbance::ForcePulse {
-                        time,
-                        duration,
-                        force,
-                    } if now >= *time && now < time + duration => Some((*force, *duration)),
-                    _ => None,
-                });
-                if let Some((force, duration)) = pulse
-                    && !pulse_active
-                {
-                    for o in observers.iter_mut() {
-                        o.event(
-                            now,
-                            &Event::ForcePulseStarted {
-                                force: force.into(),
-                                duration,
-                            },
-                        );
-                    }
-                }
-                pulse_active = pulse.is_some();
-                self.apply_pulse(pulse.map(|(f, _)| f));
+                let force = self.pulse_force(now, &mut pulse_started, observers);
+                self.apply_pulse(force);
                 if let Some(law) = &self.friction {
                     law.applied(self.plant.velocities(), &mut self.friction_torque);
                     self.plant.apply_joint_forces(&self.friction_torque);
@@ -512,7 +556,17 @@ impl Run {
         let wall_time = wall.elapsed().as_secs_f64();
         let mut metrics = metrics.finish();
         metrics.sigma_exact_evaluations = sigma.exact_evaluations();
-        let results = evaluate(&criteria, &metrics, self.controller.sub_task().is_some());
+        (metrics.joint_limits, metrics.effort) = limits_monitor.finish();
+        let beta_true_final = self.true_beta();
+        if let Some(st) = metrics.sub_task.as_mut() {
+            st.beta_true = BetaTrue::new(beta_true_initial, beta_true_final);
+        }
+        let results = evaluate(
+            &criteria,
+            &metrics,
+            &end,
+            self.controller.sub_task().is_some(),
+        );
         let passed = end == RunEnd::Completed && results.iter().all(|c| c.passed);
         let report = RunReport {
             scenario: self.scenario.name.clone(),
@@ -532,6 +586,8 @@ impl Run {
             true_phi: self.true_phi.as_slice().to_vec(),
             initial_q,
             final_q: self.plant.positions().to_vec(),
+            sampled_data: self.sampled_data.clone(),
+            warnings: self.warnings.clone(),
         };
         for o in observers.iter_mut() {
             o.finish(&report);

@@ -5,6 +5,7 @@ use nalgebra::{DVector, Vector6};
 
 use super::initial::solve_pose;
 use super::measurement::Measurement;
+use super::model_check::{arm_deviation, random_configurations};
 use super::run::{Run, SetupError};
 use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use super::truth::true_parameters;
@@ -18,7 +19,7 @@ use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{
     AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters,
-    OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind,
+    OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind, TorqueLimitSource,
 };
 
 /// Γ laid out like φ.
@@ -58,6 +59,10 @@ impl Run {
                 };
                 scenario.error_at(key, e.to_string())
             })?;
+        let mut chain = chain;
+        if let Some((rotation, translation)) = &scenario.controller.base {
+            chain.place_base(rotation, translation);
+        }
         let n = chain.dof();
         // A campaign's sample: its draws, applied to the scenario now and to the model below.
         let mut sample_parameters = SampleParameters::new();
@@ -154,9 +159,31 @@ impl Run {
             })
             .transpose()?;
         let timestep = model.timestep();
+        let torque_limits = match &scenario.plant.torque_limits {
+            None => None,
+            Some(TorqueLimitSource::Urdf) => {
+                let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
+                if let Some(j) = efforts.iter().position(|e| !e.is_finite()) {
+                    return Err(scenario
+                        .error_at(
+                            "plant.torque_limits",
+                            format!(
+                                "the URDF gives joint {} no effort limit; give the limits in N·m",
+                                chain.joints()[j].name
+                            ),
+                        )
+                        .into());
+                }
+                Some(efforts)
+            }
+            Some(TorqueLimitSource::Values(values)) => {
+                Some(each_joint("plant.torque_limits", values)?)
+            }
+        };
         let options = PlantOptions {
             end_effector: scenario.plant.end_effector.clone(),
             actuators: scenario.plant.actuators,
+            torque_limits,
         };
         let mut plant = MujocoPlant::with_options(model, &options)?;
         if inertias_changed {
@@ -251,10 +278,26 @@ impl Run {
         )
         .angle();
 
+        check_pair(&scenario, &mut plant, &chain, &q0)?;
         let true_phi = true_parameters(&mut plant, &chain)?;
         plant.set_state(&q0, &qd0)?;
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
         let controller = build_controller(&scenario, chain, &q0)?;
+        let period = steps_per_tick as f64 * timestep;
+        let sampled_data = controller.sampled_data(&q0, period);
+        let mut warnings = Vec::new();
+        if let Some(check) = sampled_data.as_ref().filter(|c| !c.passes()) {
+            let text = check.describe(scenario.controller.rate);
+            if !scenario.force {
+                return Err(scenario
+                    .error_at(
+                        "controller.rate",
+                        format!("the gains do not suit the rate: {text} (--force runs it anyway)"),
+                    )
+                    .into());
+            }
+            warnings.push(format!("--force: {text}"));
+        }
         Ok(Self {
             scenario,
             plant,
@@ -264,14 +307,57 @@ impl Run {
             friction,
             friction_torque: vec![0.0; n],
             sample_parameters,
-            truth: measurement.as_ref().map(|_| PoseErrorTracker::default()),
+            truth: PoseErrorTracker::default(),
             measurement,
             steps_per_tick,
             velocity_limits,
             initial_position_error,
             initial_orientation_error,
+            sampled_data,
+            warnings,
         })
     }
+}
+
+/// Configurations besides the start at which the pair is compared before a run.
+const PAIR_CHECK_SAMPLES: usize = 8;
+
+/// The URDF chain and the plant's arm must describe one arm: their tip poses and joint axes are
+/// compared at the start configuration and a few more within the limits, and a run whose pair
+/// differs by more than `[criteria] max_model_mismatch` is refused, naming where and by how much.
+/// Leaves the arm displaced: the caller sets the state.
+fn check_pair(
+    scenario: &Scenario,
+    plant: &mut MujocoPlant,
+    chain: &Chain,
+    q0: &[f64],
+) -> Result<(), SetupError> {
+    let mut configurations = vec![q0.to_vec()];
+    configurations.extend(random_configurations(chain, PAIR_CHECK_SAMPLES, 0x9a1c));
+    let arm = plant.arm().clone();
+    let deviation = arm_deviation(plant.data_mut(), &arm, chain, &configurations)?;
+    let limit = scenario.criteria.max_model_mismatch;
+    if !deviation.exceeds(limit.position, limit.orientation) {
+        return Ok(());
+    }
+    let model = plant.model();
+    Err(scenario
+        .error_at(
+            "controller.urdf",
+            format!(
+                "{} and the plant {} ({}) do not describe one arm: {}, above \
+                 [criteria] max_model_mismatch ({} m, {} rad). Compare them with `mjharness \
+                 check-model` (it also says when a [controller] base placement explains the \
+                 difference)",
+                chain.source(),
+                model.source_name(),
+                arm.end_effector.describe(model),
+                deviation.describe(limit.position, limit.orientation),
+                limit.position,
+                limit.orientation
+            ),
+        )
+        .into())
 }
 
 /// The per-dof arrays of the model a scenario may override.

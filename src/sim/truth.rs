@@ -1,9 +1,12 @@
 //! What only the harness knows: the plant's true parameters, expressed in the controller's φ
-//! layout so that the Lyapunov probe can form φ̃ = φ − φ̂. Never given to the controller.
+//! layout so that the Lyapunov probe can form φ̃ = φ − φ̂, and the sub-task's β on the plant's
+//! truth. Never given to the controller.
 
-use nalgebra::{DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use crate::control::Objective;
 use crate::mujoco::{Data, MujocoError, MujocoPlant};
+use crate::plant::Plant;
 use crate::robot::Chain;
 use crate::robot::parameters::{self, RigidInertia};
 
@@ -54,5 +57,66 @@ pub(super) fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, Mu
         mass: model.body_mass()[body],
         com: Vector3::from(com),
         inertia_com: frame * Matrix3::from_diagonal(&principal) * frame.transpose(),
+    })
+}
+
+/// The sub-task's β as the plant's truth defines it, at the plant's current state: what the
+/// controller's β (from its nominal URDF model) stands for. Impact force with MuJoCo's mass
+/// matrix of the arm's dofs (armature included; joints off the arm held) and its Jacobian;
+/// potential energy with the plant's masses and gravity (every body an arm joint moves);
+/// manipulability with MuJoCo's Jacobian; joint limits and posture with the plant's joint ranges.
+/// Runs `mj_forward` at the current state, which the next step recomputes anyway.
+pub fn true_beta(
+    plant: &mut MujocoPlant,
+    objective: &Objective,
+    chain: &Chain,
+) -> Result<f64, MujocoError> {
+    let q = plant.positions().to_vec();
+    let arm = plant.arm().clone();
+    let model = plant.model().clone();
+    let data = plant.data_mut();
+    data.forward()?;
+    let (jp, jr) = data.frame_jacobian(&arm.end_effector)?;
+    let nv = model.nv();
+    let n = arm.dof();
+    let jacobian = DMatrix::from_fn(6, n, |row, col| {
+        let dof = arm.dofs[col];
+        if row < 3 {
+            jp[row * nv + dof]
+        } else {
+            jr[(row - 3) * nv + dof]
+        }
+    });
+    Ok(match objective {
+        Objective::Manipulability => (&jacobian * jacobian.transpose())
+            .determinant()
+            .max(0.0)
+            .sqrt(),
+        Objective::ImpactForce { direction, .. } => {
+            let full = data.full_mass_matrix();
+            let mass = DMatrix::from_fn(n, n, |i, j| full[arm.dofs[i] * nv + arm.dofs[j]]);
+            let jtu = jacobian.rows(0, 3).tr_mul(direction);
+            match mass.cholesky() {
+                Some(c) => jtu.dot(&c.solve(&jtu)),
+                None => f64::NAN,
+            }
+        }
+        Objective::PotentialEnergy { p_max, .. } => {
+            let gravity = Vector3::from(model.gravity());
+            let mut potential = 0.0;
+            for body in 1..model.nbody() {
+                if arm.joint_moving(&model, body).is_some() {
+                    let inertia = world_inertia(data, body)?;
+                    potential -= inertia.mass * gravity.dot(&inertia.com);
+                }
+            }
+            p_max - potential
+        }
+        Objective::JointLimits | Objective::Posture { .. } => {
+            let ranges = plant.joint_limits().to_vec();
+            let mut with_plant_ranges = chain.clone();
+            with_plant_ranges.set_position_limits(&ranges);
+            objective.beta(&with_plant_ranges, &q)
+        }
     })
 }

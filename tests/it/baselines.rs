@@ -299,6 +299,8 @@ orientation = {{ type = "minimum-jerk-slerp", from = {{ rpy_deg = [180.0, 0.0, 0
 duration = 1.0
 position = {{ type = "hold", point = [0.40, 0.05, 0.45] }}
 orientation = {{ type = "hold", rotation = {{ rpy_deg = [170.0, 10.0, 15.0] }} }}
+[criteria]
+track = false  # the test reads the metrics, not the verdict
 "#,
         plant = plant.display()
     )

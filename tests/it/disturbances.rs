@@ -123,8 +123,8 @@ fn a_sensor_bias_run_reports_and_judges_the_true_error_beside_the_measured_one()
         "[[disturbance]]\nkind = \"measurement\"\nbias_q = [0.0, 0.005, 0.0, 0.0, 0.0, 0.0, 0.0]\nseed = 1",
     );
     let m = &biased.metrics;
-    let measured = m.position_error.window_max;
-    let truth = m.true_position_error.expect("the true error is reported");
+    let measured = m.controller_position_error.window_max;
+    let truth = m.position_error;
     assert!(
         measured < 1e-3,
         "the controller's view converges: {measured:e}"
@@ -142,15 +142,12 @@ fn a_sensor_bias_run_reports_and_judges_the_true_error_beside_the_measured_one()
         .collect();
     assert_eq!(
         failed,
-        [
-            "final-window max true ‖e_p‖ (m)",
-            "final-window max true ‖e_v‖"
-        ],
+        ["final-window max ‖e_p‖ (m)", "final-window max ‖e_v‖"],
         "the criteria judge the true end effector: {:?}",
         biased.criteria
     );
     assert!(
-        m.orientation_error.window_max < 1e-3,
+        m.controller_orientation_error.window_max < 1e-3,
         "the view looks converged"
     );
     assert!(!biased.passed);
@@ -161,8 +158,7 @@ fn a_sensor_bias_run_reports_and_judges_the_true_error_beside_the_measured_one()
         true_state.final_value > view.final_value,
         "{true_state:?} vs {view:?}"
     );
-    // Without a measurement disturbance there is nothing to tell apart.
+    // Without a measurement disturbance the controller sees the true state: no second V.
     let (clean, _) = run_with("");
-    assert!(clean.metrics.true_position_error.is_none());
     assert!(clean.metrics.lyapunov_true_state.is_none());
 }

@@ -27,3 +27,4 @@ mod shipped_scenarios;
 mod subtask;
 mod suite;
 mod trajectory;
+mod truth;

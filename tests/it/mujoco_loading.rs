@@ -142,6 +142,7 @@ fn joints_off_the_arm_are_simulated_and_never_part_of_it() {
     let options = mjharness::mujoco::PlantOptions {
         end_effector: mjharness::mujoco::EndEffectorName::Site("tip".into()),
         actuators: mjharness::mujoco::ActuatorMode::AsModelled,
+        torque_limits: None,
     };
     let mut plant = MujocoPlant::with_options(model, &options).expect("an arm with a side chain");
     assert_eq!(plant.dof(), 2);

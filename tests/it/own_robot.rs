@@ -152,6 +152,7 @@ fn the_arm_is_the_hinge_chain_to_the_end_effector_and_the_gripper_keeps_its_serv
     let options = |actuators| PlantOptions {
         end_effector: EndEffectorName::Body("hand".into()),
         actuators,
+        torque_limits: None,
     };
     let refused = MujocoPlant::with_options(
         gripper_model(dir.path()),
@@ -431,6 +432,7 @@ fn the_torque_conversion_drops_activation_dynamics_and_leaves_other_activations_
     let options = PlantOptions {
         end_effector: EndEffectorName::Site("tip".into()),
         actuators: ActuatorMode::Torque,
+        torque_limits: None,
     };
     let mut plant = MujocoPlant::with_options(model, &options).expect("plant");
     // Force range ±4 times gear 2: the converted motor's torque limit is 8 N·m.

@@ -92,7 +92,17 @@ fn diverging_scenario(dir: &Path) -> std::path::PathBuf {
 fn a_diverging_run_is_reported_and_still_leaves_a_readable_recording() {
     let dir = tempfile::tempdir().expect("temp dir");
     let scenario = diverging_scenario(dir.path());
-    let out = mjharness(&["run", path_str(&scenario), "--out", path_str(dir.path())]);
+    // The sampled-data check refuses these gains; forced, the run diverges as it predicted.
+    let refused = mjharness(&["run", path_str(&scenario), "--out", path_str(dir.path())]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("sampled-data"));
+    let out = mjharness(&[
+        "run",
+        path_str(&scenario),
+        "--out",
+        path_str(dir.path()),
+        "--force",
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(1), "{stdout}");
     assert!(stdout.contains("diverged at t = "), "{stdout}");

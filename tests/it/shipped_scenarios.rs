@@ -1,7 +1,8 @@
 //! Every scenario shipped in `scenarios/` (matrices expanded; a campaign by its sample 0) loads,
 //! runs to the end, meets its own criteria (a campaign's sample need not), and reproduces the
 //! numbers recorded in `tests/golden/shipped-scenarios.json`:
-//! final-window errors and the final φ̂ to 1e-9 relative. A change that is not meant to alter
+//! final-window errors (the controller's view, and the true end effector's from MuJoCo) and the
+//! final φ̂ to 1e-9 relative. A change that is not meant to alter
 //! results must leave them as they are; one that is (a new scenario, a retune) re-records them
 //! with `MJHARNESS_BLESS=1 cargo test --release --test it shipped_scenarios` and says why.
 
@@ -12,13 +13,16 @@ use mjharness::scenario::expand_scenario_file;
 use mjharness::sim::{Run, RunEnd, RunReport};
 use serde::{Deserialize, Serialize};
 
-/// The numbers of one run that must not drift.
+/// The numbers of one run that must not drift. `position_*` and `orientation_*` are the
+/// controller's view (`metrics.controller_*`); `true_*` the plant's true end effector.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Fingerprint {
     position_window_max: f64,
     position_window_rms: f64,
     orientation_window_max: f64,
     orientation_window_rms: f64,
+    true_position_window_max: f64,
+    true_orientation_window_max: f64,
     /// None for a law that does not adapt φ̂.
     final_phi_hat: Option<Vec<f64>>,
 }
@@ -27,10 +31,12 @@ impl Fingerprint {
     fn of(report: &RunReport) -> Self {
         let m = &report.metrics;
         Self {
-            position_window_max: m.position_error.window_max,
-            position_window_rms: m.position_error.window_rms,
-            orientation_window_max: m.orientation_error.window_max,
-            orientation_window_rms: m.orientation_error.window_rms,
+            position_window_max: m.controller_position_error.window_max,
+            position_window_rms: m.controller_position_error.window_rms,
+            orientation_window_max: m.controller_orientation_error.window_max,
+            orientation_window_rms: m.controller_orientation_error.window_rms,
+            true_position_window_max: m.position_error.window_max,
+            true_orientation_window_max: m.orientation_error.window_max,
             final_phi_hat: report.final_phi_hat.clone(),
         }
     }
@@ -63,6 +69,16 @@ fn differences(name: &str, got: &Fingerprint, want: &Fingerprint) -> Vec<String>
             "orientation_window_rms",
             got.orientation_window_rms,
             want.orientation_window_rms,
+        ),
+        (
+            "true_position_window_max",
+            got.true_position_window_max,
+            want.true_position_window_max,
+        ),
+        (
+            "true_orientation_window_max",
+            got.true_orientation_window_max,
+            want.true_orientation_window_max,
         ),
     ];
     for (key, g, w) in scalars {

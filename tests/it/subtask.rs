@@ -296,6 +296,8 @@ position = {{ type = "circle", center = [{cx:.17e}, {cy:.17e}, {cz:.17e}], radiu
 orientation = {{ type = "hold", rotation = {{ quat_wxyz = {quat} }} }}
 [sub_task]
 {sub_task}
+[criteria]
+track = false  # the test reads the metrics, not the verdict
 "#,
         q = list(q0),
         qd = list(qd0),
@@ -567,7 +569,7 @@ fn theorem_2s_bound_is_withheld_exactly_when_46_or_47_fails() {
     };
     assert!(base.condition_47() && (decay_rate(&base) - 5e-3).abs() < 1e-15);
     let feed = |task: &SubTask, fail_at: Option<usize>| {
-        let mut monitor = Theorem2Monitor::new(task, [1.0, 2.0]);
+        let mut monitor = Theorem2Monitor::new(task, 1, [1.0, 2.0]);
         for k in 0..=300 {
             let t = 0.5 + 0.01 * k as f64;
             let js_n = if Some(k) == fail_at { 1e-4 } else { 1e-2 };

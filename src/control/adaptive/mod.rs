@@ -4,12 +4,13 @@
 
 mod gains;
 
-use nalgebra::{DVector, DVectorView, Matrix3, Vector6};
+use nalgebra::{DMatrix, DVector, DVectorView, Matrix3, Vector6};
 
 pub use gains::{Gains, LambdaConvention, UdDotMethod};
 
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, TrackingErrors};
+use super::sampled_data::{self, SampledDataCheck};
 use super::subtask::{SubTask, SubTaskEvaluation, SubTaskWorkspace};
 use super::{ControlError, Controller, LyapunovStateTerms, LyapunovTerms, TickOutput, singular_at};
 use crate::robot::quaternion::skew;
@@ -355,6 +356,21 @@ fn tracking_energy(e: &TrackingErrors) -> f64 {
 impl Controller for TrackingController {
     fn kind(&self) -> &'static str {
         "adaptive"
+    }
+
+    /// dt·λ_max(M̂⁻¹K_r): with the torque K_r r of (29) held over a period, the filtered error
+    /// of the nominal arm obeys M̂ ṙ = −K_r r (the regressor term cancels the rest), whose
+    /// fastest mode the hold makes a forward-Euler step. M̂ is the URDF's nominal M (nominal
+    /// armature included), whatever φ̂(0) is.
+    fn sampled_data(&self, q: &[f64], dt: f64) -> Option<SampledDataCheck> {
+        let mass = self.chain.mass_matrix(q, &self.chain.nominal_parameters());
+        let gain = DMatrix::from_diagonal(&self.gains.kr);
+        Some(SampledDataCheck::new(
+            sampled_data::first_order_figure(&mass, &gain, dt),
+            "dt·λ_max(M̂⁻¹K_r)",
+            "raise [controller] rate, lower [controller.gains] kr, or give the rotor inertia the \
+             URDF lacks ([controller] nominal_armature)",
+        ))
     }
 
     fn chain(&self) -> &Chain {

@@ -12,6 +12,12 @@
 //! it is d̄/(k_s1δ̄). The check uses the running d̄ = max |d| over [t₀, t], so each sample's bound
 //! is known when the sample is.
 //!
+//! What the check can show: with d̄ measured on the run itself, (45) follows from (46) by
+//! Grönwall's inequality for any trajectory whatever, so a violation can only come from what
+//! happens between ticks (the sampling), never from the controller. The bound says something
+//! only when it is below 1 (0 < y_a ≤ 1 always) and below y_a at the window's start
+//! (`informative`); it is reached within a few decay times 1/(2γ).
+//!
 //! (46) is a hypothesis about the run, not a consequence: ‖J_sN‖² = α²y_a²‖N∇β‖², so it can hold
 //! only while y_a > √δ̄ / (α‖N∇β‖), and it fails as β reaches a self-motion maximum (N∇β → 0) —
 //! as the sub-task succeeds. The report says so instead of printing a bound.
@@ -44,12 +50,23 @@ pub struct Theorem2Report {
     pub gamma: f64,
     /// The ultimate bound √(ε/γ) on |y_a| with the window's d̄, when the theorem applies.
     pub bound: Option<f64>,
+    /// The same √(ε/γ), under the name the README uses.
+    pub ultimate_bound: Option<f64>,
+    /// Whether the bound says anything: below 1 (y_a never exceeds 1) and below y_a at the
+    /// window's start.
+    pub informative: bool,
+    /// 1/(2γ), s: the time (45)'s transient takes to shrink by e; beside the window's length.
+    pub decay_time: Option<f64>,
+    pub window_length: f64,
+    /// δ₂ is 2/(k_s1δ̄) (the default), so (47) holds by that choice, not by the gains.
+    pub delta_2_default: bool,
     /// d̄: the largest |J_s(θ̇ − Nh)| in the window.
     pub max_disturbance: f64,
     pub observed_max_y_a: f64,
     /// Smallest (bound of (45)) − |y_a| over the window's ticks, while the theorem applied.
     pub min_margin: Option<f64>,
-    /// Ticks where |y_a| exceeded (45) while the theorem applied: a defect if ever nonzero.
+    /// Ticks where |y_a| exceeded (45) while the theorem applied. With d̄ from the run this can
+    /// only catch the sampling between ticks (see the module's notes).
     pub violations: usize,
     /// Ticks of the window, those where (46) failed, and the smallest ‖J_sN‖² there (the
     /// largest δ̄ the window satisfies).
@@ -58,6 +75,10 @@ pub struct Theorem2Report {
     pub min_js_n_norm_sq: Option<f64>,
 }
 
+/// Added to every reason: what a zero count of violations does and does not show.
+const WHAT_IT_SHOWS: &str = "with d̄ measured on this run, (45) follows from (46) by Grönwall's \
+     inequality for any trajectory, so `violations` can only catch the sampling between ticks";
+
 /// Follows a run's sub-task through the window of Theorem 2.
 #[derive(Debug, Clone)]
 pub struct Theorem2Monitor {
@@ -65,8 +86,12 @@ pub struct Theorem2Monitor {
     gamma: f64,
     delta_bar: f64,
     delta_2: f64,
+    /// δ₂ = 2/(k_s1δ̄): (47) holds by the choice of δ₂.
+    delta_2_optimal: bool,
     alpha: f64,
     active: bool,
+    /// n − 6: without redundancy the sub-task cannot act.
+    redundancy: usize,
     start: Option<(f64, f64)>,
     max_disturbance: f64,
     observed_max_y_a: f64,
@@ -82,14 +107,17 @@ pub struct Theorem2Monitor {
 const EDGE: f64 = 1e-9;
 
 impl Theorem2Monitor {
-    pub fn new(task: &SubTask, window: [f64; 2]) -> Self {
+    /// The monitor of `task` on an arm with `redundancy` = n − 6 over `window`.
+    pub fn new(task: &SubTask, redundancy: usize, window: [f64; 2]) -> Self {
         Self {
             window,
             gamma: decay_rate(task),
             delta_bar: task.delta_bar,
             delta_2: task.delta_2,
+            delta_2_optimal: task.delta_2 == optimal_delta_2(task.gain, task.delta_bar),
             alpha: task.alpha,
             active: task.active,
+            redundancy,
             start: None,
             max_disturbance: 0.0,
             observed_max_y_a: 0.0,
@@ -112,7 +140,7 @@ impl Theorem2Monitor {
 
     /// Whether the theorem has applied on every tick of the window so far.
     fn applies_so_far(&self) -> bool {
-        self.active && self.gamma > 0.0 && self.failed_46 == 0
+        self.active && self.redundancy > 0 && self.gamma > 0.0 && self.failed_46 == 0
     }
 
     /// Adds a tick; returns (45)'s margin, bound − |y_a|, while the theorem applies in the window.
@@ -146,7 +174,9 @@ impl Theorem2Monitor {
 
     pub fn finish(&self) -> Theorem2Report {
         let applies = self.applies_so_far() && self.ticks > 0;
-        let reason = if !self.active {
+        let reason = if self.redundancy == 0 {
+            "the arm has no redundancy (n = 6): I − J⁺J = 0, so the sub-task cannot act".into()
+        } else if !self.active {
             "the sub-task is monitored only (h = 0): Theorem 2 is about the sub-task acting".into()
         } else if self.gamma <= 0.0 {
             format!(
@@ -166,20 +196,33 @@ impl Theorem2Monitor {
                 self.failed_46, self.ticks, self.delta_bar
             )
         } else {
+            let by_choice = if self.delta_2_optimal {
+                " by the choice δ₂ = 2/(k_s1δ̄), which makes (47) hold for any gain"
+            } else {
+                ""
+            };
             format!(
-                "(46) held on all {} ticks of the window and (47) holds (γ = {:.3e})",
+                "(46) held on all {} ticks of the window and (47) holds{by_choice} (γ = {:.3e}); \
+                 {WHAT_IT_SHOWS}",
                 self.ticks, self.gamma
             )
         };
         let bound = applies.then(|| {
             (0.25 * self.delta_2 * self.max_disturbance * self.max_disturbance / self.gamma).sqrt()
         });
+        let y_a_at_start = self.start.map_or(f64::NAN, |(_, y)| y.abs());
+        let informative = bound.is_some_and(|b| b < 1.0 && b < y_a_at_start);
         Theorem2Report {
             applies,
             reason,
             window: self.window,
             gamma: self.gamma,
             bound,
+            ultimate_bound: bound,
+            informative,
+            decay_time: (self.gamma > 0.0).then(|| 0.5 / self.gamma),
+            window_length: self.window[1] - self.window[0],
+            delta_2_default: self.delta_2_optimal,
             max_disturbance: self.max_disturbance,
             observed_max_y_a: self.observed_max_y_a,
             min_margin: if applies { self.min_margin } else { None },

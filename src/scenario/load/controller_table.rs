@@ -1,10 +1,11 @@
 //! Checking `[controller]`: the shared model keys, then the law's own gains and options. A key
 //! that belongs to another law is refused, naming the law it belongs to.
 
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use toml::Spanned;
 
 use super::super::raw::{
-    RawController, RawControllerKind, RawGains, RawInitialParameters, RawLambda, RawUdDot,
+    RawBase, RawController, RawControllerKind, RawGains, RawInitialParameters, RawLambda, RawUdDot,
     ScalarOrList,
 };
 use super::Checker;
@@ -92,8 +93,54 @@ impl Checker<'_> {
             rate,
             nominal_armature: self
                 .per_joint("controller.nominal_armature", &raw.nominal_armature)?,
+            base: raw.base.as_ref().map(|b| self.base(b)).transpose()?,
             law,
         })
+    }
+
+    /// `[controller] base`: xyz (m, default 0) and one of rpy (rad, URDF's fixed-axis roll,
+    /// pitch, yaw) or quat_wxyz (default: no rotation).
+    fn base(
+        &mut self,
+        raw: &Spanned<RawBase>,
+    ) -> Result<(Matrix3<f64>, Vector3<f64>), ScenarioError> {
+        self.remember("controller.base", raw);
+        let span = raw.span();
+        let b = raw.get_ref();
+        let translation = match &b.xyz {
+            Some(v) => self.vector3_at("controller.base.xyz", v, span.clone())?,
+            None => Vector3::zeros(),
+        };
+        let rotation = match (&b.rpy, &b.quat_wxyz) {
+            (Some(_), Some(_)) => {
+                return Err(self.error(
+                    span,
+                    "controller.base",
+                    "give the rotation as rpy or as quat_wxyz, not both",
+                ));
+            }
+            (Some(rpy), None) => {
+                let r = self.vector3_at("controller.base.rpy", rpy, span)?;
+                Rotation3::from_euler_angles(r.x, r.y, r.z).into_inner()
+            }
+            (None, Some(q)) => {
+                let unit = q.len() == 4
+                    && q.iter().all(|x| x.is_finite())
+                    && (q.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs() <= 1e-3;
+                if !unit {
+                    return Err(self.error(
+                        span,
+                        "controller.base.quat_wxyz",
+                        "needs a unit quaternion as 4 finite numbers (w, x, y, z)",
+                    ));
+                }
+                UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+                    .to_rotation_matrix()
+                    .into_inner()
+            }
+            (None, None) => Matrix3::identity(),
+        };
+        Ok((rotation, translation))
     }
 
     /// An error at `span` for `key`, which does not apply to `kind`.

@@ -1,8 +1,36 @@
-//! Checking `[plant.friction]`: the friction law applied to the plant only.
+//! Checking `[plant.friction]`, the friction law applied to the plant only, and `[plant]
+//! torque_limits`.
 
 use super::*;
 
 impl Checker<'_> {
+    pub(super) fn torque_limits(
+        &mut self,
+        raw: &Spanned<RawTorqueLimits>,
+    ) -> Result<TorqueLimitSource, ScenarioError> {
+        const KEY: &str = "plant.torque_limits";
+        self.remember(KEY, raw);
+        let values = match raw.get_ref() {
+            RawTorqueLimits::Named(name) if name == "urdf" => return Ok(TorqueLimitSource::Urdf),
+            RawTorqueLimits::Named(name) => {
+                return Err(self.error(
+                    raw.span(),
+                    KEY,
+                    format!(
+                        "{name:?} is not a source of limits: \"urdf\" (the URDF's efforts) or N·m, \
+                         one value or one per joint"
+                    ),
+                ));
+            }
+            RawTorqueLimits::Values(ScalarOrList::Scalar(x)) => vec![*x],
+            RawTorqueLimits::Values(ScalarOrList::List(v)) => v.clone(),
+        };
+        if values.is_empty() || values.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(self.error(raw.span(), KEY, "needs positive, finite N·m values"));
+        }
+        Ok(TorqueLimitSource::Values(values))
+    }
+
     pub(super) fn friction(&mut self, raw: &RawFriction) -> Result<FrictionLaw, ScenarioError> {
         self.remember("plant.friction", &raw.law);
         let scale = match &raw.scale {
