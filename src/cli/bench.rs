@@ -10,7 +10,7 @@ use super::CommandResult;
 use crate::record::RerunRecorder;
 use crate::scenario::{DEFAULT_SCENARIO, Scenario, expand_scenario_file, load_scenario_str};
 use crate::sim::Run;
-use crate::sim::bench::{closed_loop, controller_alone, plant_alone, trace};
+use crate::sim::bench::{closed_loop, controller_alone, plant_alone, trace, truth_alone};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -59,12 +59,13 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .max(1.0);
     let traced = trace(first);
     let rrd = std::env::temp_dir().join(format!("mjharness-bench-{}.rrd", std::process::id()));
-    let (mut plant, mut tick, mut unrecorded, mut recorded) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut plant, mut tick, mut truth, mut unrecorded, mut recorded) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut simulated = 0.0;
     for _ in 0..repeat {
         plant.push(plant_alone(prepare(&scenario)?, &traced)?);
         tick.push(controller_alone(prepare(&scenario)?, &traced));
+        truth.push(truth_alone(prepare(&scenario)?, &traced)?);
         let (per_step, sim) = closed_loop(prepare(&scenario)?, &mut []);
         unrecorded.push(per_step);
         simulated = sim;
@@ -74,9 +75,10 @@ pub(super) fn run(args: &Args) -> CommandResult {
         recorded.push(per_step);
     }
     let _ = std::fs::remove_file(&rrd);
-    let (plant, tick, unrecorded, recorded) = (
+    let (plant, tick, truth, unrecorded, recorded) = (
         median(plant),
         median(tick),
+        median(truth),
         median(unrecorded),
         median(recorded),
     );
@@ -89,6 +91,8 @@ pub(super) fn run(args: &Args) -> CommandResult {
             "repeats": repeat,
             "mj_step_us": plant * 1e6,
             "tick_us": tick * 1e6,
+            "truth_us": truth * 1e6,
+            "truth_ratio": truth / plant,
             "closed_loop_us": unrecorded * 1e6,
             "recorded_us": recorded * 1e6,
             "tick_ratio": tick / plant,
@@ -115,6 +119,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     };
     row("mj_step, plant alone (per step)", plant);
     row("controller tick alone (per tick)", tick);
+    row("true end-effector pose (per tick)", truth);
     row("closed loop (per step)", unrecorded);
     row("closed loop, recorded (per step)", recorded);
     say!("real-time factor, closed loop without recording: {real_time_factor:.0}x");

@@ -82,6 +82,17 @@ pub fn controller_alone(mut run: Run, trace: &TickTrace) -> f64 {
     start.elapsed().as_secs_f64() / trace.ticks().max(1) as f64
 }
 
+/// Seconds per tick of the truth the verdict judges: the plant's end-effector pose from MuJoCo
+/// (`mj_kinematics`) at each state of `trace`.
+pub fn truth_alone(mut run: Run, trace: &TickTrace) -> Result<f64, PlantError> {
+    let start = Instant::now();
+    for q in &trace.q {
+        run.plant.write_arm_positions(q);
+        std::hint::black_box(run.plant.end_effector_pose()?);
+    }
+    Ok(start.elapsed().as_secs_f64() / trace.ticks().max(1) as f64)
+}
+
 /// Seconds per physics step of the whole closed loop with `observers`, and the simulated time.
 pub fn closed_loop(run: Run, observers: &mut [&mut dyn Observer]) -> (f64, f64) {
     let timestep = run.plant.timestep();
