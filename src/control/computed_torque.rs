@@ -46,11 +46,11 @@ impl TaskSpaceLaw for ComputedTorque {
         null: (f64, f64),
     ) -> Option<ClosedLoop> {
         let n = geometry.projector.nrows();
-        let pinv = DMatrix::from_column_slice(n, 6, geometry.pinv.as_slice());
-        Some(ClosedLoop::acceleration_level(
-            &pinv,
+        Some(ClosedLoop::new(
+            DMatrix::identity(n, n),
+            &DMatrix::from_column_slice(n, 6, geometry.pinv.as_slice()),
             &geometry.projector,
-            geometry,
+            &geometry.kin.jacobian,
             &model.gains,
             null,
         ))

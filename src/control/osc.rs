@@ -97,11 +97,11 @@ impl TaskSpaceLaw for OperationalSpace {
         let lambda = operational_space_inertia(jacobian, &mass_inverse).ok()?;
         let j_bar = dynamically_consistent_inverse(jacobian, &mass_inverse, &lambda);
         let null_map = DMatrix::identity(n, n) - &j_bar * jacobian;
-        let j_bar = DMatrix::from_column_slice(n, 6, j_bar.as_slice());
-        Some(ClosedLoop::acceleration_level(
-            &j_bar,
+        Some(ClosedLoop::new(
+            DMatrix::identity(n, n),
+            &DMatrix::from_column_slice(n, 6, j_bar.as_slice()),
             &null_map,
-            geometry,
+            jacobian,
             &model.gains,
             null,
         ))

@@ -49,13 +49,13 @@ impl TaskSpaceLaw for PdGravity {
     ) -> Option<ClosedLoop> {
         let jacobian = &geometry.kin.jacobian;
         let n = jacobian.ncols();
-        let j = DMatrix::from_column_slice(6, n, jacobian.as_slice());
-        let kd = DMatrix::from_diagonal(&DVector::from_column_slice(model.gains.kd.as_slice()));
-        let kp = DMatrix::from_diagonal(&DVector::from_column_slice(model.gains.kp.as_slice()));
-        Some(ClosedLoop {
-            mass: model.chain.mass_matrix(q, &model.nominal),
-            damping: j.transpose() * &kd * &j + &geometry.projector * null.1,
-            stiffness: j.transpose() * &kp * &j + &geometry.projector * null.0,
-        })
+        Some(ClosedLoop::new(
+            model.chain.mass_matrix(q, &model.nominal),
+            &DMatrix::from_column_slice(6, n, jacobian.as_slice()).transpose(),
+            &geometry.projector,
+            jacobian,
+            &model.gains,
+            null,
+        ))
     }
 }

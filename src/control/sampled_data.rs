@@ -53,15 +53,20 @@ impl SampledDataCheck {
     }
 }
 
-/// dt·|λ|²/(−Re λ) of one continuous-time mode λ (0 for λ = 0, ∞ for an unstable one).
-fn mode_figure(re: f64, im: f64, dt: f64) -> f64 {
-    let magnitude_sq = re * re + im * im;
-    if magnitude_sq <= 1e-18 {
+/// Modes smaller than this fraction of the fastest are the loop's zero modes (a direction
+/// without stiffness), whose computed value is rounding noise of either sign.
+const ZERO_MODE: f64 = 1e-9;
+
+/// dt·|λ|²/(−Re λ) of one continuous-time mode λ: 0 for a zero mode (|λ| ≤ `zero`), ∞ for an
+/// unstable one.
+fn mode_figure(re: f64, im: f64, zero: f64, dt: f64) -> f64 {
+    let magnitude = re.hypot(im);
+    if magnitude <= zero {
         0.0
     } else if re >= 0.0 {
         f64::INFINITY
     } else {
-        dt * magnitude_sq / -re
+        dt * magnitude * magnitude / -re
     }
 }
 
@@ -97,8 +102,10 @@ pub fn second_order_figure(
 }
 
 fn worst_mode(a: &DMatrix<f64>, dt: f64) -> f64 {
-    a.complex_eigenvalues()
+    let modes = a.complex_eigenvalues();
+    let fastest = modes.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    modes
         .iter()
-        .map(|l| mode_figure(l.re, l.im, dt))
+        .map(|l| mode_figure(l.re, l.im, ZERO_MODE * fastest, dt))
         .fold(0.0, f64::max)
 }

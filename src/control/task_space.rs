@@ -8,7 +8,7 @@ use super::pose_error::{PoseErrorTracker, PoseErrors};
 use super::sampled_data::{SampledDataCheck, second_order_figure};
 use super::subtask::{SubTask, SubTaskEvaluation};
 use super::{ControlError, Controller, TickOutput, singular_at};
-use crate::robot::Chain;
+use crate::robot::{Chain, Jacobian};
 use crate::trajectory::DesiredState;
 
 /// Diagonal gains of a task-space PD over [position; orientation].
@@ -94,24 +94,25 @@ pub struct ClosedLoop {
 }
 
 impl ClosedLoop {
-    /// An acceleration-level loop q̈ = −P(K_d J q̇ + K_p J q) − Q(k_d q̇ + k_p q) with the task
-    /// map P (J⁺ or J̄) and the null-space map Q (N or I − J̄J): the nominal model cancels M.
-    pub fn acceleration_level(
+    /// M q̈ = −P(K_d J q̇ + K_p J q) − Q(k_d q̇ + k_p q), with the task map P (n × 6: Jᵀ for a
+    /// torque-level law, J⁺ or J̄ where the nominal model cancels M = I) and the null-space map
+    /// Q (N or I − J̄J) carrying the null-space input's (stiffness, damping) `null`.
+    pub fn new(
+        mass: DMatrix<f64>,
         task_map: &DMatrix<f64>,
         null_map: &DMatrix<f64>,
-        geometry: &Geometry,
+        jacobian: &Jacobian<f64>,
         gains: &TaskSpaceGains,
         null: (f64, f64),
     ) -> Self {
-        let jacobian = &geometry.kin.jacobian;
         let n = jacobian.ncols();
-        let kd = DMatrix::from_diagonal(&DVector::from_column_slice(gains.kd.as_slice()));
-        let kp = DMatrix::from_diagonal(&DVector::from_column_slice(gains.kp.as_slice()));
-        let j = DMatrix::from_column_slice(6, n, jacobian.as_slice());
+        // K J: each gain scales its row of J.
+        let scaled =
+            |k: &Vector6<f64>| DMatrix::from_fn(6, n, |row, col| k[row] * jacobian[(row, col)]);
         Self {
-            mass: DMatrix::identity(n, n),
-            damping: task_map * &kd * &j + null_map * null.1,
-            stiffness: task_map * &kp * &j + null_map * null.0,
+            mass,
+            damping: task_map * scaled(&gains.kd) + null_map * null.1,
+            stiffness: task_map * scaled(&gains.kp) + null_map * null.0,
         }
     }
 }

@@ -66,22 +66,20 @@ impl MujocoPlant {
         let end_effector = EndEffector::resolve(&model, &options.end_effector)
             .map_err(|reason| unsupported(&model, reason))?;
         let limits = options.torque_limits.as_deref();
-        if let Some(limits) = limits {
+        if limits.is_some() || options.actuators == ActuatorMode::Torque {
             let arm =
                 Arm::of(&model, end_effector).map_err(|reason| unsupported(&model, reason))?;
-            if limits.len() != arm.dof() {
+            if let Some(limits) = limits.filter(|l| l.len() != arm.dof()) {
                 return Err(MujocoError::InvalidArgument(format!(
                     "{} torque limits for {} arm joints",
                     limits.len(),
                     arm.dof()
                 )));
             }
-        }
-        if options.actuators == ActuatorMode::Torque {
-            let arm =
-                Arm::of(&model, end_effector).map_err(|reason| unsupported(&model, reason))?;
-            convert_to_torque_motors(&mut model, &arm, limits)
-                .map_err(|reason| unsupported(&model, reason))?;
+            if options.actuators == ActuatorMode::Torque {
+                convert_to_torque_motors(&mut model, &arm, limits)
+                    .map_err(|reason| unsupported(&model, reason))?;
+            }
         }
         Self::build(Arc::new(model), end_effector, limits)
     }

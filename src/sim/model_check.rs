@@ -228,13 +228,10 @@ pub fn arm_deviation(
         anchor: 0.0,
         places: Default::default(),
     };
+    // A NaN deviation (a degenerate frame) is kept: it exceeds every limit.
     let note = |value: f64, best: &mut f64, place: &mut String, what: &dyn Fn() -> String| {
-        if value > *best || value.is_nan() || place.is_empty() {
-            *best = if value.is_nan() {
-                f64::INFINITY
-            } else {
-                value.max(*best)
-            };
+        if value > *best || value.is_nan() {
+            *best = value;
             *place = what();
         }
     };

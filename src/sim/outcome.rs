@@ -165,41 +165,32 @@ pub struct RunReport {
     pub warnings: Vec<String>,
 }
 
-/// The scenario's criteria against the metrics of a run that ended as `end`.
-pub fn evaluate(
-    criteria: &Criteria,
-    m: &Metrics,
-    end: &RunEnd,
-    has_sub_task: bool,
-) -> Vec<CriterionResult> {
-    let mut out = Vec::new();
-    let mut at_most = |name: &str, value: f64, threshold: Option<f64>| {
-        if let Some(threshold) = threshold {
-            out.push(CriterionResult::at_most(name, value, threshold));
-        }
-    };
-    // The criteria judge the plant's true end effector (MuJoCo's pose), never the controller's
-    // view of it, which a wrong model or a sensor bias can make look perfect.
-    at_most(
-        "final-window max ‖e_p‖ (m)",
-        m.position_error.window_max,
-        criteria.max_final_position_error,
-    );
-    at_most(
-        "final-window max ‖e_v‖",
-        m.orientation_error.window_max,
-        criteria.max_final_orientation_error,
-    );
-    // A final window the run never reached has no value: say so rather than print NaN.
-    if m.position_error.window_max.is_nan() {
-        let window_start = m.planned_duration - m.final_window;
-        for c in out.iter_mut().filter(|c| c.value.is_nan()) {
-            c.reason = Some(format!(
-                "not reached: the run stopped at t = {:.4} s, before the final window from \
-                 t = {window_start:.4} s",
-                m.simulated_time
-            ));
-        }
+/// The final-window limits on the plant's true end effector (MuJoCo's pose), never the
+/// controller's view of it, which a wrong model or a sensor bias can make look perfect; a window
+/// the run never reached is said so, and a failure while a joint sat on its limit names it.
+fn tracking_criteria(criteria: &Criteria, m: &Metrics) -> Vec<CriterionResult> {
+    let mut out: Vec<CriterionResult> = [
+        (
+            "final-window max ‖e_p‖ (m)",
+            m.position_error.window_max,
+            criteria.max_final_position_error,
+        ),
+        (
+            "final-window max ‖e_v‖",
+            m.orientation_error.window_max,
+            criteria.max_final_orientation_error,
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(name, value, limit)| limit.map(|l| CriterionResult::at_most(name, value, l)))
+    .collect();
+    for c in out.iter_mut().filter(|c| c.value.is_nan()) {
+        c.reason = Some(format!(
+            "not reached: the run stopped at t = {:.4} s, before the final window from \
+             t = {:.4} s",
+            m.simulated_time,
+            m.planned_duration - m.final_window
+        ));
     }
     let limits = &m.joint_limits;
     if let (Some(joint), Some(first)) = (limits.worst_joint, limits.first_at) {
@@ -209,11 +200,21 @@ pub fn evaluate(
             joint + 1,
             100.0 * limits.fraction_per_joint[joint]
         );
-        // Only the tracking criteria are pushed so far: those are the ones a limit explains.
         for c in out.iter_mut().filter(|c| !c.passed) {
             c.note = Some(note.clone());
         }
     }
+    out
+}
+
+/// The scenario's criteria against the metrics of a run that ended as `end`.
+pub fn evaluate(
+    criteria: &Criteria,
+    m: &Metrics,
+    end: &RunEnd,
+    has_sub_task: bool,
+) -> Vec<CriterionResult> {
+    let mut out = tracking_criteria(criteria, m);
     let mut at_most = |name: &str, value: f64, threshold: Option<f64>| {
         if let Some(threshold) = threshold {
             out.push(CriterionResult::at_most(name, value, threshold));

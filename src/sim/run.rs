@@ -239,12 +239,6 @@ impl Run {
         terms.tracking + kinetic + 0.5 * estimation
     }
 
-    /// Whether the controller's measurements are disturbed: then V is also evaluated from the
-    /// plant's true state (`lyapunov_true_state`).
-    pub fn measurements_disturbed(&self) -> bool {
-        self.measurement.is_some()
-    }
-
     /// The errors from the plant's true end-effector pose (MuJoCo's kinematics at the true state)
     /// against the desired pose, and, with disturbed measurements, V from the law's terms at the
     /// true θ, θ̇.

@@ -23,22 +23,32 @@ fn default_with(edit: impl Fn(String) -> String) -> Scenario {
     scenario(&edit(DEFAULT_SCENARIO.to_string()))
 }
 
-/// Records each tick's time, true θ and true errors, and the events.
+/// One tick as the loop reported it.
+struct TickRecord {
+    time: f64,
+    /// The plant's true θ.
+    q: Vec<f64>,
+    true_position_error: f64,
+    true_orientation_error: f64,
+    applied_torque: Vec<f64>,
+}
+
+/// Records every tick and the events.
 #[derive(Default)]
 struct Trace {
-    ticks: Vec<(f64, Vec<f64>, f64, f64, Vec<f64>)>,
+    ticks: Vec<TickRecord>,
     events: Vec<(f64, Event)>,
 }
 
 impl Observer for Trace {
     fn tick(&mut self, s: &TickSample<'_>) {
-        self.ticks.push((
-            s.time,
-            s.q.to_vec(),
-            s.truth.position_error,
-            s.truth.orientation_error,
-            s.applied_torque.to_vec(),
-        ));
+        self.ticks.push(TickRecord {
+            time: s.time,
+            q: s.q.to_vec(),
+            true_position_error: s.truth.position_error,
+            true_orientation_error: s.truth.orientation_error,
+            applied_torque: s.applied_torque.to_vec(),
+        });
     }
     fn event(&mut self, time: f64, event: &Event) {
         self.events.push((time, event.clone()));
@@ -75,7 +85,9 @@ fn the_true_error_is_mujocos_site_pose_against_the_desired_pose_at_every_tick() 
         std::sync::Arc::new(Model::from_file(&crate_path("models/panda.xml")).expect("model"));
     let site = EndEffector::Site(0);
     let mut data = Data::new(model.clone()).expect("data");
-    for (t, q, ep, ev, _) in trace.ticks.iter().step_by(97) {
+    for tick in trace.ticks.iter().step_by(97) {
+        let (t, q) = (&tick.time, &tick.q);
+        let (ep, ev) = (&tick.true_position_error, &tick.true_orientation_error);
         data.qpos_mut().copy_from_slice(q);
         data.kinematics().expect("kinematics");
         let (p, r) = data.frame_pose(&site).expect("pose");
@@ -100,8 +112,8 @@ fn the_true_error_is_mujocos_site_pose_against_the_desired_pose_at_every_tick() 
         trace
             .ticks
             .iter()
-            .filter(|x| x.0 >= 1.0 - 1e-12)
-            .map(|x| x.2)
+            .filter(|x| x.time >= 1.0 - 1e-12)
+            .map(|x| x.true_position_error)
             .fold(0.0, f64::max)
     );
     // The shipped pair describes one arm: the controller's view agrees with the truth.
@@ -280,8 +292,16 @@ fn a_motor_without_a_torque_limit_takes_the_urdf_efforts_and_effort_is_measured(
             .map(|(t, e)| t.abs() / e)
             .fold(0.0, f64::max)
     };
-    let worst = trace.ticks.iter().map(|x| ratio(&x.4)).fold(0.0, f64::max);
-    let over = trace.ticks.iter().filter(|x| ratio(&x.4) > 1.0).count();
+    let worst = trace
+        .ticks
+        .iter()
+        .map(|x| ratio(&x.applied_torque))
+        .fold(0.0, f64::max);
+    let over = trace
+        .ticks
+        .iter()
+        .filter(|x| ratio(&x.applied_torque) > 1.0)
+        .count();
     let e = &report.metrics.effort;
     assert_eq!(e.worst_ratio, worst);
     assert_eq!(e.fraction, over as f64 / trace.ticks.len() as f64);
@@ -313,13 +333,21 @@ fn effort_above_the_urdf_is_an_event_and_a_metric() {
             .map(|(t, e)| t.abs() / e)
             .fold(0.0, f64::max)
     };
-    let over = trace.ticks.iter().filter(|x| ratio(&x.4) > 1.0).count();
+    let over = trace
+        .ticks
+        .iter()
+        .filter(|x| ratio(&x.applied_torque) > 1.0)
+        .count();
     let e = &report.metrics.effort;
     assert!(over > 0);
     assert_eq!(e.fraction, over as f64 / trace.ticks.len() as f64);
     assert_eq!(
         e.worst_ratio,
-        trace.ticks.iter().map(|x| ratio(&x.4)).fold(0.0, f64::max)
+        trace
+            .ticks
+            .iter()
+            .map(|x| ratio(&x.applied_torque))
+            .fold(0.0, f64::max)
     );
     assert!(
         trace
@@ -342,7 +370,7 @@ fn a_joint_on_its_limit_is_an_event_a_metric_and_named_by_the_verdict() {
     let text = DEFAULT_SCENARIO.replace("model = \"builtin:panda\"", "model = \"narrow.xml\"");
     let s = load_scenario_str("limit.toml", &text, dir.path()).expect("scenario");
     let (report, trace) = run(s);
-    let on_limit = trace.ticks.iter().filter(|x| x.1[3] >= -2.2 - 1e-3).count();
+    let on_limit = trace.ticks.iter().filter(|x| x.q[3] >= -2.2 - 1e-3).count();
     let jl = &report.metrics.joint_limits;
     assert!(on_limit > 0);
     assert_eq!(
@@ -384,10 +412,7 @@ fn gains_too_stiff_for_the_rate_are_refused_and_really_fail_when_forced() {
     let nominal = Run::prepare(default_with(|t| t)).expect("setup");
     let figure_1khz = nominal.sampled_data.as_ref().expect("figure").figure;
     let chain = nominal.controller.chain();
-    let mass = chain.mass_matrix(
-        &nominal.plant.positions().to_vec(),
-        &chain.nominal_parameters(),
-    );
+    let mass = chain.mass_matrix(nominal.plant.positions(), &chain.nominal_parameters());
     let kr = nalgebra::DVector::from_vec(vec![40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 8.0]);
     let root = nalgebra::DMatrix::from_diagonal(&kr.map(f64::sqrt));
     let sym = &root * mass.clone().try_inverse().expect("M̂⁻¹") * &root;
@@ -418,14 +443,35 @@ fn gains_too_stiff_for_the_rate_are_refused_and_really_fail_when_forced() {
 }
 
 #[test]
-fn a_baseline_too_stiff_for_its_rate_is_refused() {
+fn a_baseline_too_stiff_for_its_rate_is_refused_and_fails_on_the_arm_it_models() {
+    // PD + gravity on a plant without rotor inertia, the arm its nominal model describes: the
+    // figure at 1 kHz (1.65) passes and so does the run; at 500 Hz (3.3) it is refused, and forced
+    // the run saturates on almost every tick.
     let text =
         std::fs::read_to_string(crate_path("scenarios/pd-gravity.toml")).expect("pd-gravity");
-    let slow = text.replace("rate = 1000.0", "rate = 200.0");
-    assert_ne!(slow, text);
-    let s = load_scenario_str("pd.toml", &slow, &crate_path("scenarios")).expect("scenario");
-    let message = setup_error(s);
+    let bare = text.replace("[plant]\n", "[plant]\narmature = 0.0\n");
+    let at = |rate: &str| {
+        let t = bare.replace("rate = 1000.0", rate);
+        load_scenario_str("pd.toml", &t, &crate_path("scenarios")).expect("scenario")
+    };
+    let (fast, _) = run(at("rate = 1000.0"));
+    assert!(fast.passed, "{:?}", fast.criteria);
+    let figure = fast.sampled_data.as_ref().expect("figure").figure;
+    assert!(
+        figure < SAMPLED_DATA_LIMIT && 2.0 * figure > SAMPLED_DATA_LIMIT,
+        "{figure}"
+    );
+    let message = setup_error(at("rate = 500.0"));
     assert!(message.contains("fastest closed-loop mode"), "{message}");
+    let mut forced = at("rate = 500.0");
+    forced.force = true;
+    let (slow, _) = run(forced);
+    assert!(!slow.passed);
+    assert!(
+        slow.metrics.saturation_any > 0.5,
+        "{}",
+        slow.metrics.saturation_any
+    );
 }
 
 #[test]
@@ -535,20 +581,20 @@ fn a_final_window_the_run_never_reached_says_so_instead_of_nan() {
     );
 }
 
+/// A shipped scenario, 1 s long with a 0.5 s final window.
+fn shipped_shortened(file: &str) -> Scenario {
+    let text = std::fs::read_to_string(crate_path(&format!("scenarios/{file}"))).expect("file");
+    let text = text
+        .replace("duration = 10.0", "duration = 1.0")
+        .replace("final_window = 2.0", "final_window = 0.5");
+    load_scenario_str(file, &text, &crate_path("scenarios")).expect("scenario")
+}
+
 #[test]
 fn the_sub_tasks_true_beta_is_mujocos_quantity() {
     // Manipulability: the plant's kinematics equal the URDF's, so the true β equals the
     // controller's own β at the same θ.
-    let text =
-        std::fs::read_to_string(crate_path("scenarios/subtask-manipulability.toml")).expect("file");
-    let s = load_scenario_str(
-        "m.toml",
-        &text
-            .replace("duration = 10.0", "duration = 1.0")
-            .replace("final_window = 2.0", "final_window = 0.5"),
-        &crate_path("scenarios"),
-    )
-    .expect("scenario");
+    let s = shipped_shortened("subtask-manipulability.toml");
     let (report, _) = run(s);
     let st = report.metrics.sub_task.as_ref().expect("sub-task");
     assert!(
@@ -561,16 +607,7 @@ fn the_sub_tasks_true_beta_is_mujocos_quantity() {
 
     // Impact force: with the plant's true φ (armature included) in the controller's formula,
     // uᵀJ_pM⁻¹J_pᵀu matches the value from MuJoCo's mj_fullM.
-    let text =
-        std::fs::read_to_string(crate_path("scenarios/subtask-impact-force.toml")).expect("file");
-    let s = load_scenario_str(
-        "i.toml",
-        &text
-            .replace("duration = 10.0", "duration = 1.0")
-            .replace("final_window = 2.0", "final_window = 0.5"),
-        &crate_path("scenarios"),
-    )
-    .expect("scenario");
+    let s = shipped_shortened("subtask-impact-force.toml");
     let prepared = Run::prepare(s).expect("setup");
     let true_phi = prepared.true_phi.clone();
     let objective = prepared
@@ -602,16 +639,7 @@ fn the_sub_tasks_true_beta_is_mujocos_quantity() {
     );
 
     // Potential energy: the gain equals the fall of MuJoCo's own potential energy (mj_energy).
-    let text = std::fs::read_to_string(crate_path("scenarios/subtask-potential-energy.toml"))
-        .expect("file");
-    let s = load_scenario_str(
-        "p.toml",
-        &text
-            .replace("duration = 10.0", "duration = 1.0")
-            .replace("final_window = 2.0", "final_window = 0.5"),
-        &crate_path("scenarios"),
-    )
-    .expect("scenario");
+    let s = shipped_shortened("subtask-potential-energy.toml");
     let (report, _) = run(s);
     let st = report.metrics.sub_task.as_ref().expect("sub-task");
     let mut model = Model::from_file(&crate_path("models/panda.xml")).expect("model");
