@@ -10,7 +10,7 @@ use super::CommandResult;
 use crate::record::RerunRecorder;
 use crate::scenario::{DEFAULT_SCENARIO, Scenario, expand_scenario_file, load_scenario_str};
 use crate::sim::Run;
-use crate::sim::bench::{closed_loop, controller_alone, plant_alone, trace, truth_alone};
+use crate::sim::bench::{closed_loop, controller_alone, plant_alone, trace};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -63,9 +63,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut simulated = 0.0;
     for _ in 0..repeat {
-        plant.push(plant_alone(prepare(&scenario)?, &traced)?);
+        let bare = plant_alone(prepare(&scenario)?, &traced, false)?;
+        plant.push(bare);
         tick.push(controller_alone(prepare(&scenario)?, &traced));
-        truth.push(truth_alone(prepare(&scenario)?, &traced)?);
+        // What reading the true pose adds to the plant's steps, per tick.
+        let with_truth = plant_alone(prepare(&scenario)?, &traced, true)?;
+        truth.push((with_truth - bare) * steps_per_tick);
         let (per_step, sim) = closed_loop(prepare(&scenario)?, &mut []);
         unrecorded.push(per_step);
         simulated = sim;
@@ -109,17 +112,17 @@ pub(super) fn run(args: &Args) -> CommandResult {
         scenario.name,
         traced.ticks()
     );
-    say!("{:<34} {:>12} {:>10}", "", "time", "÷ mj_step");
+    say!("{:<40} {:>12} {:>10}", "", "time", "÷ mj_step");
     let row = |what: &str, seconds: f64| {
         say!(
-            "{what:<34} {:>9.2} µs {:>10.2}",
+            "{what:<40} {:>9.2} µs {:>10.2}",
             seconds * 1e6,
             seconds / plant
         );
     };
     row("mj_step, plant alone (per step)", plant);
     row("controller tick alone (per tick)", tick);
-    row("true end-effector pose (per tick)", truth);
+    row("true end-effector pose, added (per tick)", truth);
     row("closed loop (per step)", unrecorded);
     row("closed loop, recorded (per step)", recorded);
     say!("real-time factor, closed loop without recording: {real_time_factor:.0}x");

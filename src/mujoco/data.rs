@@ -25,6 +25,10 @@ pub struct Data {
     raw: NonNull<ffi::mjData>,
     model: Arc<Model>,
     poisoned: bool,
+    /// `mj_step1` has run at the current state (see [`Data::begin_step`]): the time and the
+    /// divergence counts from before it, for the `mj_step2` that completes the step. Anything
+    /// that moves the state or the model's constants clears it.
+    begun_step: Option<(f64, [c_int; DIVERGENCE_WARNINGS.len()])>,
 }
 
 // SAFETY: an `mjData` is owned memory used only through `&mut self` (or read through `&self`);
@@ -61,6 +65,7 @@ impl Data {
                 raw,
                 model,
                 poisoned: false,
+                begun_step: None,
             }),
             _ => Err(MujocoError::Engine {
                 call: "mj_makeData",
@@ -94,6 +99,7 @@ impl Data {
         // SAFETY: `mj_resetData` only writes the arrays of `raw` and never raises an error.
         unsafe { ffi::mj_resetData(self.model.as_ptr(), self.raw.as_ptr()) };
         self.poisoned = false;
+        self.begun_step = None;
     }
 
     /// Welds a rigid payload to `body` (mass kg, centre of mass and principal moments about it in
@@ -169,6 +175,7 @@ impl Data {
     /// Needs sole ownership of the model (the plant's own).
     pub fn recompute_constants(&mut self) -> Result<(), MujocoError> {
         self.check_usable()?;
+        self.begun_step = None;
         let model = Arc::get_mut(&mut self.model).ok_or_else(|| {
             MujocoError::InvalidArgument(
                 "the model is shared; recomputing its constants needs the plant's own model".into(),
@@ -188,12 +195,41 @@ impl Data {
         self.finish_call("mj_setConst", status, &err)
     }
 
-    /// One physics step (`mj_step`), checked for engine errors and divergence.
+    /// One physics step, checked for engine errors and divergence: `mj_step`, or `mj_step2` when
+    /// [`Data::begin_step`] already ran its first half at this state.
     pub fn step(&mut self) -> Result<(), MujocoError> {
-        let before = self.time();
-        let warnings_before = self.divergence_counts();
-        self.call("mj_step", ffi::mj_step)?;
-        self.check_divergence(before, warnings_before)
+        match self.begun_step.take() {
+            Some((before, warnings_before)) => {
+                self.call("mj_step2", ffi::mj_step2)?;
+                self.check_divergence(before, warnings_before)
+            }
+            None => {
+                let before = self.time();
+                let warnings_before = self.divergence_counts();
+                self.call("mj_step", ffi::mj_step)?;
+                self.check_divergence(before, warnings_before)
+            }
+        }
+    }
+
+    /// Runs the first half of the next step now (`mj_step1`: positions and velocities, so the
+    /// frames, sites and Jacobians are those of the current state), where splitting changes
+    /// nothing: with the Euler and implicit integrators `mj_step1` + `mj_step2` is `mj_step`
+    /// (same stages, same order), and controls and applied forces set in between act in
+    /// `mj_step2`. With RK4 (whose split falls back to Euler) it runs `mj_kinematics` instead.
+    /// Either way the world poses are current afterwards; the work of `mj_step1` is not repeated
+    /// by the next [`Data::step`].
+    pub fn begin_step(&mut self) -> Result<(), MujocoError> {
+        if self.begun_step.is_some() {
+            return Ok(());
+        }
+        if self.model.integrator() == Some(super::model::Integrator::Rk4) {
+            return self.frame_kinematics();
+        }
+        let before = (self.time(), self.divergence_counts());
+        self.call("mj_step1", ffi::mj_step1)?;
+        self.begun_step = Some(before);
+        Ok(())
     }
 
     /// `mj_forward`: positions to accelerations, without integrating.
@@ -207,7 +243,7 @@ impl Data {
     }
 
     /// `mj_kinematics` alone: the world poses of bodies, sites and geoms at the current `qpos`.
-    pub fn frame_kinematics(&mut self) -> Result<(), MujocoError> {
+    fn frame_kinematics(&mut self) -> Result<(), MujocoError> {
         self.call("mj_kinematics", ffi::mj_kinematics)
     }
 
@@ -353,6 +389,7 @@ impl Data {
         // SAFETY: the key id is in range, so MuJoCo raises no error; it only writes `raw`'s arrays.
         unsafe { ffi::mj_resetDataKeyframe(self.model.as_ptr(), self.raw.as_ptr(), id) };
         self.poisoned = false;
+        self.begun_step = None;
         self.forward()
     }
 
@@ -443,10 +480,12 @@ impl Data {
         self.array(self.raw().qfrc_inverse, self.model.nv())
     }
     pub fn qpos_mut(&mut self) -> &mut [f64] {
+        self.begun_step = None;
         let (ptr, n) = (self.raw().qpos, self.model.nq());
         self.array_mut(ptr, n)
     }
     pub fn qvel_mut(&mut self) -> &mut [f64] {
+        self.begun_step = None;
         let (ptr, n) = (self.raw().qvel, self.model.nv());
         self.array_mut(ptr, n)
     }

@@ -327,14 +327,15 @@ impl Plant for MujocoPlant {
         &self.joint_limits
     }
 
-    /// `mj_kinematics` at the current state, then the end-effector frame's pose.
+    /// The end-effector frame's pose after the first half of the next step ([`Data::begin_step`]),
+    /// whose work the step then reuses: the truth costs no second pass of the kinematics.
     fn end_effector_pose(&mut self) -> Result<(Vector3<f64>, Matrix3<f64>), PlantError> {
         let engine = |err: MujocoError, time: f64| PlantError::Engine {
             time,
             message: err.to_string(),
         };
         let time = self.data.time();
-        self.data.frame_kinematics().map_err(|e| engine(e, time))?;
+        self.data.begin_step().map_err(|e| engine(e, time))?;
         let (p, r) = self
             .data
             .frame_pose(&self.arm.end_effector)

@@ -39,7 +39,7 @@ pub fn blueprint(contents: Contents) -> Blueprint {
     .with_row_shares([3.0, 1.0]);
     let mut views = vec![
         series(
-            "convergence: log₁₀ ‖e_p‖ (m) and log₁₀ ‖e_v‖, true and the controller's",
+            "log₁₀ ‖e_p‖ (m), ‖e_v‖: true and controller's",
             &["/errors/log10_true", "/errors/log10"],
         ),
         series(

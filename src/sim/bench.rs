@@ -44,12 +44,16 @@ pub fn trace(run: Run) -> TickTrace {
 }
 
 /// Seconds per physics step of the plant alone: a freshly prepared `run`'s plant stepped with the
-/// torques `trace` applied, held over each control period as the closed loop holds them.
-pub fn plant_alone(mut run: Run, trace: &TickTrace) -> Result<f64, PlantError> {
+/// torques `trace` applied, held over each control period as the closed loop holds them; with
+/// `truth`, the true end-effector pose is read at each tick as the loop reads it.
+pub fn plant_alone(mut run: Run, trace: &TickTrace, truth: bool) -> Result<f64, PlantError> {
     let steps_per_tick = run.steps_per_tick;
     let start = Instant::now();
     let mut steps = 0usize;
     for torque in &trace.applied {
+        if truth {
+            std::hint::black_box(run.plant.end_effector_pose()?);
+        }
         run.plant.apply_torques(torque)?;
         for _ in 0..steps_per_tick {
             run.plant.step()?;
@@ -80,17 +84,6 @@ pub fn controller_alone(mut run: Run, trace: &TickTrace) -> f64 {
         }
     }
     start.elapsed().as_secs_f64() / trace.ticks().max(1) as f64
-}
-
-/// Seconds per tick of the truth the verdict judges: the plant's end-effector pose from MuJoCo
-/// (`mj_kinematics`) at each state of `trace`.
-pub fn truth_alone(mut run: Run, trace: &TickTrace) -> Result<f64, PlantError> {
-    let start = Instant::now();
-    for q in &trace.q {
-        run.plant.write_arm_positions(q);
-        std::hint::black_box(run.plant.end_effector_pose()?);
-    }
-    Ok(start.elapsed().as_secs_f64() / trace.ticks().max(1) as f64)
 }
 
 /// Seconds per physics step of the whole closed loop with `observers`, and the simulated time.

@@ -647,6 +647,12 @@ fn theorem_2s_bound_holds_sample_by_sample_where_it_applies() {
             "{name}: {bound} vs {}",
             t2.observed_max_y_a
         );
+        assert_eq!(t2.ultimate_bound, Some(bound));
+        assert_eq!(t2.decay_time, Some(0.5 / t2.gamma), "{name}: 1/(2γ)");
+        assert_eq!(t2.window_length, t2.window[1] - t2.window[0]);
+        // With δ̄ chosen a priori, the bound is at least 1, which |y_a| ≤ 1 always meets: the
+        // theorem applies but says nothing about these runs.
+        assert!(bound >= 1.0 && !t2.informative, "{name}: {bound}");
         // Every tick of the window has its margin, and every margin is positive.
         assert_eq!(c.theorem2_margin.len(), t2.ticks, "{name}");
         assert!(

@@ -674,3 +674,65 @@ fn run_refuses_a_mismatched_pair_with_exit_2_naming_check_model() {
     assert!(err.contains("check-model") && err.contains("1.07"), "{err}");
     assert!(!dir.path().join("o/summary.json").exists());
 }
+
+/// Steps a fresh Panda plant 500 times with fixed torques; with `read_truth`, reads the true
+/// end-effector pose before every step, as the closed loop does.
+fn stepped(integrator: &str, read_truth: bool) -> (Vec<f64>, Vec<f64>, usize) {
+    let model = panda_model_edited(|t| {
+        t.replace(
+            "integrator=\"Euler\"",
+            &format!("integrator=\"{integrator}\""),
+        )
+    });
+    let mut plant = mjharness::mujoco::MujocoPlant::new(std::sync::Arc::new(model)).expect("plant");
+    plant
+        .set_state(&[0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.8], &[0.1; 7])
+        .expect("state");
+    let mut reads = 0;
+    for k in 0..500 {
+        if read_truth {
+            plant.end_effector_pose().expect("pose");
+            reads += 1;
+        }
+        if k == 250 {
+            // A joint angle written after the pose was read, with nothing recomputed (in both
+            // runs): the step must start from it, not finish the half step begun before.
+            plant.data_mut().qpos_mut()[3] += 1e-3;
+        }
+        plant
+            .apply_torques(&[5.0, -3.0, 2.0, 1.0, 0.5, -0.5, 0.2])
+            .expect("torques");
+        plant.step().expect("step");
+    }
+    (
+        plant.positions().to_vec(),
+        plant.velocities().to_vec(),
+        reads,
+    )
+}
+
+#[test]
+fn reading_the_true_pose_leaves_the_simulation_exactly_as_it_was() {
+    for integrator in ["Euler", "implicit", "RK4"] {
+        let (q, qd, _) = stepped(integrator, false);
+        let (q_read, qd_read, reads) = stepped(integrator, true);
+        assert_eq!(q, q_read, "{integrator}: bit-identical positions");
+        assert_eq!(qd, qd_read, "{integrator}: bit-identical velocities");
+        assert_eq!(reads, 500);
+    }
+    // The pose read is MuJoCo's kinematics of that state (an independent Data posed there).
+    let model =
+        std::sync::Arc::new(Model::from_file(&crate_path("models/panda.xml")).expect("model"));
+    let mut plant = mjharness::mujoco::MujocoPlant::new(model.clone()).expect("plant");
+    let q = [0.3, -0.2, 0.1, -1.9, 0.2, 1.5, -0.4];
+    plant.set_state(&q, &[0.2; 7]).expect("state");
+    plant.apply_torques(&[1.0; 7]).expect("torques");
+    plant.step().expect("step");
+    let (p, r) = plant.end_effector_pose().expect("pose");
+    let mut data = Data::new(model).expect("data");
+    data.qpos_mut().copy_from_slice(plant.positions());
+    data.kinematics().expect("kinematics");
+    let (p_ref, r_ref) = data.frame_pose(&EndEffector::Site(0)).expect("pose");
+    assert_eq!(p, Vector3::from(p_ref));
+    assert_eq!(r, Matrix3::from_row_slice(&r_ref));
+}

@@ -197,7 +197,7 @@ impl Theorem2Monitor {
             )
         } else {
             let by_choice = if self.delta_2_optimal {
-                " by the choice δ₂ = 2/(k_s1δ̄), which makes (47) hold for any gain"
+                " by the choice δ₂ = 2/(k_s1δ̄), as it does for any gain"
             } else {
                 ""
             };
