@@ -295,16 +295,24 @@ fn campaign_verdict_row(case: &CampaignCase, junit: &JunitCase) -> VerdictRow {
 /// The metrics a CI dashboard shows beside a case.
 fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
     let m = &report.metrics;
+    // A window the run never reached has no value to show.
+    let window = |value: f64| match value.is_nan() {
+        true => format!(
+            "not reached: the run stopped at t = {:.4} s",
+            m.simulated_time
+        ),
+        false => format!("{value:e}"),
+    };
     let mut out = vec![
         ("controller".to_string(), report.controller.clone()),
         ("end".to_string(), report.end.describe()),
         (
             "final_window_max_position_error_m".to_string(),
-            format!("{:e}", m.position_error.window_max),
+            window(m.position_error.window_max),
         ),
         (
             "final_window_max_orientation_error".to_string(),
-            format!("{:e}", m.orientation_error.window_max),
+            window(m.orientation_error.window_max),
         ),
         ("min_sigma".to_string(), format!("{:e}", m.min_sigma)),
         ("saturation".to_string(), format!("{:e}", m.saturation_any)),

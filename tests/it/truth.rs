@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use mjharness::control::SAMPLED_DATA_LIMIT;
 use mjharness::mujoco::{Data, EndEffector, Model};
 use mjharness::plant::Plant;
-use mjharness::scenario::{DEFAULT_SCENARIO, Scenario, load_scenario_str};
+use mjharness::scenario::{DEFAULT_SCENARIO, Scenario, load_scenario_file, load_scenario_str};
 use mjharness::sim::{Event, Observer, Run, RunEnd, RunReport, TickSample};
 use nalgebra::{Matrix3, Vector3};
 
@@ -735,4 +735,116 @@ fn reading_the_true_pose_leaves_the_simulation_exactly_as_it_was() {
     let (p_ref, r_ref) = data.frame_pose(&EndEffector::Site(0)).expect("pose");
     assert_eq!(p, Vector3::from(p_ref));
     assert_eq!(r, Matrix3::from_row_slice(&r_ref));
+}
+
+fn gen3(file: &str) -> String {
+    crate_path(&format!("tests/it/fixtures/kinova_gen3/{file}"))
+        .to_str()
+        .expect("utf-8")
+        .to_string()
+}
+
+#[test]
+fn the_published_gen3_pair_agrees_up_to_its_rounded_constants() {
+    // Kinova's URDF writes rotations to 5 digits (1.5708): some 2e-5 rad and 9 µm from
+    // Menagerie's MJCF (shared/published/README.md), which is rounding, not another arm.
+    let args = [
+        "check-model",
+        "--mjcf",
+        &gen3("gen3.xml"),
+        "--integrator",
+        "implicit",
+        "--site",
+        "pinch_site",
+        "--keyframe",
+        "home",
+        "--urdf",
+        &gen3("gen3.urdf"),
+        "--tip",
+        "end_effector_link",
+    ]
+    .map(str::to_string);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = mjharness(&args);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("up to rounding"), "{text}");
+    let strict: Vec<&str> = args
+        .iter()
+        .copied()
+        .chain(["--tolerance", "1e-6"])
+        .collect();
+    assert_eq!(mjharness(&strict).status.code(), Some(1));
+}
+
+#[test]
+fn the_panda_gains_on_the_gen3_are_refused_at_its_rate_and_really_fail_when_forced() {
+    // No armature in Menagerie's Gen3: the Panda's K_r is 13 times too stiff for 1 kHz.
+    let load = || {
+        load_scenario_file(&crate_path("tests/it/fixtures/kinova_gen3/circle.toml"))
+            .expect("scenario")
+    };
+    let message = setup_error(load());
+    assert!(message.contains("dt·λ_max(M̂⁻¹K_r) = 13."), "{message}");
+    let mut forced = load();
+    forced.force = true;
+    let (report, _) = run(forced);
+    assert!(!report.passed);
+    assert!(
+        report.metrics.saturation_any > 0.99,
+        "{}",
+        report.metrics.saturation_any
+    );
+    let sigma = report
+        .criteria
+        .iter()
+        .find(|c| c.name.contains("σ"))
+        .expect("σ criterion");
+    let note = sigma.note.as_deref().unwrap_or("");
+    assert!(
+        !sigma.passed
+            && note.contains("saturated")
+            && !note.contains("self-motion is uncontrolled"),
+        "{sigma:?}"
+    );
+}
+
+#[test]
+fn the_junit_of_a_run_that_never_reached_its_window_says_so() {
+    // No torque limits and a K_r far too stiff: the loop diverges within milliseconds.
+    let dir = tempfile::tempdir().expect("tmp");
+    let model = mjharness::models::PANDA_MJCF
+        .replace(r#"ctrlrange="-87 87""#, r#"ctrlrange="-1e12 1e12""#)
+        .replace(r#"ctrlrange="-12 12""#, r#"ctrlrange="-1e12 1e12""#);
+    std::fs::write(dir.path().join("unlimited.xml"), model).expect("write");
+    let scenario = DEFAULT_SCENARIO
+        .replace(r#"model = "builtin:panda""#, r#"model = "unlimited.xml""#)
+        .replace("kr = [40.0, 40.0, 40.0, 40.0, 8.0, 8.0, 8.0]", "kr = 300.0");
+    std::fs::write(dir.path().join("diverging.toml"), scenario).expect("write");
+    let out = mjharness_in(
+        dir.path(),
+        &[
+            "suite",
+            "diverging.toml",
+            "--force",
+            "--no-record",
+            "--quiet",
+            "--out",
+            "out",
+            "--junit",
+            "junit.xml",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let junit = std::fs::read_to_string(dir.path().join("junit.xml")).expect("junit");
+    assert!(
+        junit.contains("not reached: the run stopped at t = "),
+        "{junit}"
+    );
+    assert!(!junit.contains("NaN"), "{junit}");
 }
