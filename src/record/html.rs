@@ -52,11 +52,14 @@ const STYLE: &str = include_str!("report.css");
 const SUITE: &str = include_str!("report_suite.html.j2");
 const RUN: &str = include_str!("report_run.html.j2");
 
+/// The templates, named `*.html` so that minijinja escapes every value they print (a scenario's
+/// description, its text, file names); only the page's own CSS is marked `safe`.
 fn environment() -> Result<Environment<'static>, String> {
     let mut env = Environment::new();
-    env.add_template("suite", SUITE)
+    env.add_template("suite.html", SUITE)
         .map_err(|e| e.to_string())?;
-    env.add_template("run", RUN).map_err(|e| e.to_string())?;
+    env.add_template("run.html", RUN)
+        .map_err(|e| e.to_string())?;
     Ok(env)
 }
 
@@ -99,7 +102,7 @@ pub fn write_suite_report(
     let passed = rows.iter().filter(|r| r.verdict == "pass").count();
     let figures = embed(figures, page)?;
     let html = environment()?
-        .get_template("suite")
+        .get_template("suite.html")
         .and_then(|t| {
             t.render(context! {
                 title => title,
@@ -133,7 +136,7 @@ pub struct RunPage<'a> {
 pub fn write_run_report(page: &Path, run: RunPage<'_>) -> Result<(), String> {
     let figures = embed(run.figures, page)?;
     let html = environment()?
-        .get_template("run")
+        .get_template("run.html")
         .and_then(|t| {
             t.render(context! {
                 title => format!("mjharness run: {}", run.name),

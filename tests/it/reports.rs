@@ -231,3 +231,78 @@ fn a_run_report_shows_the_runs_figures_and_only_the_controllers_signals() {
         assert!(dom.contains("id=\"criteria\""));
     }
 }
+
+#[test]
+fn values_from_the_scenario_are_escaped_in_every_report_page() {
+    // A description a hostile scenario might carry: markup that would run, quotes, a control
+    // character. Opened in Chromium, the pages must show it as text and run nothing of it.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let hostile = r#"x<script>document.title='pwned'</script><img src=z onerror="document.title='pwned'">"q" 'a' \u0007"#;
+    let text = mjharness::scenario::DEFAULT_SCENARIO
+        .replace(
+            "description = \"Circle r = 0.1 m (5 s) with ±15° roll about x, start 5.6 cm / 13.4° off, φ̂(0) = 0, no Coulomb friction\"",
+            &format!("description = \"{}\"", hostile.replace('"', "\\\"")),
+        )
+        .replace("duration = 10.0\n", "duration = 2.0\n")
+        .replace("duration = 10.0", "duration = 2.0")
+        .replace("final_window = 2.0", "final_window = 1.0");
+    assert!(text.contains("pwned"), "the description was replaced");
+    let file = dir.path().join("hostile.toml");
+    std::fs::write(&file, text).expect("write");
+    let run_out = dir.path().join("run");
+    let result = mjharness(&[
+        "run",
+        path_str(&file),
+        "--report",
+        "--quiet",
+        "--no-record",
+        "--out",
+        path_str(&run_out),
+    ]);
+    assert!(
+        result.status.code().is_some_and(|c| c < 2),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let suite_out = dir.path().join("suite");
+    let result = mjharness(&[
+        "suite",
+        path_str(&file),
+        "--quiet",
+        "--no-record",
+        "--out",
+        path_str(&suite_out),
+    ]);
+    assert!(
+        result.status.code().is_some_and(|c| c < 2),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    for (page, shot) in [
+        (run_out.join("report.html"), "hostile-run.png"),
+        (suite_out.join("report.html"), "hostile-suite.png"),
+    ] {
+        let html = std::fs::read_to_string(&page).expect("page");
+        assert!(
+            !html.contains("<script>document.title"),
+            "{}: raw markup",
+            page.display()
+        );
+        assert!(
+            html.contains("&lt;script&gt;"),
+            "{}: escaped",
+            page.display()
+        );
+        let dom = browser(&page, &output_folder().join(shot));
+        assert!(
+            !dom.contains("<title>pwned"),
+            "{}: a script ran",
+            page.display()
+        );
+        assert!(
+            dom.contains("<title>mjharness"),
+            "{}: the title",
+            page.display()
+        );
+    }
+}
