@@ -38,6 +38,70 @@ fn quote(text: &str) -> String {
     format!("'{}'", text.replace('\'', r"'\''"))
 }
 
+/// A partition list as Slurm names partitions: letters, digits, `_`, `-` and `.`, separated by
+/// commas.
+fn check_partition(name: &str) -> Result<(), String> {
+    let valid = !name.is_empty()
+        && name.split(',').all(|p| {
+            !p.is_empty()
+                && p.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        });
+    match valid {
+        true => Ok(()),
+        false => Err(format!(
+            "--partition {name:?} is not a Slurm partition name (letters, digits, '_', '-', '.', \
+             comma-separated)"
+        )),
+    }
+}
+
+/// A time limit in one of Slurm's formats: `M`, `M:S`, `H:M:S`, `D-H`, `D-H:M`, `D-H:M:S`, or
+/// `UNLIMITED` / `INFINITE`.
+fn check_time(time: &str) -> Result<(), String> {
+    let numbers = |text: &str, most: usize| {
+        let parts: Vec<&str> = text.split(':').collect();
+        parts.len() <= most
+            && parts
+                .iter()
+                .all(|p| !p.is_empty() && p.len() <= 9 && p.chars().all(|c| c.is_ascii_digit()))
+    };
+    let valid = matches!(time, "UNLIMITED" | "INFINITE" | "unlimited" | "infinite")
+        || match time.split_once('-') {
+            Some((days, rest)) => numbers(days, 1) && numbers(rest, 3),
+            None => numbers(time, 3),
+        };
+    match valid {
+        true => Ok(()),
+        false => Err(format!(
+            "--time {time:?} is not a Slurm time limit (M, M:S, H:M:S, D-H, D-H:M, D-H:M:S or \
+             UNLIMITED)"
+        )),
+    }
+}
+
+/// The output folder is written into `#SBATCH --output` lines, which neither shell-quote nor
+/// escape: refuse what they would misread (whitespace, quotes, backslashes, Slurm's `%`
+/// patterns, control characters).
+fn check_out(path: &Path) -> Result<(), String> {
+    let text = path.to_str().ok_or_else(|| {
+        format!(
+            "--out {}: the path is not UTF-8, which #SBATCH lines cannot carry",
+            path.display()
+        )
+    })?;
+    match text
+        .chars()
+        .find(|&c| c.is_whitespace() || c.is_control() || matches!(c, '\'' | '"' | '\\' | '%'))
+    {
+        Some(c) => Err(format!(
+            "--out {text:?} holds {c:?}, which an #SBATCH --output line cannot carry: choose a \
+             folder without whitespace, quotes, backslashes or '%'"
+        )),
+        None => Ok(()),
+    }
+}
+
 fn absolute(path: &Path) -> Result<PathBuf, String> {
     std::path::absolute(path).map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -64,6 +128,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
     if args.cpus_per_task == 0 {
         return Err("--cpus-per-task must be at least 1".into());
     }
+    if let Some(p) = &args.partition {
+        check_partition(p)?;
+    }
+    if let Some(t) = &args.time {
+        check_time(t)?;
+    }
     // The inputs must be campaigns that load: refuse now, not in every array task.
     for file in &args.scenarios {
         let scenarios = crate::scenario::expand_scenario_file(file)?;
@@ -78,6 +148,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot find mjharness itself: {e}"))?;
     let out = absolute(&args.out)?;
+    check_out(&out)?;
     let slurm = out.join("slurm");
     std::fs::create_dir_all(&slurm)
         .map_err(|e| format!("cannot create {}: {e}", slurm.display()))?;
@@ -125,8 +196,8 @@ pub(super) fn run(args: &Args) -> CommandResult {
     if !args.submit {
         say!(
             "submit with: A=$(sbatch --parsable {}) && sbatch --dependency=afterok:$A {}",
-            array_path.display(),
-            merge_path.display()
+            quote(&array_path.display().to_string()),
+            quote(&merge_path.display().to_string())
         );
         return Ok(ExitCode::SUCCESS);
     }

@@ -581,3 +581,68 @@ fn slurm_writes_an_array_of_shards_and_a_merge_job() {
     assert!(String::from_utf8_lossy(&plain.stderr).contains("not a campaign"));
     assert!(!dir.path().join("plain").exists());
 }
+
+/// Values written into the sbatch scripts are checked against Slurm's own syntax, paths that
+/// cannot be written safely are refused, and the printed submit hint is shell-quoted: a newline
+/// in `--partition` once became a shell line of the script.
+#[test]
+fn slurm_refuses_values_that_would_inject_into_its_scripts() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = crate_path("scenarios/campaign-default.toml");
+    let file = file.to_str().expect("utf-8");
+    let slurm = |out: &str, extra: &[&str]| {
+        let mut args = vec!["slurm", file, "--shards", "2", "--out", out];
+        args.extend_from_slice(extra);
+        mjharness(&args)
+    };
+    let out = dir.path().join("ok");
+    let out_str = out.to_str().expect("utf-8");
+    for (extra, key) in [
+        (
+            &["--partition", "batch\ntouch /tmp/injected"][..],
+            "--partition",
+        ),
+        (&["--partition", "a b"][..], "--partition"),
+        (&["--time", ""][..], "--time"),
+        (&["--time", "30:00\n#SBATCH --mem=1"][..], "--time"),
+        (&["--time", "1:2:3:4"][..], "--time"),
+    ] {
+        let o = slurm(out_str, extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(key), "{extra:?}: {err}");
+        assert!(!out.exists(), "{extra:?}: nothing written");
+    }
+    for bad in ["with space", "per%cent", "new\nline", "quo'te"] {
+        let path = dir.path().join(bad);
+        let o = slurm(path.to_str().expect("utf-8"), &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {err}");
+        assert!(err.contains("--out"), "{bad:?}: {err}");
+        assert!(!path.exists());
+    }
+    // Slurm's time formats pass; the hint quotes its paths.
+    for time in [
+        "30",
+        "30:00",
+        "1:30:00",
+        "2-0",
+        "2-12:00",
+        "2-12:00:00",
+        "UNLIMITED",
+    ] {
+        let o = slurm(out_str, &["--time", time, "--partition", "gpu_a.1,cpu-2"]);
+        assert!(
+            o.status.success(),
+            "{time}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let hint = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            hint.contains(&format!(
+                "A=$(sbatch --parsable '{out_str}/slurm/array.sbatch')"
+            )),
+            "{hint}"
+        );
+    }
+}
