@@ -2,7 +2,8 @@
 //! with its exact confidence interval, quantiles of every criterion's metric and the samples
 //! nearest to failing. Samples stream through a [`CampaignWriter`]: each row goes to
 //! `campaign.json` in sample order as soon as the rows before it are in, and only the metric
-//! values (8 bytes per sample and criterion) stay in memory for the quantiles.
+//! values (8 bytes per sample and criterion) stay in memory for the quantiles. The file is written
+//! under a temporary name and renamed when its last row is in: a `campaign.json` is complete.
 
 pub mod stats;
 
@@ -18,6 +19,36 @@ use stats::{clopper_pearson, quantile};
 
 /// The confidence of the pass rate's interval.
 pub const CONFIDENCE: f64 = 0.95;
+
+/// Where a campaign's numbers come from: the scenario as expanded (its digest), and the builds
+/// that ran it. Partials, `campaign.json`, `campaign-summary.json` and `summary.json` carry it;
+/// `merge` refuses partials whose provenance differs.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct Provenance {
+    /// SHA-256 of the scenario's values as expanded and of its model files.
+    pub scenario_sha256: String,
+    pub mjharness: String,
+    pub mujoco: String,
+}
+
+/// A criterion's limit and its direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limit {
+    pub threshold: f64,
+    /// "at least" (larger is better), else "at most".
+    pub at_least: bool,
+}
+
+impl Limit {
+    /// The value a sample without a measurement counts as: the failing end of the line.
+    pub fn failing_value(self) -> f64 {
+        if self.at_least {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        }
+    }
+}
 
 /// One sample's outcome, as a row of `campaign.json`.
 #[derive(Debug, Clone, Serialize)]
@@ -35,10 +66,10 @@ pub struct SampleRow {
     pub margin: Option<f64>,
     /// The criterion with that smallest slack.
     pub closest: Option<String>,
-    /// Each criterion's limit (the same in every sample; kept for the histograms and in a
-    /// shard's rows, not in `campaign.json`).
+    /// Each criterion's limit (the same in every sample; kept for the quantiles and histograms
+    /// and in a shard's rows, not in `campaign.json`).
     #[serde(skip)]
-    pub limits: BTreeMap<String, f64>,
+    pub limits: BTreeMap<String, Limit>,
 }
 
 impl SampleRow {
@@ -82,7 +113,13 @@ impl SampleRow {
             limits: report
                 .criteria
                 .iter()
-                .map(|c| (c.name.clone(), c.threshold))
+                .map(|c| {
+                    let limit = Limit {
+                        threshold: c.threshold,
+                        at_least: c.bound == "at least",
+                    };
+                    (c.name.clone(), limit)
+                })
                 .collect(),
         }
     }
@@ -107,21 +144,43 @@ impl SampleRow {
     }
 }
 
-/// Quantiles of one criterion's metric over the samples that reported it.
+/// Quantiles of one criterion's metric over every sample: a sample that was not run, or stopped
+/// before the final window, counts as failing (+∞ for "at most", −∞ for "at least"; written
+/// `"inf"` / `"-inf"` in JSON).
 #[derive(Debug, Clone, Serialize)]
 pub struct MetricQuantiles {
+    /// Every sample of the campaign (the quantiles' count).
     pub samples: usize,
+    /// The samples with a measured value; the other `samples − measured` count as failing.
+    pub measured: usize,
+    #[serde(serialize_with = "number_or_infinity")]
     pub p05: f64,
+    #[serde(serialize_with = "number_or_infinity")]
     pub p50: f64,
+    #[serde(serialize_with = "number_or_infinity")]
     pub p95: f64,
+    #[serde(serialize_with = "number_or_infinity")]
     pub max: f64,
+    #[serde(serialize_with = "number_or_infinity")]
     pub min: f64,
+}
+
+/// A finite number as itself, ±∞ as the strings "inf" / "-inf" (JSON has no infinity), NaN as
+/// null.
+fn number_or_infinity<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    match *x {
+        x if x.is_finite() => s.serialize_f64(x),
+        x if x == f64::INFINITY => s.serialize_str("inf"),
+        x if x == f64::NEG_INFINITY => s.serialize_str("-inf"),
+        _ => s.serialize_none(),
+    }
 }
 
 /// What a campaign concludes.
 #[derive(Debug, Clone, Serialize)]
 pub struct CampaignSummary {
     pub scenario: String,
+    pub provenance: Provenance,
     pub samples: usize,
     pub passed: usize,
     pub pass_rate: f64,
@@ -137,35 +196,53 @@ pub struct CampaignSummary {
     pub failing: Vec<usize>,
 }
 
-/// Each criterion's sorted values over the samples and its limit.
-pub type MetricDistributions = BTreeMap<String, (Vec<f64>, Option<f64>)>;
+/// Each criterion's sorted measured values, its limit, and how many samples have no value.
+pub type MetricDistributions = BTreeMap<String, (Vec<f64>, Option<f64>, usize)>;
 
 /// Writes `campaign.json` row by row in sample order and keeps what the summary needs.
 pub struct CampaignWriter {
     file: std::io::BufWriter<std::fs::File>,
+    /// The file being written (`.campaign.json.part`) and its name once complete.
+    partial: std::path::PathBuf,
+    path: std::path::PathBuf,
+    provenance: Provenance,
     /// Rows that arrived before a lower-numbered one.
     waiting: BTreeMap<usize, SampleRow>,
     next: usize,
     written: usize,
     passed: usize,
     values: BTreeMap<String, Vec<f64>>,
-    limits: BTreeMap<String, f64>,
+    limits: BTreeMap<String, Limit>,
     worst: Vec<(f64, usize, Option<f64>, Option<String>)>,
     keep_worst: usize,
     failing: Vec<usize>,
 }
 
 impl CampaignWriter {
-    /// Starts `path` (`campaign.json`) for rows from sample 0 on; keeps the `keep_worst` samples
-    /// nearest to failing.
-    pub fn create(path: &Path, keep_worst: usize) -> Result<Self, String> {
-        let file = std::fs::File::create(path)
-            .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    /// Starts `path` (`campaign.json`, written as a hidden `.part` sibling until [`finish`])
+    /// for rows from sample 0 on; keeps the `keep_worst` samples nearest to failing.
+    ///
+    /// [`finish`]: CampaignWriter::finish
+    pub fn create(path: &Path, keep_worst: usize, provenance: &Provenance) -> Result<Self, String> {
+        let name = path.file_name().map_or_else(
+            || "campaign.json".into(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        let partial = path.with_file_name(format!(".{name}.part"));
+        let file = std::fs::File::create(&partial)
+            .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
         let mut file = std::io::BufWriter::new(file);
-        file.write_all(b"[\n")
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let head = format!(
+            "{{\n  \"provenance\": {},\n  \"samples\": [\n",
+            serde_json::to_string(provenance).map_err(|e| e.to_string())?
+        );
+        file.write_all(head.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", partial.display()))?;
         Ok(Self {
             file,
+            partial,
+            path: path.to_path_buf(),
+            provenance: provenance.clone(),
             waiting: BTreeMap::new(),
             next: 0,
             written: 0,
@@ -195,7 +272,11 @@ impl CampaignWriter {
 
     fn write(&mut self, row: &SampleRow) -> Result<(), String> {
         let text = serde_json::to_string(row).map_err(|e| e.to_string())?;
-        let separator: &[u8] = if self.written == 0 { b"  " } else { b",\n  " };
+        let separator: &[u8] = if self.written == 0 {
+            b"    "
+        } else {
+            b",\n    "
+        };
         self.file
             .write_all(separator)
             .and_then(|()| self.file.write_all(text.as_bytes()))
@@ -208,6 +289,7 @@ impl CampaignWriter {
         }
         for (name, &limit) in &row.limits {
             self.limits.entry(name.clone()).or_insert(limit);
+            self.values.entry(name.clone()).or_default();
         }
         for (name, &value) in &row.metrics {
             if value.is_finite() {
@@ -222,45 +304,63 @@ impl CampaignWriter {
         Ok(())
     }
 
-    /// Closes `campaign.json` and summarises; also returns each criterion's sorted values and
-    /// limit, for the histograms. Rows still waiting (a gap in the samples) are an error naming
-    /// the first missing sample.
+    /// Closes `campaign.json` (renamed into place) and summarises; also returns each criterion's
+    /// sorted measured values, limit and unmeasured count, for the histograms. Rows still waiting
+    /// (a gap in the samples) are an error naming the first missing sample, and leave no
+    /// `campaign.json`.
     pub fn finish(
         mut self,
         scenario: &str,
         min_pass_rate: Option<f64>,
     ) -> Result<(CampaignSummary, MetricDistributions), String> {
         if let Some(first) = self.waiting.keys().next() {
+            let _ = std::fs::remove_file(&self.partial);
             return Err(format!(
                 "sample {} is missing (sample {first} arrived after it)",
                 self.next
             ));
         }
         self.file
-            .write_all(b"\n]\n")
+            .write_all(b"\n  ]\n}\n")
             .and_then(|()| self.file.flush())
-            .map_err(|e| format!("cannot write campaign.json: {e}"))?;
+            .map_err(|e| format!("cannot write {}: {e}", self.partial.display()))?;
+        std::fs::rename(&self.partial, &self.path).map_err(|e| {
+            format!(
+                "cannot rename {} to {}: {e}",
+                self.partial.display(),
+                self.path.display()
+            )
+        })?;
         let (lower, upper) = clopper_pearson(self.passed, self.written, CONFIDENCE);
         let mut distributions = BTreeMap::new();
-        let metrics = self
-            .values
-            .into_iter()
-            .map(|(name, mut v)| {
-                v.sort_by(f64::total_cmp);
-                let q = MetricQuantiles {
-                    samples: v.len(),
-                    p05: quantile(&v, 0.05),
-                    p50: quantile(&v, 0.5),
-                    p95: quantile(&v, 0.95),
-                    max: v.last().copied().unwrap_or(f64::NAN),
-                    min: v.first().copied().unwrap_or(f64::NAN),
-                };
-                distributions.insert(name.clone(), (v, self.limits.get(&name).copied()));
-                (name, q)
-            })
-            .collect();
+        let mut metrics = BTreeMap::new();
+        for (name, mut measured) in self.values {
+            measured.sort_by(f64::total_cmp);
+            let limit = self.limits.get(&name).copied();
+            let unmeasured = self.written - measured.len();
+            // Every sample counts: the unmeasured ones at the failing end.
+            let failing = limit.map_or(f64::INFINITY, Limit::failing_value);
+            let mut all = measured.clone();
+            all.extend(std::iter::repeat_n(failing, unmeasured));
+            all.sort_by(f64::total_cmp);
+            let q = MetricQuantiles {
+                samples: all.len(),
+                measured: measured.len(),
+                p05: quantile(&all, 0.05),
+                p50: quantile(&all, 0.5),
+                p95: quantile(&all, 0.95),
+                max: all.last().copied().unwrap_or(f64::NAN),
+                min: all.first().copied().unwrap_or(f64::NAN),
+            };
+            distributions.insert(
+                name.clone(),
+                (measured, limit.map(|l| l.threshold), unmeasured),
+            );
+            metrics.insert(name, q);
+        }
         let summary = CampaignSummary {
             scenario: scenario.to_string(),
+            provenance: self.provenance,
             samples: self.written,
             passed: self.passed,
             pass_rate: if self.written == 0 {

@@ -118,7 +118,8 @@ pub fn clopper_pearson(passed: usize, total: usize, confidence: f64) -> (f64, f6
 }
 
 /// The `p`-quantile (0 ≤ p ≤ 1) of `sorted` by linear interpolation between order statistics
-/// (NaN for an empty set).
+/// (NaN for an empty set). Infinite values (samples counted as failing) are order statistics
+/// like any other: between a finite value and +∞ the quantile is +∞.
 pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     match sorted.len() {
         0 => f64::NAN,
@@ -128,7 +129,15 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
             let below = position.floor() as usize;
             let above = (below + 1).min(n - 1);
             let t = position - below as f64;
-            sorted[below] * (1.0 - t) + sorted[above] * t
+            let (a, b) = (sorted[below], sorted[above]);
+            if t == 0.0 || a == b {
+                a
+            } else if a.is_infinite() || b.is_infinite() {
+                // −∞ below a finite value, or +∞ above one: the infinity (never ∞ − ∞ = NaN).
+                if a == f64::NEG_INFINITY { a } else { b }
+            } else {
+                a * (1.0 - t) + b * t
+            }
         }
     }
 }

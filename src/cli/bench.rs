@@ -24,7 +24,7 @@ pub(super) struct Args {
     #[arg(long, default_value_t = 3)]
     repeat: usize,
     /// Refuse a scenario that needs more physics steps than this (each repeat runs it 4 times).
-    #[arg(long, default_value_t = 1e7)]
+    #[arg(long, default_value_t = 1e7, value_parser = super::parse_max_steps)]
     max_steps: f64,
 }
 

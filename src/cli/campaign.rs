@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use super::run::{Viewer, execute};
-use crate::campaign::{CampaignSummary, CampaignWriter, SampleRow};
+use crate::campaign::{CampaignSummary, CampaignWriter, Provenance, SampleRow};
 use crate::record::{FigureFiles, Histogram, write_atomically, write_histogram};
 use crate::scenario::Scenario;
 use crate::sim::Run;
@@ -20,6 +20,8 @@ pub(super) struct CampaignCase {
     pub description: String,
     pub seconds: f64,
     pub variants: Vec<(String, String)>,
+    /// The scenario and the builds the samples ran on.
+    pub provenance: Provenance,
     pub result: Result<CampaignSummary, String>,
     /// Histograms, by criterion name.
     pub figures: Vec<(String, FigureFiles)>,
@@ -96,9 +98,42 @@ pub(super) fn run_campaign(
         description: scenario.description.clone(),
         seconds: started.elapsed().as_secs_f64(),
         variants: scenario.variants.clone(),
+        provenance: super::provenance_of(scenario),
         result,
         figures,
     }
+}
+
+/// What an earlier campaign of this name left in `dir`, removed before this one writes: its
+/// numbers must never sit beside a new, interrupted run's.
+const PREVIOUS_RESULTS: [&str; 5] = [
+    "campaign-summary.json",
+    "campaign.json",
+    ".campaign.json.part",
+    "worst",
+    "plots",
+];
+
+/// Clears `dir` of a previous campaign's results (the summary first).
+pub(super) fn clear_previous_results(dir: &Path) -> Result<(), String> {
+    for name in PREVIOUS_RESULTS {
+        let path = dir.join(name);
+        let removed = if path.is_dir() {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        match removed {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(format!(
+                    "cannot remove the previous {}: {e}",
+                    path.display()
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -116,9 +151,11 @@ fn campaign(
     check_nominal(scenario, max_steps)?;
     let dir = out.join(&scenario.name);
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    clear_previous_results(&dir)?;
     let writer = Mutex::new(CampaignWriter::create(
         &dir.join("campaign.json"),
         randomization.worst,
+        &super::provenance_of(scenario),
     )?);
     let samples: Vec<usize> = (0..randomization.samples).collect();
     run_samples(scenario, &samples, jobs, max_steps, cancel, &|row| {
@@ -188,8 +225,9 @@ pub(super) fn run_samples(
     Ok(())
 }
 
-/// Closes `campaign.json`, writes `campaign-summary.json`, re-runs the worst samples with
-/// recording (when `record`), and draws the histograms into `dir/plots/`.
+/// Closes `campaign.json`, re-runs the worst samples with recording (when `record`), draws the
+/// histograms into `dir/plots/`, and writes `campaign-summary.json` last; a signal during the
+/// re-runs leaves no summary and an error.
 pub(super) fn conclude(
     file: &Path,
     scenario: &Scenario,
@@ -202,16 +240,13 @@ pub(super) fn conclude(
     let randomization = randomization_of(scenario)?;
     let (summary, distributions) =
         writer.finish(&scenario.name, scenario.criteria.min_pass_rate)?;
-    write_atomically(
-        &dir.join("campaign-summary.json"),
-        serde_json::to_string_pretty(&summary.to_json())
-            .map_err(|e| e.to_string())?
-            .as_bytes(),
-    )?;
     // The samples nearest to failing, again, with their recordings and parameters (a sample that
     // could not be set up has its reason in campaign.json and nothing to record).
     if record {
         for (k, _, _) in &summary.worst {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
             let mut s = scenario.clone();
             s.sample = Some(*k);
             let Ok(run) = Run::prepare(s) else { continue };
@@ -242,10 +277,16 @@ pub(super) fn conclude(
             )?;
         }
     }
+    // A signal during the re-runs leaves them cut short: the campaign is not concluded.
+    if cancel.load(Ordering::Relaxed) {
+        return Err(
+            "interrupted while re-running the samples nearest to failing: no verdict".into(),
+        );
+    }
     let plots = dir.join("plots");
     std::fs::create_dir_all(&plots)
         .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
-    for (name, (values, limit)) in &distributions {
+    for (name, (values, limit, _unmeasured)) in &distributions {
         let positive = values.iter().all(|&v| v > 0.0);
         let spread = values.last().zip(values.first()).map(|(hi, lo)| hi / lo);
         let histogram = Histogram {
@@ -259,6 +300,13 @@ pub(super) fn conclude(
         let files = write_histogram(&histogram, &plots.join(format!("hist-{}", slug(name))))?;
         figures.push((name.clone(), files));
     }
+    // Last: a campaign-summary.json means the campaign concluded.
+    write_atomically(
+        &dir.join("campaign-summary.json"),
+        serde_json::to_string_pretty(&summary.to_json())
+            .map_err(|e| e.to_string())?
+            .as_bytes(),
+    )?;
     Ok(summary)
 }
 
@@ -333,14 +381,18 @@ impl CampaignCase {
 /// The pass rate and each criterion's quantiles, as text.
 pub(super) fn quantile_table(s: &CampaignSummary) -> String {
     let mut out = format!("campaign {}: {}\n", s.scenario, s.describe());
+    out.push_str(
+        "  quantiles over every sample; a sample without a value (not run, or stopped before the \
+         window) counts as failing (inf)\n",
+    );
     out.push_str(&format!(
         "  {:<40} {:>11} {:>11} {:>11} {:>11}\n",
         "criterion", "5 %", "50 %", "95 %", "max"
     ));
     for (name, q) in &s.metrics {
         out.push_str(&format!(
-            "  {name:<40} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e}\n",
-            q.p05, q.p50, q.p95, q.max
+            "  {name:<40} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e}  measured in {} of {}\n",
+            q.p05, q.p50, q.p95, q.max, q.measured, q.samples
         ));
     }
     if !s.worst.is_empty() {

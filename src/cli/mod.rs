@@ -38,7 +38,9 @@ mod campaign;
 mod check_model;
 mod info;
 mod inspect;
+mod lock;
 mod logging;
+mod plan;
 mod progress;
 mod rrd_info;
 mod run;
@@ -96,7 +98,8 @@ enum Command {
     Slurm(slurm::Args),
 }
 
-/// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure).
+/// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure), 130 a
+/// suite, shard or merge stopped by a signal (its outputs are absent or say "interrupted").
 pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -124,10 +127,85 @@ pub fn main() -> ExitCode {
     };
     match outcome {
         Ok(code) => code,
+        Err(err) if err.downcast_ref::<Interrupted>().is_some() => {
+            complain!("interrupted: {err}");
+            ExitCode::from(INTERRUPTED_EXIT)
+        }
         Err(err) => {
             complain!("error: {err}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// The exit code of a suite, shard or merge stopped by SIGINT, SIGTERM or SIGHUP (as a shell
+/// reports Ctrl-C).
+const INTERRUPTED_EXIT: u8 = 130;
+
+/// A suite, shard or merge stopped by a signal before it finished: not bad input, never a pass.
+#[derive(Debug)]
+struct Interrupted(String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// A flag set by SIGINT, SIGTERM or SIGHUP (the first handler of the process; later calls share
+/// it).
+fn cancel_on_signal() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, OnceLock};
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = flag.clone();
+        let _ = ctrlc::set_handler(move || set.store(true, Ordering::Relaxed));
+        flag
+    })
+    .clone()
+}
+
+/// Most worker threads `--jobs` may ask for.
+const MAX_JOBS: usize = 1024;
+
+/// `--jobs N`: 1 to [`MAX_JOBS`].
+fn parse_jobs(text: &str) -> Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a whole number"))?;
+    if (1..=MAX_JOBS).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("must be 1 to {MAX_JOBS}, got {n}"))
+    }
+}
+
+/// `--max-steps X`: a positive, finite number of physics steps.
+fn parse_max_steps(text: &str) -> Result<f64, String> {
+    let x: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!(
+            "must be a positive, finite number of steps, got {x}"
+        ))
+    }
+}
+
+/// This build and its engine, as provenance records them.
+fn provenance_of(scenario: &crate::scenario::Scenario) -> crate::campaign::Provenance {
+    crate::campaign::Provenance {
+        scenario_sha256: scenario.digest.clone(),
+        mjharness: env!("CARGO_PKG_VERSION").to_string(),
+        mujoco: crate::mujoco::version(),
     }
 }
 

@@ -3,8 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use super::CommandResult;
 use super::progress::RunProgress;
@@ -33,7 +32,7 @@ pub(super) struct Args {
     #[arg(long)]
     connect: Option<String>,
     /// Refuse a run that needs more physics steps than this (duration / timestep).
-    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS, value_parser = super::parse_max_steps)]
     max_steps: f64,
     /// Also write `report.html` (with its figures in `plots/`) into the output folder.
     #[arg(long)]
@@ -122,12 +121,10 @@ pub(super) fn run(args: &Args) -> CommandResult {
         }
     }
     super::check_work(&run, args.max_steps)?;
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = cancel.clone();
-        // Ctrl-C stops the run at the next tick; the recording so far is flushed and complete.
-        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
-    }
+    // One writer per output folder: two runs into one --out would interleave one recording.
+    let _lock = super::lock::lock_output_folder(&args.out, "run")?;
+    // A signal stops the run at the next tick; the recording so far is flushed and complete.
+    let cancel = super::cancel_on_signal();
     let sink = (!args.no_record).then(|| Viewer {
         spawn: args.spawn,
         connect: args.connect.clone(),

@@ -4,22 +4,32 @@
 //!
 //! Work is split by (campaign, sample) in suite order, each unit to the shard with the least
 //! expected work so far (a sample's control ticks), so the split depends only on the inputs and N.
+//! A partial records where it ran from and, per campaign, the provenance (the scenario's digest,
+//! the mjharness and MuJoCo versions); `merge` checks every claim before it writes anything, and
+//! writes into a hidden sibling of OUT that is renamed into place when complete.
 
-use std::collections::BTreeMap;
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::CommandResult;
-use super::campaign::{CampaignCase, check_nominal, conclude, randomization_of, run_samples};
-use super::suite::{SuiteOutputs, suite_title, write_outputs};
-use crate::campaign::{CampaignWriter, SampleRow};
-use crate::scenario::{DEFAULT_MAX_RUNS, Scenario, expand_scenario_file_within};
+use super::campaign::{
+    CampaignCase, check_nominal, clear_previous_results, conclude, randomization_of, run_samples,
+};
+use super::lock::{lock_file, lock_output_folder};
+use super::suite::{SuiteOutputs, check_junit_path, suite_title, write_outputs};
+use super::{CommandResult, Interrupted, cancel_on_signal, plan, provenance_of};
+use crate::campaign::{CampaignWriter, Limit, Provenance, SampleRow};
+use crate::scenario::{DEFAULT_MAX_RUNS, MAX_SAMPLES, Scenario};
+
+/// Most shards a suite may be split into (also `slurm --shards`'s limit).
+pub(super) const MAX_SHARDS: usize = 10_000;
 
 /// This process's share: shard `index` of `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,7 +39,8 @@ pub(super) struct Shard {
 }
 
 /// `I/N`, or `auto`: Slurm's `SLURM_ARRAY_TASK_ID`/`SLURM_ARRAY_TASK_COUNT` (a job array from 0),
-/// else a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` with `MJHARNESS_SHARD_COUNT`.
+/// else a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` with `MJHARNESS_SHARD_COUNT`. N is at
+/// most [`MAX_SHARDS`].
 pub(super) fn parse_shard(spec: &str) -> Result<Shard, String> {
     let number = |name: &str, text: &str| {
         text.trim()
@@ -67,6 +78,11 @@ pub(super) fn parse_shard(spec: &str) -> Result<Shard, String> {
             .ok_or_else(|| format!("--shard {spec:?} is not I/N (e.g. 0/4) or auto"))?;
         (number("I", i)?, number("N", n)?)
     };
+    if count > MAX_SHARDS {
+        return Err(format!(
+            "--shard {spec}: {count} shards; at most {MAX_SHARDS}"
+        ));
+    }
     if count == 0 || index >= count {
         return Err(format!(
             "--shard {spec}: shard {index} of {count} does not exist (shards are 0 to N − 1)"
@@ -75,20 +91,49 @@ pub(super) fn parse_shard(spec: &str) -> Result<Shard, String> {
     Ok(Shard { index, count })
 }
 
+/// A load in the assignment heap: ordered by load, then by shard index (`total_cmp`).
+#[derive(PartialEq)]
+struct Load(f64, usize);
+
+impl Eq for Load {}
+
+impl PartialOrd for Load {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Load {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
+    }
+}
+
 /// The shard of each unit: in order, to the shard with the least cost so far (lowest index on
-/// ties).
+/// ties); O(units · log count).
 pub(super) fn assign(costs: &[f64], count: usize) -> Vec<usize> {
-    let mut load = vec![0.0f64; count];
+    let mut heap: BinaryHeap<Reverse<Load>> = (0..count).map(|i| Reverse(Load(0.0, i))).collect();
     costs
         .iter()
-        .map(|&c| {
-            let shard = (0..count)
-                .min_by(|&a, &b| load[a].total_cmp(&load[b]).then(a.cmp(&b)))
-                .unwrap_or(0);
-            load[shard] += c;
-            shard
+        .map(|&c| match heap.pop() {
+            Some(Reverse(Load(load, shard))) => {
+                heap.push(Reverse(Load(load + c, shard)));
+                shard
+            }
+            None => 0,
         })
         .collect()
+}
+
+/// The partials' format this build writes and reads.
+const FORMAT: u32 = 2;
+
+/// One campaign as a partial records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct CampaignEntry {
+    name: String,
+    samples: usize,
+    provenance: Provenance,
 }
 
 /// What a finished shard leaves beside its rows, and what `merge` checks.
@@ -97,10 +142,12 @@ struct Manifest {
     format: u32,
     shard: usize,
     shards: usize,
+    /// The folder the shard ran in: relative inputs are read from there.
+    directory: PathBuf,
     /// The scenario files as the suite was given them.
     inputs: Vec<PathBuf>,
-    /// Campaign names with their sample counts, in suite order.
-    campaigns: Vec<(String, usize)>,
+    /// Campaigns in suite order.
+    campaigns: Vec<CampaignEntry>,
     /// How many samples this shard ran.
     samples: usize,
 }
@@ -110,7 +157,7 @@ const ROWS: &str = "rows.jsonl";
 
 /// A row as a shard keeps it: every number as its IEEE-754 bits (a JSON integer, which parses
 /// back exactly; serde_json's decimal parsing can be one ulp off), with the criteria's limits
-/// for the merged histograms.
+/// for the merged quantiles and histograms.
 #[derive(Serialize, Deserialize)]
 struct ShardLine {
     sample: usize,
@@ -121,6 +168,8 @@ struct ShardLine {
     margin: Option<u64>,
     closest: Option<String>,
     limits: BTreeMap<String, u64>,
+    /// The criteria whose limit is a least value ("at least").
+    at_least: Vec<String>,
 }
 
 impl ShardLine {
@@ -139,13 +188,24 @@ impl ShardLine {
             metrics: bits(row.metrics),
             margin: row.margin.map(f64::to_bits),
             closest: row.closest,
-            limits: bits(row.limits),
+            at_least: row
+                .limits
+                .iter()
+                .filter(|(_, l)| l.at_least)
+                .map(|(k, _)| k.clone())
+                .collect(),
+            limits: row
+                .limits
+                .into_iter()
+                .map(|(k, l)| (k, l.threshold.to_bits()))
+                .collect(),
         }
     }
 
     fn row(self) -> SampleRow {
         let floats =
             |m: BTreeMap<String, u64>| m.into_iter().map(|(k, v)| (k, f64::from_bits(v))).collect();
+        let at_least = self.at_least;
         SampleRow {
             sample: self.sample,
             parameters: self
@@ -158,33 +218,31 @@ impl ShardLine {
             metrics: floats(self.metrics),
             margin: self.margin.map(f64::from_bits),
             closest: self.closest,
-            limits: floats(self.limits),
+            limits: self
+                .limits
+                .into_iter()
+                .map(|(k, v)| {
+                    let limit = Limit {
+                        threshold: f64::from_bits(v),
+                        at_least: at_least.contains(&k),
+                    };
+                    (k, limit)
+                })
+                .collect(),
         }
     }
 }
 
-/// The campaigns of `inputs` with the file each came from, in suite order; plain scenarios
-/// cannot be sharded.
-fn campaigns_of(inputs: &[PathBuf], max_runs: usize) -> Result<Vec<(PathBuf, Scenario)>, String> {
-    let mut out = Vec::new();
-    for file in inputs {
-        for scenario in expand_scenario_file_within(file, max_runs).map_err(|e| e.to_string())? {
-            if scenario.randomize.is_none() {
-                return Err(format!(
-                    "{}: scenario {:?} is not a campaign; --shard splits campaigns' samples (run \
-                     plain scenarios with `mjharness suite` unsharded)",
-                    file.display(),
-                    scenario.name
-                ));
-            }
-            out.push((file.clone(), scenario));
-        }
+fn entry_of(scenario: &Scenario) -> CampaignEntry {
+    CampaignEntry {
+        name: scenario.name.clone(),
+        samples: scenario.randomize.as_ref().map_or(0, |r| r.samples),
+        provenance: provenance_of(scenario),
     }
-    Ok(out)
 }
 
 /// `suite --shard`: this shard's samples of every campaign, into `out/<campaign>/rows.jsonl`,
-/// then `out/partial.json`.
+/// then `out/partial.json` (written last: a partial without it did not finish).
 pub(super) fn run_shard(
     files: &[PathBuf],
     shard: Shard,
@@ -194,10 +252,12 @@ pub(super) fn run_shard(
     max_steps: f64,
     cancel: &AtomicBool,
 ) -> CommandResult {
-    let campaigns: Vec<Scenario> = campaigns_of(files, max_runs)?
+    let campaigns: Vec<Scenario> = plan::campaigns(&plan::as_given(files), max_runs)?
         .into_iter()
         .map(|(_, s)| s)
         .collect();
+    let directory =
+        std::env::current_dir().map_err(|e| format!("cannot read the working directory: {e}"))?;
     let mut units = Vec::new();
     let mut costs = Vec::new();
     for (c, scenario) in campaigns.iter().enumerate() {
@@ -206,15 +266,8 @@ pub(super) fn run_shard(
         units.extend((0..samples).map(|k| (c, k)));
         costs.extend(std::iter::repeat_n(ticks, samples));
     }
-    if units.len() > max_runs {
-        return Err(format!(
-            "the campaigns hold {} samples, more than --max-runs {max_runs}",
-            units.len()
-        )
-        .into());
-    }
     let owner = assign(&costs, shard.count);
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let _lock = lock_output_folder(out, "suite --shard")?;
     let _ = std::fs::remove_file(out.join(MANIFEST)); // a rerun of a killed shard starts over
     let mut ran = 0;
     say!(
@@ -243,11 +296,19 @@ pub(super) fn run_shard(
         }
         check_nominal(scenario, max_steps)?;
         let rows = Mutex::new(std::io::BufWriter::new(file));
-        run_samples(scenario, &mine, jobs, max_steps, cancel, &|row| {
+        let done = run_samples(scenario, &mine, jobs, max_steps, cancel, &|row| {
             let line = serde_json::to_string(&ShardLine::of(row)).map_err(|e| e.to_string())?;
             let mut w = rows.lock().map_err(|_| "a worker panicked".to_string())?;
             writeln!(w, "{line}").map_err(|e| format!("cannot write {}: {e}", path.display()))
-        })?;
+        });
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Box::new(Interrupted(format!(
+                "shard {}/{} was stopped by a signal: it wrote no {MANIFEST}, so merge refuses it \
+                 until it is run again",
+                shard.index, shard.count
+            ))));
+        }
+        done?;
         rows.into_inner()
             .map_err(|_| "a worker panicked".to_string())?
             .flush()
@@ -255,19 +316,12 @@ pub(super) fn run_shard(
         ran += mine.len();
     }
     let manifest = Manifest {
-        format: 1,
+        format: FORMAT,
         shard: shard.index,
         shards: shard.count,
+        directory,
         inputs: files.to_vec(),
-        campaigns: campaigns
-            .iter()
-            .map(|s| {
-                (
-                    s.name.clone(),
-                    s.randomize.as_ref().map_or(0, |r| r.samples),
-                )
-            })
-            .collect(),
+        campaigns: campaigns.iter().map(entry_of).collect(),
         samples: ran,
     };
     crate::record::write_atomically(
@@ -301,12 +355,16 @@ pub(super) struct MergeArgs {
     max_runs: usize,
 }
 
-/// `mjharness merge OUT PARTIAL...`: exit 0 when every campaign passes, 1 when one fails, 2 when
-/// the partials cannot be merged (missing or duplicate shards, different inputs).
-pub(super) fn merge(args: &MergeArgs) -> CommandResult {
-    let started = Instant::now();
+/// Reads each partial's manifest, refusing an unknown format and claims beyond the limits.
+fn read_manifests(partials: &[PathBuf]) -> Result<Vec<(PathBuf, Manifest)>, String> {
+    if partials.len() > MAX_SHARDS {
+        return Err(format!(
+            "{} partials given; a suite has at most {MAX_SHARDS} shards",
+            partials.len()
+        ));
+    }
     let mut manifests = Vec::new();
-    for p in &args.partials {
+    for p in partials {
         let path = p.join(MANIFEST);
         let text = std::fs::read_to_string(&path).map_err(|e| {
             format!(
@@ -314,74 +372,310 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
                 p.display()
             )
         })?;
-        let m: Manifest =
+        let value: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let format = value.get("format").and_then(serde_json::Value::as_u64);
+        if format != Some(u64::from(FORMAT)) {
+            return Err(format!(
+                "{}: format {} is not this build's partial format {FORMAT}: merge partials with \
+                 the mjharness that wrote them (or run the shards again)",
+                path.display(),
+                value
+                    .get("format")
+                    .map_or_else(|| "(none)".to_string(), ToString::to_string)
+            ));
+        }
+        let m: Manifest =
+            serde_json::from_value(value).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bad = if m.shards == 0 || m.shards > MAX_SHARDS {
+            Some(format!("claims {} shards (1 to {MAX_SHARDS})", m.shards))
+        } else if m.shard >= m.shards {
+            Some(format!("claims to be shard {} of {}", m.shard, m.shards))
+        } else {
+            m.campaigns
+                .iter()
+                .find(|c| c.samples > MAX_SAMPLES as usize)
+                .map(|c| {
+                    format!(
+                        "claims {} samples for campaign {} (at most {MAX_SAMPLES})",
+                        c.samples, c.name
+                    )
+                })
+        };
+        if let Some(bad) = bad {
+            return Err(format!("{}: {bad}", path.display()));
+        }
         manifests.push((p.clone(), m));
     }
-    let first = &manifests[0].1;
-    let count = first.shards;
-    for (p, m) in &manifests {
-        if m.shards != count || m.inputs != first.inputs || m.campaigns != first.campaigns {
-            return Err(format!(
-                "{} is shard {} of {} over {:?}, unlike {} (shard {} of {} over {:?}): they are not \
-                 parts of one suite",
-                p.display(),
-                m.shard,
-                m.shards,
+    Ok(manifests)
+}
+
+/// The partials must be the shards of one suite, run by this build, each given once, none
+/// missing.
+fn check_one_suite(manifests: &[(PathBuf, Manifest)]) -> Result<(), String> {
+    let (first_path, first) = &manifests[0];
+    for (p, m) in manifests {
+        let differs = if m.shards != first.shards {
+            Some(format!("{} shards, not {}", m.shards, first.shards))
+        } else if m.inputs != first.inputs || m.directory != first.directory {
+            Some(format!(
+                "the inputs {:?} in {}, not {:?} in {}",
                 m.inputs,
-                manifests[0].0.display(),
+                m.directory.display(),
+                first.inputs,
+                first.directory.display()
+            ))
+        } else if m.campaigns.len() != first.campaigns.len() {
+            Some(format!(
+                "{} campaigns, not {}",
+                m.campaigns.len(),
+                first.campaigns.len()
+            ))
+        } else {
+            m.campaigns
+                .iter()
+                .zip(&first.campaigns)
+                .find(|(a, b)| a != b)
+                .map(|(a, b)| describe_difference(a, b))
+        };
+        if let Some(why) = differs {
+            return Err(format!(
+                "shard {} ({}) is not part of the suite of shard {} ({}): it has {why}",
+                m.shard,
+                p.display(),
                 first.shard,
-                count,
-                first.inputs
-            )
-            .into());
+                first_path.display()
+            ));
         }
     }
+    let here = (env!("CARGO_PKG_VERSION"), crate::mujoco::version());
+    if let Some(c) = first
+        .campaigns
+        .iter()
+        .find(|c| (c.provenance.mjharness.as_str(), &c.provenance.mujoco) != (here.0, &here.1))
+    {
+        return Err(format!(
+            "the shards ran on mjharness {} with MuJoCo {}, this merge is mjharness {} with MuJoCo \
+             {} (campaign {}): merge with the build that ran them, whose worst-sample re-runs \
+             reproduce their rows",
+            c.provenance.mjharness, c.provenance.mujoco, here.0, here.1, c.name
+        ));
+    }
     let mut seen: BTreeMap<usize, &Path> = BTreeMap::new();
-    for (p, m) in &manifests {
+    for (p, m) in manifests {
         if let Some(other) = seen.insert(m.shard, p) {
             return Err(format!(
                 "shard {} is given twice: {} and {}",
                 m.shard,
                 other.display(),
                 p.display()
+            ));
+        }
+    }
+    let missing: Vec<usize> = (0..first.shards)
+        .filter(|i| !seen.contains_key(i))
+        .collect();
+    if !missing.is_empty() {
+        let mut list: Vec<String> = missing.iter().take(20).map(ToString::to_string).collect();
+        if missing.len() > list.len() {
+            list.push(format!("and {} more", missing.len() - list.len()));
+        }
+        let (noun, verb) = match missing.len() {
+            1 => ("shard", "is"),
+            _ => ("shards", "are"),
+        };
+        return Err(format!(
+            "{noun} {} {verb} missing: the suite has {} shards (0 to {}) and each must be given",
+            list.join(", "),
+            first.shards,
+            first.shards - 1
+        ));
+    }
+    Ok(())
+}
+
+/// What differs between two records of one campaign.
+fn describe_difference(a: &CampaignEntry, b: &CampaignEntry) -> String {
+    if a.name != b.name || a.samples != b.samples {
+        format!(
+            "campaign {} of {} samples where the other has {} of {}",
+            a.name, a.samples, b.name, b.samples
+        )
+    } else if a.provenance.scenario_sha256 != b.provenance.scenario_sha256 {
+        format!(
+            "campaign {} from another version of its scenario (SHA-256 {} vs {})",
+            a.name, a.provenance.scenario_sha256, b.provenance.scenario_sha256
+        )
+    } else {
+        format!(
+            "campaign {} run on mjharness {} / MuJoCo {} (the other on {} / {})",
+            a.name,
+            a.provenance.mjharness,
+            a.provenance.mujoco,
+            b.provenance.mjharness,
+            b.provenance.mujoco
+        )
+    }
+}
+
+/// `mjharness merge OUT PARTIAL...`: exit 0 when every campaign passes, 1 when one fails, 2 when
+/// the partials cannot be merged (missing, duplicate or foreign shards, a scenario changed since
+/// the shards ran, an unusable OUT or --junit), 130 when a signal stops it. Nothing is written
+/// unless everything checks; OUT appears complete or not at all.
+pub(super) fn merge(args: &MergeArgs) -> CommandResult {
+    let started = Instant::now();
+    let cancel = cancel_on_signal();
+    let manifests = read_manifests(&args.partials)?;
+    check_one_suite(&manifests)?;
+    let (first_path, first) = &manifests[0];
+    // The scenario files as they are now must be the ones the shards ran, read from where the
+    // shards ran.
+    let inputs: Vec<(PathBuf, PathBuf)> = first
+        .inputs
+        .iter()
+        .map(|f| (f.clone(), first.directory.join(f)))
+        .collect();
+    let campaigns = plan::campaigns(&inputs, args.max_runs)?;
+    let now: Vec<CampaignEntry> = campaigns.iter().map(|(_, s)| entry_of(s)).collect();
+    if now.len() != first.campaigns.len() {
+        return Err(format!(
+            "the inputs {:?} now hold {} campaigns; shard {} ({}) ran {}: the files changed since \
+             the shards ran",
+            first.inputs,
+            now.len(),
+            first.shard,
+            first_path.display(),
+            first.campaigns.len()
+        )
+        .into());
+    }
+    for ((file, _), (a, b)) in campaigns.iter().zip(now.iter().zip(&first.campaigns)) {
+        if a != b {
+            return Err(format!(
+                "{} changed since the shards ran: shard {} ({}) has {}; run the shards again on \
+                 the file as it is, or restore it",
+                first.directory.join(file).display(),
+                first.shard,
+                first_path.display(),
+                describe_difference(b, a)
             )
             .into());
         }
     }
-    let missing: Vec<String> = (0..count)
-        .filter(|i| !seen.contains_key(i))
-        .map(|i| i.to_string())
-        .collect();
-    if !missing.is_empty() {
-        return Err(format!("shards {} of {count} are missing", missing.join(", ")).into());
+    if let Some(path) = &args.junit {
+        check_junit_path(path)?;
     }
-    if args.out.exists()
-        && std::fs::read_dir(&args.out)
-            .map_err(|e| format!("cannot read {}: {e}", args.out.display()))?
-            .next()
-            .is_some()
+    let out = &args.out;
+    let name = out
+        .file_name()
+        .ok_or_else(|| format!("{}: OUT must name a folder", out.display()))?
+        .to_string_lossy()
+        .into_owned();
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent)
+        .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
+    let _lock = lock_file(&parent.join(format!(".{name}.merge.lock")), "merge", out)?;
+    refuse_non_empty(out)?;
+    let staging = parent.join(format!(".{name}.merge-{}", std::process::id()));
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging)
+            .map_err(|e| format!("cannot clear {}: {e}", staging.display()))?;
+    }
+    std::fs::create_dir(&staging)
+        .map_err(|e| format!("cannot create {}: {e}", staging.display()))?;
+    let written = merge_into(
+        &staging, out, args, &manifests, &campaigns, started, &cancel,
+    );
+    let staged_junit = staging.join(".junit.xml");
+    let finished = written.and_then(|code| {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Box::new(Interrupted(format!(
+                "the merge was stopped by a signal; {} was not written",
+                out.display()
+            ))) as Box<dyn std::error::Error>);
+        }
+        let junit = match &args.junit {
+            Some(_) => Some(
+                std::fs::read(&staged_junit)
+                    .map_err(|e| format!("cannot read {}: {e}", staged_junit.display()))?,
+            ),
+            None => None,
+        };
+        let _ = std::fs::remove_file(&staged_junit);
+        refuse_non_empty(out)?;
+        if out.exists() {
+            std::fs::remove_dir(out)
+                .map_err(|e| format!("cannot replace {}: {e}", out.display()))?;
+        }
+        std::fs::rename(&staging, out).map_err(|e| {
+            format!(
+                "cannot rename {} to {}: {e}",
+                staging.display(),
+                out.display()
+            )
+        })?;
+        if let (Some(path), Some(bytes)) = (&args.junit, junit) {
+            crate::record::write_atomically(path, &bytes)?;
+        }
+        Ok(code)
+    });
+    if finished.is_err() {
+        let _ = std::fs::remove_dir_all(&staging);
+    }
+    finished
+}
+
+/// OUT must be absent or an empty folder: merge overwrites nothing.
+fn refuse_non_empty(out: &Path) -> Result<(), String> {
+    if out.exists()
+        && (!out.is_dir()
+            || std::fs::read_dir(out)
+                .map_err(|e| format!("cannot read {}: {e}", out.display()))?
+                .next()
+                .is_some())
     {
         return Err(format!(
-            "{} exists and is not empty: merge writes a fresh folder and overwrites nothing",
-            args.out.display()
-        )
-        .into());
+            "{} exists and is not an empty folder: merge writes a fresh folder and overwrites \
+             nothing",
+            out.display()
+        ));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
-    let campaigns = campaigns_of(&first.inputs, args.max_runs)?;
-    let cancel = AtomicBool::new(false);
+    Ok(())
+}
+
+/// Writes the merged suite into `staging` (to be renamed to `out`), the JUnit as
+/// `staging/.junit.xml`.
+fn merge_into(
+    staging: &Path,
+    out: &Path,
+    args: &MergeArgs,
+    manifests: &[(PathBuf, Manifest)],
+    campaigns: &[(PathBuf, Scenario)],
+    started: Instant,
+    cancel: &AtomicBool,
+) -> CommandResult {
+    let first = &manifests[0].1;
     let mut cases = Vec::new();
-    for (file, scenario) in &campaigns {
+    for (file, scenario) in campaigns {
+        if cancel.load(Ordering::Relaxed) {
+            break;
+        }
         let case_started = Instant::now();
         let randomization = randomization_of(scenario)?;
-        let dir = args.out.join(&scenario.name);
+        let dir = staging.join(&scenario.name);
         std::fs::create_dir_all(&dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        let mut writer = CampaignWriter::create(&dir.join("campaign.json"), randomization.worst)?;
+        clear_previous_results(&dir)?;
+        let mut writer = CampaignWriter::create(
+            &dir.join("campaign.json"),
+            randomization.worst,
+            &provenance_of(scenario),
+        )?;
         let mut from: BTreeMap<usize, PathBuf> = BTreeMap::new();
-        for (p, _) in &manifests {
+        for (p, _) in manifests {
             let path = p.join(&scenario.name).join(ROWS);
             let file = std::fs::File::open(&path)
                 .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
@@ -390,6 +684,17 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
                 let row = serde_json::from_str::<ShardLine>(&line)
                     .map_err(|e| format!("{} line {}: {e}", path.display(), n + 1))?
                     .row();
+                if row.sample >= randomization.samples {
+                    return Err(format!(
+                        "{} line {}: sample {}, but campaign {} has samples 0 to {}",
+                        path.display(),
+                        n + 1,
+                        row.sample,
+                        scenario.name,
+                        randomization.samples - 1
+                    )
+                    .into());
+                }
                 if let Some(other) = from.insert(row.sample, path.clone()) {
                     return Err(format!(
                         "campaign {}: sample {} is in both {} and {}",
@@ -404,15 +709,21 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
             }
         }
         if writer.rows_written() != randomization.samples {
-            let absent: Vec<String> = (0..randomization.samples)
+            let absent: Vec<usize> = (0..randomization.samples)
                 .filter(|k| !from.contains_key(k))
-                .take(20)
-                .map(|k| k.to_string())
                 .collect();
+            let shown: Vec<String> = absent.iter().take(20).map(ToString::to_string).collect();
             return Err(format!(
-                "campaign {}: samples {} are in no partial",
+                "campaign {}: {} of its {} samples are in no partial: {}{}",
                 scenario.name,
-                absent.join(", ")
+                absent.len(),
+                randomization.samples,
+                shown.join(", "),
+                if absent.len() > shown.len() {
+                    ", …"
+                } else {
+                    ""
+                }
             )
             .into());
         }
@@ -423,7 +734,7 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
             writer,
             &dir,
             !args.no_record,
-            &cancel,
+            cancel,
             &mut figures,
         );
         cases.push(CampaignCase {
@@ -432,17 +743,21 @@ pub(super) fn merge(args: &MergeArgs) -> CommandResult {
             description: scenario.description.clone(),
             seconds: case_started.elapsed().as_secs_f64(),
             variants: scenario.variants.clone(),
+            provenance: provenance_of(scenario),
             result,
             figures,
         });
     }
+    let junit = staging.join(".junit.xml");
     write_outputs(
         &SuiteOutputs {
-            out: &args.out,
+            out: staging,
+            shown_as: out,
             title: suite_title(&first.inputs),
-            junit: args.junit.as_deref(),
+            junit: args.junit.as_ref().map(|_| junit.as_path()),
             record: !args.no_record,
             started,
+            interrupted: cancel.load(Ordering::Relaxed),
         },
         &[],
         &cases,

@@ -22,7 +22,7 @@ pub(super) struct Args {
     #[arg(long, default_value_t = 2.0)]
     duration: f64,
     /// Refuse a simulation that needs more physics steps than this.
-    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS, value_parser = super::parse_max_steps)]
     max_steps: f64,
 }
 

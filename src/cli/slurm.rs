@@ -25,8 +25,8 @@ pub(super) struct Args {
     /// Time limit of each task, in Slurm's format (e.g. 30:00).
     #[arg(long)]
     time: Option<String>,
-    /// CPUs per task; each shard runs that many samples at once.
-    #[arg(long, default_value_t = 1)]
+    /// CPUs per task, 1 to 1024; each shard runs that many samples at once.
+    #[arg(long, default_value_t = 1, value_parser = super::parse_jobs)]
     cpus_per_task: usize,
     /// Submit both jobs with sbatch and print their ids.
     #[arg(long)]
@@ -122,11 +122,13 @@ fn common_header(args: &Args, name: &str, log: &Path) -> String {
 }
 
 pub(super) fn run(args: &Args) -> CommandResult {
-    if args.shards == 0 || args.shards > 10_000 {
-        return Err(format!("--shards {} must be between 1 and 10000", args.shards).into());
-    }
-    if args.cpus_per_task == 0 {
-        return Err("--cpus-per-task must be at least 1".into());
+    if args.shards == 0 || args.shards > super::shard::MAX_SHARDS {
+        return Err(format!(
+            "--shards {} must be between 1 and {}",
+            args.shards,
+            super::shard::MAX_SHARDS
+        )
+        .into());
     }
     if let Some(p) = &args.partition {
         check_partition(p)?;
@@ -134,18 +136,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
     if let Some(t) = &args.time {
         check_time(t)?;
     }
-    // The inputs must be campaigns that load: refuse now, not in every array task.
-    for file in &args.scenarios {
-        let scenarios = crate::scenario::expand_scenario_file(file)?;
-        if let Some(plain) = scenarios.iter().find(|s| s.randomize.is_none()) {
-            return Err(format!(
-                "{}: scenario {:?} is not a campaign (no [randomize]); Slurm shards split campaigns",
-                file.display(),
-                plain.name
-            )
-            .into());
-        }
-    }
+    // The inputs must pass what every shard and the merge will check: refuse now, not in every
+    // array task.
+    super::plan::campaigns(
+        &super::plan::as_given(&args.scenarios),
+        crate::scenario::DEFAULT_MAX_RUNS,
+    )?;
     let exe = std::env::current_exe().map_err(|e| format!("cannot find mjharness itself: {e}"))?;
     let out = absolute(&args.out)?;
     check_out(&out)?;

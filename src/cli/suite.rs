@@ -3,25 +3,27 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use serde_json::json;
 
-use super::CommandResult;
 use super::campaign::{CampaignCase, campaign_markdown, run_campaign};
+use super::lock::lock_output_folder;
+use super::plan::{Job, check_unique_names, jobs, scenario_files};
 use super::progress::SuiteProgress;
 use super::run::{Viewer, execute};
 use super::shard::{parse_shard, run_shard};
 use super::study::write_study;
+use super::{CommandResult, Interrupted, cancel_on_signal};
 use crate::control::SubTask;
 use crate::record::{
     CaseOutcome, JunitCase, PageFigure, RunSeries, SeriesCollector, VerdictRow, junit_xml,
     write_atomically, write_suite_report,
 };
 use crate::robot::Chain;
-use crate::scenario::{DEFAULT_MAX_RUNS, Scenario, expand_scenario_file_within};
+use crate::scenario::DEFAULT_MAX_RUNS;
 use crate::sim::{Run, RunEnd, RunReport};
 
 #[derive(clap::Args)]
@@ -35,8 +37,8 @@ pub(super) struct Args {
     /// Also write a JUnit XML report here.
     #[arg(long)]
     junit: Option<PathBuf>,
-    /// Scenarios run at once (default: one per core).
-    #[arg(long)]
+    /// Scenarios run at once, 1 to 1024 (default: one per core).
+    #[arg(long, value_parser = super::parse_jobs)]
     jobs: Option<usize>,
     /// Do not write Rerun recordings.
     #[arg(long)]
@@ -48,7 +50,7 @@ pub(super) struct Args {
     #[arg(long, default_value_t = DEFAULT_MAX_RUNS)]
     max_runs: usize,
     /// Refuse a scenario whose run needs more physics steps than this (duration / timestep).
-    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS)]
+    #[arg(long, default_value_t = super::DEFAULT_MAX_STEPS, value_parser = super::parse_max_steps)]
     max_steps: f64,
     /// Run only this share of the campaigns' samples, `I/N` (0 ≤ I < N) or `auto` (from a Slurm
     /// job array or a Kubernetes Indexed Job), into a partial result for `mjharness merge`.
@@ -72,6 +74,8 @@ pub(super) struct Case {
     pub model: Option<(Chain, Option<SubTask>)>,
     /// The scenario's description.
     pub description: String,
+    /// The scenario's digest (provenance), when it loaded.
+    pub digest: Option<String>,
 }
 
 impl Case {
@@ -84,69 +88,8 @@ impl Case {
     }
 }
 
-fn scenario_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let inputs = if inputs.is_empty() {
-        vec![PathBuf::from("scenarios")]
-    } else {
-        inputs.to_vec()
-    };
-    let mut files = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            let entries = std::fs::read_dir(&input)
-                .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
-            let mut found: Vec<PathBuf> = entries
-                .filter_map(Result::ok)
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-                .collect();
-            found.sort();
-            files.extend(found);
-        } else {
-            files.push(input);
-        }
-    }
-    if files.is_empty() {
-        return Err("no scenario files to run".into());
-    }
-    Ok(files)
-}
-
 /// Control ticks per kept sample of the comparison series (100 Hz at 1 kHz).
 const COMPARE_DECIMATION: usize = 10;
-
-/// A scenario to run, or a file that could not be read into scenarios.
-enum Job {
-    Run {
-        file: PathBuf,
-        scenario: Box<Scenario>,
-    },
-    Broken {
-        file: PathBuf,
-        error: String,
-    },
-}
-
-/// Every file's scenarios (a matrix expands into many), in order.
-fn jobs(files: &[PathBuf], max_runs: usize, force: bool) -> Vec<Job> {
-    let mut jobs = Vec::new();
-    for file in files {
-        match expand_scenario_file_within(file, max_runs) {
-            Ok(scenarios) => jobs.extend(scenarios.into_iter().map(|mut s| {
-                s.force = force;
-                Job::Run {
-                    file: file.clone(),
-                    scenario: Box::new(s),
-                }
-            })),
-            Err(e) => jobs.push(Job::Broken {
-                file: file.clone(),
-                error: e.to_string(),
-            }),
-        }
-    }
-    jobs
-}
 
 /// Prepares and runs one scenario into `out/<scenario name>/`.
 fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &AtomicBool) -> Case {
@@ -163,6 +106,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
             series: None,
             model: None,
             description: String::new(),
+            digest: None,
         },
         Job::Run { file, scenario } => {
             let name = scenario.name.clone();
@@ -204,6 +148,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
                 series: Some(collector.series),
                 model,
                 description: scenario.description.clone(),
+                digest: Some(scenario.digest.clone()),
             }
         }
     }
@@ -331,47 +276,36 @@ fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
     out
 }
 
-/// Two scenarios of one suite may not share a name: they would write one folder.
-fn check_unique_names(work: &[Job]) -> Result<(), String> {
-    let mut seen: std::collections::HashMap<&str, &Path> = std::collections::HashMap::new();
-    for job in work {
-        if let Job::Run { file, scenario } = job
-            && let Some(first) = seen.insert(scenario.name.as_str(), file)
-        {
-            return Err(format!(
-                "two scenarios are named {:?} ({} and {}): each run writes <out>/<name>/, so names \
-                 must be unique within a suite",
-                scenario.name,
-                first.display(),
-                file.display()
-            ));
-        }
+/// `--junit PATH` must be a file that can be written: checked before any run, so that no run's
+/// work is lost to a typo.
+pub(super) fn check_junit_path(path: &Path) -> Result<(), String> {
+    if path.is_dir() {
+        return Err(format!(
+            "--junit {} is a folder: give the path of the XML file to write",
+            path.display()
+        ));
     }
+    let mut probe = path.as_os_str().to_owned();
+    probe.push(".probe");
+    let probe = PathBuf::from(probe);
+    write_atomically(&probe, b"").map_err(|e| {
+        format!(
+            "--junit {}: {e} (checked before running anything)",
+            path.display()
+        )
+    })?;
+    let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 
-/// An exclusive lock on `<out>/.mjharness.lock`, held while the suite runs and released by the
-/// operating system if the process dies.
-fn lock_output_folder(out: &Path) -> Result<std::fs::File, String> {
-    let path = out.join(".mjharness.lock");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    match file.try_lock() {
-        Ok(()) => Ok(file),
-        Err(std::fs::TryLockError::WouldBlock) => Err(format!(
-            "another mjharness suite is writing to {} (it holds {}); use another --out",
-            out.display(),
-            path.display()
-        )),
-        Err(std::fs::TryLockError::Error(e)) => Err(format!("cannot lock {}: {e}", path.display())),
-    }
+/// `--jobs`, or one per core.
+fn workers(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, super::MAX_JOBS)
 }
 
-/// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments.
+/// Exit 0 only if every scenario passes; 1 if any fails or cannot be run; 2 on bad arguments;
+/// 130 when a signal stopped it (the summary then says `"interrupted": true`).
 pub(super) fn run(args: &Args) -> CommandResult {
     let files = scenario_files(&args.inputs)?;
     if let Some(spec) = &args.shard {
@@ -379,26 +313,21 @@ pub(super) fn run(args: &Args) -> CommandResult {
         if args.junit.is_some() {
             return Err("--junit belongs to `mjharness merge`, which sees every shard".into());
         }
-        let cancel = Arc::new(AtomicBool::new(false));
-        {
-            let cancel = cancel.clone();
-            let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
-        }
-        let jobs = args
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         return run_shard(
             &files,
             shard,
             &args.out,
-            jobs.max(1),
+            workers(args.jobs),
             args.max_runs,
             args.max_steps,
-            &cancel,
+            &cancel_on_signal(),
         );
     }
     let all = jobs(&files, args.max_runs, args.force);
-    check_unique_names(&all)?;
+    check_unique_names(all.iter().filter_map(|job| match job {
+        Job::Run { file, scenario } => Some((scenario.name.as_str(), file.as_path())),
+        Job::Broken { .. } => None,
+    }))?;
     // Campaigns run their samples in parallel, one campaign after another; the plain scenarios
     // run in parallel with each other.
     let (campaigns, work): (Vec<Job>, Vec<Job>) = all
@@ -421,33 +350,14 @@ pub(super) fn run(args: &Args) -> CommandResult {
         )
         .into());
     }
-    let workers = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
+    let workers = workers(args.jobs);
     let jobs = workers.clamp(1, work.len().max(1));
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     // One writer per output folder: a second suite on it would interleave files.
-    let _lock = lock_output_folder(&args.out)?;
-    // Every output path is checked before the first run, so no run's work is lost to a typo.
+    let _lock = lock_output_folder(&args.out, "suite")?;
     if let Some(path) = &args.junit {
-        let mut probe = path.as_os_str().to_owned();
-        probe.push(".probe");
-        let probe = PathBuf::from(probe);
-        write_atomically(&probe, b"").map_err(|e| {
-            format!(
-                "--junit {}: {e} (checked before running anything)",
-                path.display()
-            )
-        })?;
-        let _ = std::fs::remove_file(&probe);
+        check_junit_path(path)?;
     }
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = cancel.clone();
-        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::Relaxed));
-    }
+    let cancel = cancel_on_signal();
     say!(
         "suite: {} scenarios and {} campaigns ({samples} samples) from {} files, {workers} at a time",
         work.len(),
@@ -472,6 +382,10 @@ pub(super) fn run(args: &Args) -> CommandResult {
                     };
                     let failed = !matches!(outcome(&case), CaseOutcome::Passed);
                     let line = format!("  {:<32} {verdict} [{:.1} s]", case.name, case.seconds);
+                    // Quiet still says why a scenario could not be run.
+                    if args.quiet && case.result.is_err() {
+                        complain!("{}", line.trim_start());
+                    }
                     if let Ok(mut p) = progress.lock() {
                         p.finished(&line, failed);
                     }
@@ -504,7 +418,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
                     args.max_steps,
                     &cancel,
                 );
-                if !args.quiet {
+                if !args.quiet || case.result.is_err() {
                     let verdict = match &case.result {
                         Ok(s) if s.meets_min_pass_rate => format!("pass, {}", s.describe()),
                         Ok(s) => format!("FAIL, {}", s.describe()),
@@ -517,17 +431,27 @@ pub(super) fn run(args: &Args) -> CommandResult {
             Job::Broken { .. } => None,
         })
         .collect();
-    write_outputs(
+    let interrupted = cancel.load(Ordering::Relaxed);
+    let code = write_outputs(
         &SuiteOutputs {
             out: &args.out,
+            shown_as: &args.out,
             title: suite_title(&files),
             junit: args.junit.as_deref(),
             record: !args.no_record,
             started,
+            interrupted,
         },
         &cases,
         &campaign_cases,
-    )
+    )?;
+    if interrupted {
+        return Err(Box::new(Interrupted(format!(
+            "the suite was stopped by a signal; {} says what ran (\"interrupted\": true)",
+            args.out.join("summary.json").display()
+        ))));
+    }
+    Ok(code)
 }
 
 /// Most campaigns whose histograms `report.html` embeds.
@@ -559,11 +483,15 @@ pub(super) fn suite_title(files: &[PathBuf]) -> String {
 /// campaigns' section), `report.html`; the exit code. `merge` writes the same from partials.
 pub(super) struct SuiteOutputs<'a> {
     pub out: &'a Path,
+    /// The folder the messages name (a merge writes into a hidden sibling renamed to this).
+    pub shown_as: &'a Path,
     /// The HTML report's title (from the inputs, so that a merge writes the same page).
     pub title: String,
     pub junit: Option<&'a Path>,
     pub record: bool,
     pub started: Instant,
+    /// A signal stopped the work: the summary says so and nothing counts as passed.
+    pub interrupted: bool,
 }
 
 pub(super) fn write_outputs(
@@ -596,6 +524,7 @@ pub(super) fn write_outputs(
             "name": c.name,
             "passed": j.outcome == CaseOutcome::Passed,
             "error": match &c.result { Err(e) => Some(e.clone()), Ok(_) => None },
+            "scenario_sha256": c.digest,
             "wall_time": c.seconds,
             "report": c.result.as_ref().ok(),
         })).collect::<Vec<_>>(),
@@ -604,10 +533,14 @@ pub(super) fn write_outputs(
             "name": c.name,
             "wall_time": c.seconds,
             "error": c.result.as_ref().err(),
+            "provenance": c.provenance,
             "summary": c.result.as_ref().ok().map(|s| s.to_json()),
         })).collect::<Vec<_>>(),
         "passed": passed,
         "total": junit.len(),
+        "interrupted": o.interrupted,
+        "mjharness": env!("CARGO_PKG_VERSION"),
+        "mujoco": crate::mujoco::version(),
         "wall_time": o.started.elapsed().as_secs_f64(),
     });
     let mut figures = write_study(o.out, cases)?;
@@ -647,9 +580,9 @@ pub(super) fn write_outputs(
     )?;
     say!(
         "comparison: {}, {} and {}",
-        o.out.join("compare.rrd").display(),
-        o.out.join("report.md").display(),
-        o.out.join("report.html").display()
+        o.shown_as.join("compare.rrd").display(),
+        o.shown_as.join("report.md").display(),
+        o.shown_as.join("report.html").display()
     );
     let summary_path = o.out.join("summary.json");
     write_atomically(
@@ -660,9 +593,9 @@ pub(super) fn write_outputs(
         "suite: {passed} of {} passed in {:.1} s; summary {}",
         junit.len(),
         o.started.elapsed().as_secs_f64(),
-        summary_path.display()
+        o.shown_as.join("summary.json").display()
     );
-    Ok(if passed == junit.len() {
+    Ok(if passed == junit.len() && !o.interrupted {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -19,6 +19,7 @@ mod criteria_table;
 mod disturbance_table;
 mod plant_table;
 mod randomize_table;
+pub use randomize_table::MAX_SAMPLES;
 mod sub_task_table;
 mod trajectory_table;
 
@@ -98,7 +99,7 @@ pub fn load_scenario_file(path: &Path) -> Result<Scenario, ScenarioError> {
 pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario, ScenarioError> {
     let raw: RawScenario = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|span| line_at(text, span.start));
-        ScenarioError::new(file, line, "", e.message().trim().to_string())
+        ScenarioError::new(file, line, "", toml_message(&e))
     })?;
     Checker {
         file,
@@ -107,6 +108,37 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
         lines: KeyLines::default(),
     }
     .scenario(raw)
+}
+
+/// The TOML parser's message, with the limit named where it only says a number is too large
+/// (TOML integers are signed 64-bit), and the harness's internal type names (`struct RawPlant`)
+/// replaced by what the key expects.
+pub(super) fn toml_message(e: &toml::de::Error) -> String {
+    let mut message = e
+        .message()
+        .trim()
+        .replace(
+            "struct RawDistribution",
+            "a distribution table such as { distribution = \"uniform\", low = 0.8, high = 1.2 }",
+        )
+        .replace("enum RawDistributionKind", "a distribution name");
+    for (internal, plain) in [
+        ("struct Raw", "a table"),
+        ("enum Raw", "one of the allowed names"),
+    ] {
+        while let Some(at) = message.find(internal) {
+            let rest = &message[at + internal.len()..];
+            let end = rest
+                .find(|c: char| !c.is_ascii_alphanumeric())
+                .unwrap_or(rest.len());
+            message.replace_range(at..at + internal.len() + end, plain);
+        }
+    }
+    if message.contains("too large") || message.contains("expected i64") {
+        format!("{message}: the largest integer TOML holds is 9223372036854775807 (2⁶³ − 1)")
+    } else {
+        message
+    }
 }
 
 fn line_at(text: &str, offset: usize) -> usize {
@@ -300,6 +332,23 @@ impl Checker<'_> {
                 "needs a [randomize] campaign",
             ));
         }
+        if let (Some(r), Some(raw_r)) = (&randomize, &raw.randomize) {
+            self.campaign_fits(
+                raw_r,
+                r,
+                &randomize_table::CampaignContext {
+                    duration,
+                    trajectory: &trajectory,
+                    allow_jumps: raw.allow_jumps,
+                    initial: &initial,
+                    disturbances: &disturbances,
+                    friction: plant.friction.is_some(),
+                    min_pass_rate: criteria
+                        .min_pass_rate
+                        .zip(raw.criteria.min_pass_rate.as_ref()),
+                },
+            )?;
+        }
         self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
         let name = match &raw.name {
             Some(name) => {
@@ -322,11 +371,15 @@ impl Checker<'_> {
                 stem
             }
         };
+        let values: toml::Table = toml::from_str(self.text)
+            .map_err(|e| ScenarioError::new(self.file, None, "", toml_message(&e)))?;
+        let digest = super::digest::scenario_digest(&values, [&plant.model, &controller.urdf]);
         Ok(Scenario {
             name,
             description: raw.description.unwrap_or_default(),
             source: self.file.to_string(),
             text: self.text.to_string(),
+            digest,
             duration,
             plant,
             controller,

@@ -70,7 +70,7 @@ pub fn expand_scenario_str_within(
         let line = e
             .span()
             .map(|span| text[..span.start.min(text.len())].matches('\n').count() + 1);
-        ScenarioError::new(file, line, "", e.message().trim().to_string())
+        ScenarioError::new(file, line, "", super::load::toml_message(&e))
     })?;
     let Some(matrix) = document.remove("matrix") else {
         return Ok(vec![load_scenario_str(file, text, base)?]);

@@ -2,6 +2,7 @@
 //! what counts as a pass. `load.rs` checks them; errors name the file, the line and the key.
 
 mod controller;
+mod digest;
 mod load;
 mod matrix;
 mod randomize;
@@ -18,12 +19,17 @@ pub use controller::{
     AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec, GammaByKind, InitialParameters,
     OSC_START_POSTURE_STIFFNESS, PostureSpec,
 };
-pub use load::{DEFAULT_SCENARIO, ScenarioError, load_scenario_file, load_scenario_str};
+pub use load::{
+    DEFAULT_SCENARIO, MAX_SAMPLES, ScenarioError, load_scenario_file, load_scenario_str,
+};
 pub use matrix::{
     DEFAULT_MAX_RUNS, expand_scenario_file, expand_scenario_file_within, expand_scenario_str,
     expand_scenario_str_within,
 };
-pub use randomize::{Distribution, Quantity, Randomization, stream as randomize_stream};
+pub use randomize::{
+    Distribution, Quantity, Randomization, Stream as RandomStream, stream as randomize_stream,
+    truncated_standard_normal,
+};
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -223,6 +229,9 @@ pub struct Scenario {
     pub source: String,
     /// The TOML text, kept for the summary.
     pub text: String,
+    /// SHA-256 (hex) of the scenario's values as expanded and of its model files: equal digests,
+    /// the same experiment (see `digest.rs`).
+    pub digest: String,
     pub duration: f64,
     pub plant: PlantSpec,
     pub controller: ControllerSpec,

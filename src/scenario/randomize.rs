@@ -1,9 +1,11 @@
 //! `[randomize]`: a campaign over plausible plants. Each perturbed quantity has a distribution;
-//! sample k's draws depend only on (seed, k, quantity), never on the order samples run in, on
-//! `--jobs` or on sharding. Everything perturbed is the plant's (or the run's): the controller
+//! sample k's draws depend only on (seed, k, the quantity's key), never on the order samples run
+//! in, on `--jobs`, on sharding, on the other quantities or on the `rand` crate's version. Everything perturbed is the plant's (or the run's): the controller
 //! still sees only its URDF.
 
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use sha2::{Digest, Sha256};
 
 /// A distribution of one perturbed quantity.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -13,7 +15,7 @@ pub enum Distribution {
         low: f64,
         high: f64,
     },
-    /// Optionally truncated to [low, high] (by rejection).
+    /// Optionally truncated to [low, high] (sampled exactly, see [`truncated_standard_normal`]).
     Normal {
         mean: f64,
         std: f64,
@@ -129,63 +131,130 @@ pub struct Randomization {
     pub quantities: Vec<(Quantity, Distribution)>,
 }
 
-/// SplitMix64's finaliser: a well-mixed 64-bit hash of `x`.
-fn mix(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^ (x >> 31)
+/// The random stream of one quantity in one sample: ChaCha20 (whose output is fixed by its
+/// specification, not by a crate's version) seeded with SHA-256 of the campaign's seed, the
+/// sample's index and the quantity's `[randomize]` key. Adding, removing or reordering other
+/// quantities leaves this stream as it was.
+pub struct Stream(ChaCha20Rng);
+
+impl Stream {
+    /// A uniform number in [0, 1): the top 53 bits of the next 64-bit word.
+    pub fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform number in (0, 1].
+    fn unit_open_below(&mut self) -> f64 {
+        1.0 - self.unit()
+    }
+
+    /// A standard normal draw (Box–Muller's cosine branch).
+    fn standard_normal(&mut self) -> f64 {
+        let (u, v) = (self.unit_open_below(), self.unit());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    /// An exponential draw of rate 1.
+    fn exponential(&mut self) -> f64 {
+        -self.unit_open_below().ln()
+    }
 }
 
 /// The random stream of quantity `quantity` in sample `sample` of a campaign seeded `seed`.
-pub fn stream(seed: u64, sample: usize, quantity: Quantity) -> StdRng {
-    let tag = Quantity::ALL
-        .iter()
-        .position(|q| *q == quantity)
-        .unwrap_or(0) as u64;
-    StdRng::seed_from_u64(mix(mix(mix(seed) ^ sample as u64) ^ tag))
+pub fn stream(seed: u64, sample: usize, quantity: Quantity) -> Stream {
+    let mut hash = Sha256::new();
+    hash.update(b"mjharness randomize stream 2\0");
+    hash.update(seed.to_le_bytes());
+    hash.update((sample as u64).to_le_bytes());
+    hash.update(quantity.key().as_bytes());
+    Stream(ChaCha20Rng::from_seed(hash.finalize().into()))
+}
+
+/// A standard normal draw conditioned on [a, b] (a ≤ b, both finite), exactly: rejection from
+/// the normal itself, from a uniform, or from an exponential in a tail (Robert 1995, "Simulation
+/// of truncated normal variables"), chosen so that every proposal is accepted with probability
+/// above about 4 %. No fallback value: whatever the interval's mass, the draw has its law.
+pub fn truncated_standard_normal(a: f64, b: f64, rng: &mut Stream) -> f64 {
+    if a >= b {
+        return a;
+    }
+    if a >= 0.0 {
+        return upper_tail(a, b, rng);
+    }
+    if b <= 0.0 {
+        return -upper_tail(-b, -a, rng);
+    }
+    // 0 inside: a wide interval holds at least 49 % of the mass; a narrow one is nearly flat.
+    if b - a >= (std::f64::consts::TAU).sqrt() {
+        loop {
+            let z = rng.standard_normal();
+            if (a..=b).contains(&z) {
+                return z;
+            }
+        }
+    }
+    loop {
+        let z = a + (b - a) * rng.unit();
+        if rng.unit() <= (-0.5 * z * z).exp() {
+            return z;
+        }
+    }
+}
+
+/// [`truncated_standard_normal`] on [a, b] with 0 ≤ a < b.
+fn upper_tail(a: f64, b: f64, rng: &mut Stream) -> f64 {
+    if (b - a) * a.max(1.0) <= 1.0 {
+        // Narrow: uniform proposals, accepted with e^{(a² − z²)/2} ≥ e^{−1.5} (a ≥ 1) or e^{−2}.
+        loop {
+            let z = a + (b - a) * rng.unit();
+            if rng.unit() <= (0.5 * (a - z) * (a + z)).exp() {
+                return z;
+            }
+        }
+    }
+    // Wide: a + Exp(λ) with Robert's optimal λ, accepted with e^{−(z − λ)²/2}, and z ≤ b.
+    let lambda = 0.5 * (a + (a * a + 4.0).sqrt());
+    loop {
+        let z = a + rng.exponential() / lambda;
+        if z <= b && rng.unit() <= (-0.5 * (z - lambda) * (z - lambda)).exp() {
+            return z;
+        }
+    }
 }
 
 impl Distribution {
     /// One draw (for `Sphere`, use [`Distribution::direction`]).
-    pub fn draw(&self, rng: &mut StdRng) -> f64 {
+    pub fn draw(&self, rng: &mut Stream) -> f64 {
         match *self {
-            Self::Uniform { low, high } => low + (high - low) * rng.random::<f64>(),
+            Self::Uniform { low, high } => low + (high - low) * rng.unit(),
             Self::LogUniform { low, high } => {
-                (low.ln() + (high.ln() - low.ln()) * rng.random::<f64>()).exp()
+                (low.ln() + (high.ln() - low.ln()) * rng.unit()).exp()
             }
             Self::Normal {
                 mean,
                 std,
-                truncate,
+                truncate: None,
+            } => mean + std * rng.standard_normal(),
+            Self::Normal {
+                mean,
+                std,
+                truncate: Some([lo, hi]),
             } => {
-                let normal = |rng: &mut StdRng| {
-                    // Box–Muller; 1 − u avoids ln 0.
-                    let (u, v): (f64, f64) = (rng.random(), rng.random());
-                    mean + std * (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-                };
-                match truncate {
-                    None => normal(rng),
-                    Some([lo, hi]) => {
-                        for _ in 0..10_000 {
-                            let x = normal(rng);
-                            if (lo..=hi).contains(&x) {
-                                return x;
-                            }
-                        }
-                        // The interval holds almost none of the mass: its nearer end.
-                        mean.clamp(lo, hi)
-                    }
+                if std == 0.0 {
+                    return mean;
                 }
+                let z = truncated_standard_normal((lo - mean) / std, (hi - mean) / std, rng);
+                // Rounding in the rescaling may step an ulp outside.
+                (mean + std * z).clamp(lo, hi)
             }
             Self::Sphere => 0.0,
         }
     }
 
     /// A unit vector uniform on the sphere (Marsaglia's method via normal coordinates).
-    pub fn direction(rng: &mut StdRng) -> [f64; 3] {
+    pub fn direction(rng: &mut Stream) -> [f64; 3] {
         loop {
-            let v: [f64; 3] = [0, 1, 2].map(|_| 2.0 * rng.random::<f64>() - 1.0);
+            let v: [f64; 3] = [0, 1, 2].map(|_| 2.0 * rng.unit() - 1.0);
             let r2 = v.iter().map(|x| x * x).sum::<f64>();
             if r2 > 1e-12 && r2 <= 1.0 {
                 let r = r2.sqrt();
@@ -194,16 +263,16 @@ impl Distribution {
         }
     }
 
-    /// The smallest value a draw can take (−∞ when unbounded).
-    pub fn lowest(&self) -> f64 {
+    /// The smallest and the largest value a draw can take (±∞ when unbounded).
+    pub fn range(&self) -> [f64; 2] {
         match *self {
-            Self::Uniform { low, .. } | Self::LogUniform { low, .. } => low,
+            Self::Uniform { low, high } | Self::LogUniform { low, high } => [low, high],
             Self::Normal {
-                truncate: Some([lo, _]),
+                truncate: Some(interval),
                 ..
-            } => lo,
-            Self::Normal { truncate: None, .. } => f64::NEG_INFINITY,
-            Self::Sphere => 0.0,
+            } => interval,
+            Self::Normal { truncate: None, .. } => [f64::NEG_INFINITY, f64::INFINITY],
+            Self::Sphere => [0.0, 0.0],
         }
     }
 }

@@ -77,6 +77,20 @@ fn small_campaign(samples: usize, seconds: f64, worst: usize) -> String {
         )
         .replace("worst = 3", &format!("worst = {worst}"))
         .replace("final_window = 2.0", "final_window = 1.0")
+        // 0.8 needs 17 samples to be reachable at 95 %; 0.3 needs 4.
+        .replace("min_pass_rate = 0.8 ", "min_pass_rate = 0.3 ")
+}
+
+/// The rows of a `campaign.json`.
+fn campaign_rows(bytes: &[u8]) -> Vec<serde_json::Value> {
+    let value: serde_json::Value = serde_json::from_slice(bytes).expect("valid JSON");
+    assert!(
+        value["provenance"]["scenario_sha256"]
+            .as_str()
+            .is_some_and(|s| s.len() == 64),
+        "{value}"
+    );
+    value["samples"].as_array().expect("samples").clone()
 }
 
 /// Sample k's draws depend on (seed, k) only, and land in the plant the campaign says: the true
@@ -216,7 +230,7 @@ fn a_campaign_is_the_same_whatever_the_jobs_and_its_samples_replay() {
     let (one, junit) = run_suite("1", &dir.path().join("one"));
     let (two, _) = run_suite("2", &dir.path().join("two"));
     assert_eq!(one, two, "campaign.json depends on --jobs");
-    let rows: Vec<serde_json::Value> = serde_json::from_slice(&one).expect("valid JSON");
+    let rows = campaign_rows(&one);
     assert_eq!(rows.len(), 6);
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row["sample"], k);
@@ -321,8 +335,8 @@ fn randomize_keys_are_checked_naming_their_line() {
             assert!(err.line.is_some(), "{err}");
         }
     }
-    // A payload mass to draw, but no payload: refused when the sample is set up, naming the key.
-    let mut scenario = load_scenario_str(
+    // A payload mass to draw, but no payload: refused at load, naming the key and its line.
+    let err = load_scenario_str(
         "payload.toml",
         &base.replace(
             "samples = 40",
@@ -330,13 +344,10 @@ fn randomize_keys_are_checked_naming_their_line() {
         ),
         Path::new(""),
     )
-    .expect("parses");
-    scenario.sample = Some(0);
-    let err = Run::prepare(scenario).err().expect("refused").to_string();
-    assert!(
-        err.contains("randomize.payload_mass") && err.contains("payload"),
-        "{err}"
-    );
+    .expect_err("refused at load");
+    assert_eq!(err.key, "randomize.payload_mass", "{err}");
+    assert_eq!(err.line, Some(58), "{err}");
+    assert!(err.message.contains("payload disturbance"), "{err}");
     // min_pass_rate belongs to a campaign.
     let plain = std::fs::read_to_string(crate_path("scenarios/default.toml"))
         .expect("default")
@@ -442,10 +453,9 @@ fn shards_merge_into_the_single_machine_result() {
     );
 
     // A matrix cell's sample replays alone with --cell, as its parameters.json says.
-    let rows: Vec<serde_json::Value> = serde_json::from_slice(
+    let rows = campaign_rows(
         &std::fs::read(at("single/campaign-default-high/campaign.json")).expect("rows"),
-    )
-    .expect("json");
+    );
     ok(mjharness(&[
         "run",
         file,
@@ -485,7 +495,7 @@ fn shards_merge_into_the_single_machine_result() {
     };
     refused(
         &["merge", &path("m1"), &path("p0"), &path("p2")],
-        "shards 1 of 3 are missing",
+        "shard 1 is missing: the suite has 3 shards (0 to 2)",
     );
     refused(
         &[
@@ -506,7 +516,7 @@ fn shards_merge_into_the_single_machine_result() {
             &path("p1"),
             &path("p2"),
         ],
-        "not empty",
+        "is not an empty folder",
     );
     assert!(!at("m1").exists() && !at("m2").exists());
     refused(

@@ -280,7 +280,7 @@ fn defect_07_one_name_twice_and_two_suites_on_one_folder_are_refused() {
     ]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(
-        text(&out).contains("another mjharness suite"),
+        text(&out).contains("is being written by another mjharness"),
         "{}",
         text(&out)
     );

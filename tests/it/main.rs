@@ -6,6 +6,7 @@ mod common;
 
 mod baselines;
 mod campaign;
+mod campaign_trust;
 mod closed_loop;
 mod disturbances;
 mod faults;
