@@ -102,14 +102,16 @@ pub(super) fn run(args: &Args) -> CommandResult {
             "closed_loop_ratio": unrecorded / plant,
             "recorded_ratio": recorded / plant,
             "real_time_factor": real_time_factor,
+            "engine": crate::mujoco::engine(),
         });
         say!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
     say!(
-        "bench {} ({} ticks, {steps_per_tick} physics step(s) each, {simulated:.2} s simulated; \
-         medians of {repeat})",
+        "bench {} on {} ({} ticks, {steps_per_tick} physics step(s) each, {simulated:.2} s \
+         simulated; medians of {repeat})",
         scenario.name,
+        crate::mujoco::engine(),
         traced.ticks()
     );
     say!("{:<40} {:>12} {:>10}", "", "time", "÷ mj_step");

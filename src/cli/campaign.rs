@@ -347,6 +347,7 @@ impl CampaignCase {
                     CaseOutcome::Failed { message, details }
                 };
                 let properties = vec![
+                    ("engine".to_string(), crate::mujoco::engine()),
                     ("samples".to_string(), s.samples.to_string()),
                     ("passed".to_string(), s.passed.to_string()),
                     ("pass_rate".to_string(), format!("{:.6}", s.pass_rate)),

@@ -59,10 +59,23 @@ use crate::models::ModelSource;
 use crate::mujoco::{Integrator, Model};
 use crate::robot::{Chain, JointLocks};
 
+/// `mjharness --version`: the harness and the engine it links, e.g. "0.1.0 on MuJoCo 2.2.2
+/// (Debian libmujoco-dev)".
+fn version_text() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        format!(
+            "{} on {}",
+            env!("CARGO_PKG_VERSION"),
+            crate::mujoco::engine()
+        )
+    })
+}
+
 #[derive(Parser)]
 #[command(
     name = "mjharness",
-    version,
+    version = version_text(),
     about = "Validation harness for model-based control of redundant arms on MuJoCo"
 )]
 struct Cli {

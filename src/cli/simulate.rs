@@ -56,7 +56,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .iter()
         .map(|&j| {
             let r = &model.jnt_range()[2 * j..2 * j + 2];
-            if model.jnt_limited()[j] != 0 {
+            if model.jnt_limited(j) {
                 0.5 * (r[0] + r[1])
             } else {
                 0.0

@@ -249,6 +249,7 @@ fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
         false => format!("{value:e}"),
     };
     let mut out = vec![
+        ("engine".to_string(), crate::mujoco::engine()),
         ("controller".to_string(), report.controller.clone()),
         ("end".to_string(), report.end.describe()),
         (

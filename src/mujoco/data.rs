@@ -294,8 +294,10 @@ impl Data {
     pub fn full_mass_matrix(&self) -> Vec<f64> {
         let nv = self.model.nv();
         let mut out = vec![0.0; nv * nv];
-        // SAFETY: `out` has nv² entries; `qM` is an array of the model's sparse size.
-        unsafe { ffi::mj_fullM(self.model.as_ptr(), out.as_mut_ptr(), self.raw().qM) };
+        // SAFETY: `out` has nv² entries; the data belongs to the model and was forwarded.
+        unsafe {
+            super::engine::full_mass_matrix(self.model.as_ptr(), self.raw(), out.as_mut_ptr())
+        };
         out
     }
 

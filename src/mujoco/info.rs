@@ -56,7 +56,7 @@ impl ModelSummary {
                     name: model.name(ObjectKind::Joint, j),
                     kind: joint_kind(model.jnt_type()[j]),
                     axis: [0, 1, 2].map(|k| model.jnt_axis()[3 * j + k]),
-                    range: (model.jnt_limited()[j] != 0).then(|| pair(model.jnt_range(), j)),
+                    range: (model.jnt_limited(j)).then(|| pair(model.jnt_range(), j)),
                     armature: model.dof_armature()[dof],
                     damping: model.dof_damping()[dof],
                     frictionloss: model.dof_frictionloss()[dof],
@@ -96,9 +96,9 @@ impl ModelSummary {
                     target,
                     kind,
                     gear: model.actuator_gear()[6 * a],
-                    ctrl_range: (model.actuator_ctrllimited()[a] != 0)
+                    ctrl_range: (model.actuator_ctrllimited(a))
                         .then(|| pair(model.actuator_ctrlrange(), a)),
-                    force_range: (model.actuator_forcelimited()[a] != 0)
+                    force_range: (model.actuator_forcelimited(a))
                         .then(|| pair(model.actuator_forcerange(), a)),
                 }
             })
@@ -143,6 +143,7 @@ fn range_text(range: Option<(f64, f64)>) -> String {
 impl fmt::Display for ModelSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "model      {}", self.source_name)?;
+        writeln!(f, "engine     {}", super::engine())?;
         writeln!(
             f,
             "timestep   {} s, integrator {}",

@@ -4,6 +4,7 @@
 
 mod arm;
 mod data;
+mod engine;
 mod error;
 mod ffi;
 mod handlers;
@@ -13,14 +14,16 @@ mod plant;
 
 pub use arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 pub use data::Data;
+pub use engine::describe as engine;
 pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
 pub use model::{GeomShape, Integrator, Model, ObjectKind};
 pub use plant::{ActuatorMode, MujocoPlant, PlantOptions};
 
-/// The MuJoCo library version linked at run time, e.g. "2.2.2".
+/// The MuJoCo library version linked at run time, e.g. "2.2.2" or "4.1.0".
 pub fn version() -> String {
-    // SAFETY: `mj_version` reads a constant.
-    let v = unsafe { ffi::mj_version() };
-    format!("{}.{}.{}", v / 100, (v / 10) % 10, v % 10)
+    // SAFETY: `mj_versionString` returns a pointer to a static, NUL-terminated string.
+    unsafe { std::ffi::CStr::from_ptr(ffi::mj_versionString()) }
+        .to_string_lossy()
+        .into_owned()
 }

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::ptr::NonNull;
 use std::sync::Mutex;
 
+use super::engine;
 use super::error::MujocoError;
 use super::ffi;
 use super::handlers::{self, ERROR_BUFFER_LEN};
@@ -273,38 +274,38 @@ impl Model {
     }
 
     pub fn nq(&self) -> usize {
-        count(self.raw().nq)
+        engine::count(self.raw().nq)
     }
     pub fn nv(&self) -> usize {
-        count(self.raw().nv)
+        engine::count(self.raw().nv)
     }
     pub fn nu(&self) -> usize {
-        count(self.raw().nu)
+        engine::count(self.raw().nu)
     }
     pub fn njnt(&self) -> usize {
-        count(self.raw().njnt)
+        engine::count(self.raw().njnt)
     }
     /// Number of bodies, including the world body 0.
     pub fn nbody(&self) -> usize {
-        count(self.raw().nbody)
+        engine::count(self.raw().nbody)
     }
     pub fn ngeom(&self) -> usize {
-        count(self.raw().ngeom)
+        engine::count(self.raw().ngeom)
     }
     pub fn nsite(&self) -> usize {
-        count(self.raw().nsite)
+        engine::count(self.raw().nsite)
     }
     pub fn nkey(&self) -> usize {
-        count(self.raw().nkey)
+        engine::count(self.raw().nkey)
     }
     pub fn nmesh(&self) -> usize {
-        count(self.raw().nmesh)
+        engine::count(self.raw().nmesh)
     }
     pub fn neq(&self) -> usize {
-        count(self.raw().neq)
+        engine::count(self.raw().neq)
     }
     pub fn nmat(&self) -> usize {
-        count(self.raw().nmat)
+        engine::count(self.raw().nmat)
     }
 
     pub fn timestep(&self) -> f64 {
@@ -414,8 +415,9 @@ impl Model {
     pub fn jnt_axis(&self) -> &[f64] {
         self.array(self.raw().jnt_axis, 3 * self.njnt())
     }
-    pub fn jnt_limited(&self) -> &[u8] {
-        self.array(self.raw().jnt_limited, self.njnt())
+    /// Whether joint `j` has a range.
+    pub fn jnt_limited(&self, j: usize) -> bool {
+        engine::is_set(self.array(self.raw().jnt_limited, self.njnt())[j])
     }
     /// Joint range (min, max), 2 per joint, in radians for hinges.
     pub fn jnt_range(&self) -> &[f64] {
@@ -481,11 +483,13 @@ impl Model {
             ffi::mjNGAIN as usize * self.nu(),
         )
     }
-    pub fn actuator_ctrllimited(&self) -> &[u8] {
-        self.array(self.raw().actuator_ctrllimited, self.nu())
+    /// Whether actuator `a` clamps its control to `ctrlrange`.
+    pub fn actuator_ctrllimited(&self, a: usize) -> bool {
+        engine::is_set(self.array(self.raw().actuator_ctrllimited, self.nu())[a])
     }
-    pub fn actuator_forcelimited(&self) -> &[u8] {
-        self.array(self.raw().actuator_forcelimited, self.nu())
+    /// Whether actuator `a` clamps its force to `forcerange`.
+    pub fn actuator_forcelimited(&self, a: usize) -> bool {
+        engine::is_set(self.array(self.raw().actuator_forcelimited, self.nu())[a])
     }
     pub fn actuator_ctrlrange(&self) -> &[f64] {
         self.array(self.raw().actuator_ctrlrange, 2 * self.nu())
@@ -563,9 +567,9 @@ impl Model {
         let vert_num = self.array(raw.mesh_vertnum, nmesh)[mesh] as usize;
         let face_adr = self.array(raw.mesh_faceadr, nmesh)[mesh] as usize;
         let face_num = self.array(raw.mesh_facenum, nmesh)[mesh] as usize;
-        let verts = self.array(raw.mesh_vert, 3 * count(raw.nmeshvert));
-        let normals = self.array(raw.mesh_normal, 3 * count(raw.nmeshvert));
-        let faces = self.array(raw.mesh_face, 3 * count(raw.nmeshface));
+        let verts = self.array(raw.mesh_vert, 3 * engine::count(raw.nmeshvert));
+        let normals = self.array(raw.mesh_normal, 3 * engine::count(raw.nmeshvert));
+        let faces = self.array(raw.mesh_face, 3 * engine::count(raw.nmeshface));
         (
             &verts[3 * vert_adr..3 * (vert_adr + vert_num)],
             &normals[3 * vert_adr..3 * (vert_adr + vert_num)],
@@ -622,8 +626,8 @@ impl Model {
         let gear = &mut self.array_mut(gear, 6 * nu)[6 * a..6 * (a + 1)];
         gear.fill(0.0);
         gear[0] = 1.0;
-        self.array_mut(ctrllimited, nu)[a] = 1;
-        self.array_mut(forcelimited, nu)[a] = 1;
+        self.array_mut(ctrllimited, nu)[a] = engine::SET;
+        self.array_mut(forcelimited, nu)[a] = engine::SET;
         self.array_mut(ctrlrange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
         self.array_mut(forcerange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
     }
@@ -644,10 +648,6 @@ impl Model {
         // SAFETY: as in `array`, and `&mut self` makes the access exclusive.
         unsafe { std::slice::from_raw_parts_mut(ptr, len) }
     }
-}
-
-fn count(n: c_int) -> usize {
-    usize::try_from(n).unwrap_or(0)
 }
 
 fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Model, MujocoError> {
@@ -696,24 +696,10 @@ impl Vfs {
 
     /// A file system holding one file, `name` (MuJoCo keeps its base name), with `text`.
     fn with_file(name: &CStr, text: &str) -> Result<Self, String> {
-        let size = c_int::try_from(text.len()).map_err(|_| "model text too large".to_string())?;
         handlers::install();
         let vfs = Self::new();
-        // SAFETY: `vfs` is a valid, default-initialised mjVFS; the new slot's buffer has `size`
-        // bytes, into which exactly `size` bytes are copied.
-        unsafe {
-            match ffi::mj_makeEmptyFileVFS(vfs.0, name.as_ptr(), size) {
-                0 => {}
-                1 => return Err("MuJoCo's virtual file system is full".into()),
-                _ => return Err("duplicate virtual file name".into()),
-            }
-            let slot = usize::try_from((*vfs.0).nfile - 1).expect("a file was just added");
-            std::ptr::copy_nonoverlapping(
-                text.as_ptr(),
-                (*vfs.0).filedata[slot].cast::<u8>(),
-                text.len(),
-            );
-        }
+        // SAFETY: `vfs` is a valid, default-initialised mjVFS.
+        unsafe { engine::add_file(vfs.0, name, text.as_bytes())? };
         Ok(vfs)
     }
 }

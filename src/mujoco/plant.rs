@@ -102,7 +102,7 @@ impl MujocoPlant {
         let joint_limits = arm
             .joints
             .iter()
-            .map(|&j| match model.jnt_limited()[j] != 0 {
+            .map(|&j| match model.jnt_limited(j) {
                 true => [model.jnt_range()[2 * j], model.jnt_range()[2 * j + 1]],
                 false => [f64::NEG_INFINITY, f64::INFINITY],
             })
@@ -428,7 +428,7 @@ fn convert_to_torque_motors(
             }
             let name = actuator_name(model, a);
             let fallback = fallback_limits.map(|l| l[j]);
-            let limit = if model.actuator_forcelimited()[a] == 0 {
+            let limit = if !model.actuator_forcelimited(a) {
                 fallback.ok_or_else(|| {
                     format!(
                         "actuator {name} (arm joint {}) has no forcerange, so the torque motor \
@@ -525,11 +525,11 @@ fn check_motor(model: &Model, a: usize) -> Result<(), String> {
 /// zero; without any, the scenario must give one.
 fn torque_limit(model: &Model, a: usize, g: f64, fallback: Option<f64>) -> Result<f64, String> {
     let mut ranges = Vec::with_capacity(2);
-    if model.actuator_forcelimited()[a] != 0 {
+    if model.actuator_forcelimited(a) {
         let r = &model.actuator_forcerange()[2 * a..2 * a + 2];
         ranges.push((r[0], r[1]));
     }
-    if model.actuator_ctrllimited()[a] != 0 {
+    if model.actuator_ctrllimited(a) {
         let r = &model.actuator_ctrlrange()[2 * a..2 * a + 2];
         let (x, y) = (r[0] * g, r[1] * g);
         ranges.push((x.min(y), x.max(y)));

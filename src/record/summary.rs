@@ -11,6 +11,7 @@ pub fn write_summary(path: &Path, scenario: &str, report: &RunReport) -> Result<
     let value = json!({
         "scenario": scenario,
         "mjharness_version": env!("CARGO_PKG_VERSION"),
+        "engine": crate::mujoco::engine(),
         "report": report,
     });
     let text = serde_json::to_string_pretty(&value).map_err(|e| e.to_string())?;

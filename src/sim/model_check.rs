@@ -410,9 +410,9 @@ pub fn check_model(
 fn actuator_torque_limit(model: &Model, joint: usize) -> Option<(usize, f64)> {
     let a = (0..model.nu()).find(|&a| model.actuator_trnid()[2 * a] == joint as i32)?;
     let gear = model.actuator_gear()[6 * a].abs();
-    if model.actuator_forcelimited()[a] != 0 {
+    if model.actuator_forcelimited(a) {
         Some((a, model.actuator_forcerange()[2 * a + 1] * gear))
-    } else if model.actuator_ctrllimited()[a] != 0 {
+    } else if model.actuator_ctrllimited(a) {
         Some((a, model.actuator_ctrlrange()[2 * a + 1] * gear))
     } else {
         None
@@ -425,7 +425,7 @@ fn compare_joints(model: &Model, arm: &Arm, chain: &Chain) -> Vec<JointCompariso
         .iter()
         .zip(&arm.joints)
         .map(|(urdf, &j)| {
-            let (lo, hi) = if model.jnt_limited()[j] != 0 {
+            let (lo, hi) = if model.jnt_limited(j) {
                 (model.jnt_range()[2 * j], model.jnt_range()[2 * j + 1])
             } else {
                 (f64::NEG_INFINITY, f64::INFINITY)

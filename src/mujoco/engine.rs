@@ -1,0 +1,114 @@
+//! What differs between the engines mjharness builds against: Debian's MuJoCo 2.2.2 and today's
+//! 4.x (`MJHARNESS_MUJOCO_DIR`, see `build.rs`, which sets `cfg(mujoco_major)`). This module is
+//! the only place that names an engine version; the safe layer above it is one for both.
+//!
+//! The differences met so far: model sizes are `int` on 2.2.2 and `int64_t` on 4.x; `mjtByte`
+//! flag arrays are `unsigned char` on 2.2.2 and `bool` on 4.x; `mjData.qM` is gone in 4.x, whose
+//! `mj_fullM` reads the mass matrix from `mjData` itself; 4.x's virtual file system is opaque and
+//! takes a buffer (`mj_addBufferVFS`) where 2.2.2 handed out a slot to fill
+//! (`mj_makeEmptyFileVFS`).
+
+use std::ffi::CStr;
+
+use super::ffi;
+
+/// The engine this build links, e.g. "MuJoCo 2.2.2 (Debian libmujoco-dev)".
+pub fn describe() -> String {
+    format!("MuJoCo {} ({SOURCE})", super::version())
+}
+
+#[cfg(mujoco_major = "2")]
+const SOURCE: &str = "Debian libmujoco-dev";
+#[cfg(mujoco_major = "4")]
+const SOURCE: &str = "mujoco-core wheel, MJHARNESS_MUJOCO_DIR";
+
+/// A model size or address field as a `usize` (negative: 0), whatever its C width.
+pub(super) fn count<T: TryInto<usize>>(n: T) -> usize {
+    n.try_into().unwrap_or(0)
+}
+
+/// One element of an `mjtByte` flag array.
+#[cfg(mujoco_major = "2")]
+pub(super) type Flag = u8;
+#[cfg(mujoco_major = "4")]
+pub(super) type Flag = bool;
+
+/// Whether a flag is set.
+#[cfg(mujoco_major = "2")]
+pub(super) fn is_set(flag: Flag) -> bool {
+    flag != 0
+}
+#[cfg(mujoco_major = "4")]
+pub(super) fn is_set(flag: Flag) -> bool {
+    flag
+}
+
+/// A set flag.
+#[cfg(mujoco_major = "2")]
+pub(super) const SET: Flag = 1;
+#[cfg(mujoco_major = "4")]
+pub(super) const SET: Flag = true;
+
+/// `mj_fullM`: the dense nv×nv mass matrix into `out`.
+///
+/// # Safety
+/// `m` and `d` are a model and its data after `mj_forward` (or at least `mj_crb`); `out` has nv²
+/// entries.
+pub(super) unsafe fn full_mass_matrix(
+    m: *const ffi::mjModel,
+    d: *const ffi::mjData,
+    out: *mut f64,
+) {
+    #[cfg(mujoco_major = "2")]
+    // SAFETY: per the caller; `qM` is the data's sparse mass matrix.
+    unsafe {
+        ffi::mj_fullM(m, out, (*d).qM)
+    };
+    #[cfg(mujoco_major = "4")]
+    // SAFETY: per the caller.
+    unsafe {
+        ffi::mj_fullM(m, d, out)
+    };
+}
+
+/// Adds a file `name` holding `bytes` to a default-initialised `vfs`.
+///
+/// # Safety
+/// `vfs` is a valid `mjVFS` from `mj_defaultVFS`.
+pub(super) unsafe fn add_file(
+    vfs: *mut ffi::mjVFS,
+    name: &CStr,
+    bytes: &[u8],
+) -> Result<(), String> {
+    let size =
+        std::ffi::c_int::try_from(bytes.len()).map_err(|_| "model text too large".to_string())?;
+    #[cfg(mujoco_major = "2")]
+    // SAFETY: the new slot's buffer has `size` bytes, into which exactly `size` bytes are copied.
+    unsafe {
+        match ffi::mj_makeEmptyFileVFS(vfs, name.as_ptr(), size) {
+            0 => {}
+            1 => return Err("MuJoCo's virtual file system is full".into()),
+            _ => return Err("duplicate virtual file name".into()),
+        }
+        let slot = usize::try_from((*vfs).nfile - 1).map_err(|_| "no file was added")?;
+        std::ptr::copy_nonoverlapping(
+            bytes.as_ptr(),
+            (*vfs).filedata[slot].cast::<u8>(),
+            bytes.len(),
+        );
+    }
+    #[cfg(mujoco_major = "4")]
+    // SAFETY: MuJoCo copies `size` bytes from `bytes`.
+    unsafe {
+        match ffi::mj_addBufferVFS(vfs, name.as_ptr(), bytes.as_ptr().cast(), size) {
+            0 => {}
+            2 => return Err("duplicate virtual file name".into()),
+            _ => {
+                return Err(
+                    "MuJoCo could not add the model text to its virtual file system".into(),
+                );
+            }
+        }
+    }
+    Ok(())
+}
