@@ -395,12 +395,10 @@ impl Data {
         self.forward()
     }
 
-    /// Actuator moments (nu × nv, row-major, dense in MuJoCo 2.2.2), from the last `forward`.
-    pub fn actuator_moment(&self) -> &[f64] {
-        self.array(
-            self.raw().actuator_moment,
-            self.model.nu() * self.model.nv(),
-        )
+    /// Actuator moments as a dense nu × nv matrix (row-major), from the last `forward`.
+    pub fn actuator_moment(&self) -> Vec<f64> {
+        // SAFETY: the data belongs to the model; `forward` filled the moments.
+        unsafe { super::engine::actuator_moments(self.model.raw(), self.raw()) }
     }
 
     /// World position and rotation (row-major 3×3) of a body frame, from the last kinematics pass.

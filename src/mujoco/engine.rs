@@ -49,6 +49,79 @@ pub(super) const SET: Flag = 1;
 #[cfg(mujoco_major = "4")]
 pub(super) const SET: Flag = true;
 
+/// Actuator `a`'s row in the force-output arrays (`actuator_gear`, the moments): `a` on 2.2.2;
+/// on 4.x, where an actuator may have several outputs (`nout` rows), its first one.
+pub(super) fn output_row(m: &ffi::mjModel, a: usize) -> usize {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = m;
+        a
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        // SAFETY: `actuator_outadr` has nu entries and a < nu (the callers index by actuator).
+        count(unsafe { *m.actuator_outadr.add(a) })
+    }
+}
+
+/// The number of force-output rows: nu on 2.2.2, nout on 4.x.
+pub(super) fn outputs(m: &ffi::mjModel) -> usize {
+    #[cfg(mujoco_major = "2")]
+    {
+        count(m.nu)
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        count(m.nout)
+    }
+}
+
+/// The actuator moments as a dense nu×nv matrix (row-major; each actuator's first output), from
+/// the last `mj_forward`: 2.2.2 stores them dense, 4.x as sparse rows.
+///
+/// # Safety
+/// `m` and `d` are a model and its data after `mj_forward`.
+pub(super) unsafe fn actuator_moments(m: &ffi::mjModel, d: &ffi::mjData) -> Vec<f64> {
+    let (nu, nv) = (count(m.nu), count(m.nv));
+    #[cfg(mujoco_major = "2")]
+    // SAFETY: a dense nu×nv array on 2.2.2.
+    unsafe {
+        std::slice::from_raw_parts(d.actuator_moment, nu * nv).to_vec()
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        let mut dense = vec![0.0; nu * nv];
+        for a in 0..nu {
+            let row = output_row(m, a);
+            // SAFETY: CSR rows of `nout` outputs; `row` < nout; column indices < nv.
+            unsafe {
+                let start = count(*d.moment_rowadr.add(row));
+                for k in 0..count(*d.moment_rownnz.add(row)) {
+                    let column = count(*d.moment_colind.add(start + k));
+                    dense[a * nv + column] = *d.actuator_moment.add(start + k);
+                }
+            }
+        }
+        dense
+    }
+}
+
+/// Makes actuator `a` stateless. 2.2.2 finds activation slots by counting the actuators with
+/// dynamics, so clearing the dynamics type is enough; 4.x gives each actuator an activation
+/// address, which must go too, or its force would still be read from the (now frozen) slot.
+pub(super) fn drop_activation(m: &mut ffi::mjModel, a: usize) {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = (m, a);
+    }
+    #[cfg(mujoco_major = "4")]
+    // SAFETY: both arrays have nu entries and a < nu.
+    unsafe {
+        *m.actuator_actadr.add(a) = -1;
+        *m.actuator_actnum.add(a) = 0;
+    }
+}
+
 /// `mj_fullM`: the dense nv×nv mass matrix into `out`.
 ///
 /// # Safety

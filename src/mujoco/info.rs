@@ -95,7 +95,7 @@ impl ModelSummary {
                     name: model.name(ObjectKind::Actuator, a),
                     target,
                     kind,
-                    gear: model.actuator_gear()[6 * a],
+                    gear: model.actuator_gear(a)[0],
                     ctrl_range: (model.actuator_ctrllimited(a))
                         .then(|| pair(model.actuator_ctrlrange(), a)),
                     force_range: (model.actuator_forcelimited(a))

@@ -473,8 +473,10 @@ impl Model {
         self.array(self.raw().actuator_trnid, 2 * self.nu())
     }
     /// Transmission gear, 6 per actuator (a joint transmission uses the first).
-    pub fn actuator_gear(&self) -> &[f64] {
-        self.array(self.raw().actuator_gear, 6 * self.nu())
+    /// Actuator `a`'s gear (6 values; the first scales a joint transmission).
+    pub fn actuator_gear(&self, a: usize) -> &[f64] {
+        let row = engine::output_row(self.raw(), a);
+        &self.array(self.raw().actuator_gear, 6 * engine::outputs(self.raw()))[6 * row..6 * row + 6]
     }
     /// Actuator gain parameters, `mjNGAIN` per actuator.
     pub fn actuator_gainprm(&self) -> &[f64] {
@@ -623,7 +625,12 @@ impl Model {
         gains.fill(0.0);
         gains[0] = 1.0;
         self.array_mut(biasprm, nbias * nu)[nbias * a..nbias * (a + 1)].fill(0.0);
-        let gear = &mut self.array_mut(gear, 6 * nu)[6 * a..6 * (a + 1)];
+        let (row, rows) = (
+            engine::output_row(self.raw(), a),
+            engine::outputs(self.raw()),
+        );
+        engine::drop_activation(self.raw_mut(), a);
+        let gear = &mut self.array_mut(gear, 6 * rows)[6 * row..6 * (row + 1)];
         gear.fill(0.0);
         gear[0] = 1.0;
         self.array_mut(ctrllimited, nu)[a] = engine::SET;

@@ -392,8 +392,7 @@ impl ArmLayout {
             };
             let name = actuator_name(model, a);
             check_motor(model, a).map_err(|why| format!("actuator {name} {why}"))?;
-            let g =
-                model.actuator_gear()[6 * a] * model.actuator_gainprm()[ffi::mjNGAIN as usize * a];
+            let g = model.actuator_gear(a)[0] * model.actuator_gainprm()[ffi::mjNGAIN as usize * a];
             if !(g.is_finite() && g != 0.0) {
                 return Err(format!("actuator {name} has zero gear or gain"));
             }
@@ -439,7 +438,7 @@ fn convert_to_torque_motors(
                 })?
             } else {
                 let range = &model.actuator_forcerange()[2 * a..2 * a + 2];
-                let scale = model.actuator_gear()[6 * a].abs();
+                let scale = model.actuator_gear(a)[0].abs();
                 let (lo, hi) = (range[0] * scale, range[1] * scale);
                 if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
                     return Err(format!(

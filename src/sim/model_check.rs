@@ -296,7 +296,7 @@ pub fn fit_base(
     let (p, r) = data.frame_pose(&arm.end_effector)?;
     let (p, r) = (Vector3::from(p), Matrix3::from_row_slice(&r));
     let kin = chain.kinematics(q0);
-    let rotation = Rotation3::from_matrix(&(r * kin.tip_rotation.transpose())).into_inner();
+    let rotation = nearest_rotation(&(r * kin.tip_rotation.transpose()));
     let translation = p - rotation * kin.tip_position;
     let mut placed = chain.clone();
     placed.place_base(&rotation, &translation);
@@ -309,6 +309,20 @@ pub fn fit_base(
             residual_orientation: residual.orientation.max(residual.axis),
         }),
     )
+}
+
+/// The rotation nearest to `m` (the orthogonal polar factor U Vᵀ of its SVD, with the sign that
+/// makes it proper). Unlike nalgebra's iterative `Rotation3::from_matrix`, which starts from the
+/// identity and can stall at a half turn, it finds any rotation, a half turn included.
+fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let sign = (u * v_t).determinant().signum();
+            u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, sign)) * v_t
+        }
+        _ => *m,
+    }
 }
 
 impl ModelCheckReport {
@@ -409,7 +423,7 @@ pub fn check_model(
 /// range (times its gear), else a motor's control range times its gear.
 fn actuator_torque_limit(model: &Model, joint: usize) -> Option<(usize, f64)> {
     let a = (0..model.nu()).find(|&a| model.actuator_trnid()[2 * a] == joint as i32)?;
-    let gear = model.actuator_gear()[6 * a].abs();
+    let gear = model.actuator_gear(a)[0].abs();
     if model.actuator_forcelimited(a) {
         Some((a, model.actuator_forcerange()[2 * a + 1] * gear))
     } else if model.actuator_ctrllimited(a) {

@@ -7,19 +7,30 @@ use crate::common::panda_model;
 use mjharness::mujoco::{Data, DivergenceReason, Model, MujocoError, MujocoPlant};
 use mjharness::plant::{Plant, PlantError};
 
-/// A plane and ten free boxes 0.3 m above it, with a stack big enough to load but too small for
-/// the contacts once the boxes land (see mujoco-2.2.2-notes.md).
+/// Free boxes above a plane, with memory enough to load but too little for the contacts once they
+/// land. On 2.2.2 (see mujoco-2.2.2-notes.md): ten boxes side by side, `nstack` 800. On 4.x, whose
+/// one arena (`memory`) also holds what loading needs and whose contacts are leaner: forty boxes
+/// stacked, 28 KB (measured: 26 to 34 KB load and fail at t = 0.246 s).
 fn stack_starved_model() -> Model {
-    let boxes: String = (0..10)
+    type Place = fn(f64) -> String;
+    let (count, place, size): (u32, Place, &str) = match crate::common::engine_major() {
+        2 => (10, |i| format!("{} 0 0.3", 0.2 * i), r#"nstack="800""#),
+        _ => (
+            40,
+            |i| format!("0.01 0 {}", 0.3 + 0.11 * i),
+            r#"memory="28K""#,
+        ),
+    };
+    let boxes: String = (0..count)
         .map(|i| {
             format!(
-                r#"<body pos="{} 0 0.3"><freejoint/><geom type="box" size="0.05 0.05 0.05"/></body>"#,
-                0.2 * f64::from(i)
+                r#"<body pos="{}"><freejoint/><geom type="box" size="0.05 0.05 0.05"/></body>"#,
+                place(f64::from(i))
             )
         })
         .collect();
     let xml = format!(
-        r#"<mujoco><size nstack="800"/><worldbody><geom type="plane" size="5 5 0.1"/>{boxes}</worldbody></mujoco>"#
+        r#"<mujoco><size {size}/><worldbody><geom type="plane" size="5 5 0.1"/>{boxes}</worldbody></mujoco>"#
     );
     Model::from_xml_str("stack-starved.xml", &xml)
         .expect("loads: the stack suffices without contacts")

@@ -115,6 +115,9 @@ fn locks_open() -> JointLocks {
 
 #[test]
 fn implicitfast_is_named_with_its_line_and_the_integrators_there_are() {
+    if !crate::common::on_engine(2, "2.2.2 has no implicitfast; 4.x reads it") {
+        return;
+    }
     let dir = franka_pair();
     let err = Model::from_file(&mjcf(dir.path()))
         .err()
@@ -343,13 +346,15 @@ fn check_model_accepts_the_pair_and_lists_what_it_locked_and_merged() {
         .and_then(|x| x.parse().ok())
         .expect("number");
     assert!(difference < 1e-9, "{link7}");
-    // Without the file's integrator replaced, 2.2.2 cannot read it, and says why.
-    let out = mjharness_in(dir.path(), &args[..3]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("--integrator")
-            || String::from_utf8_lossy(&out.stderr).contains("[plant] integrator")
-    );
+    // Without the file's integrator replaced, 2.2.2 cannot read it, and says why (4.x reads it).
+    if crate::common::on_engine(2, "check-model on the file's own implicitfast") {
+        let out = mjharness_in(dir.path(), &args[..3]);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--integrator")
+                || String::from_utf8_lossy(&out.stderr).contains("[plant] integrator")
+        );
+    }
 }
 
 /// The default circle on the published-shape pair, from its scenario file alone: the arm's

@@ -42,10 +42,22 @@ impl Fingerprint {
     }
 }
 
-/// Relative agreement to 1e-9 (with a floor far below any value that matters).
+/// Agreement with the recorded numbers: to 1e-9 relative (with a floor far below any value that
+/// matters) on the engine that recorded them, MuJoCo 2.2.2; on another engine to
+/// [`ACROSS_ENGINES`].
 fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-15
+    let (relative, floor) = if crate::common::engine_major() == 2 {
+        (1e-9, 1e-15)
+    } else {
+        ACROSS_ENGINES
+    };
+    (a - b).abs() <= relative * a.abs().max(b.abs()) + floor
 }
+
+/// How far MuJoCo 4.1.0 may move the golden numbers recorded on 2.2.2: 1e-6 relative plus 1e-7
+/// absolute. Measured over every shipped scenario (plain, every matrix cell and every campaign's
+/// sample 0): errors within 3.1e-7 relative, φ̂ within 8.9e-8 absolute.
+const ACROSS_ENGINES: (f64, f64) = (1e-6, 1e-7);
 
 fn differences(name: &str, got: &Fingerprint, want: &Fingerprint) -> Vec<String> {
     let mut out = Vec::new();
@@ -135,7 +147,22 @@ fn every_shipped_scenario_passes_its_criteria_with_unchanged_numbers() {
             got.insert(name, Fingerprint::of(&report));
         }
     }
+    if crate::common::engine_major() != 2 {
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "MuJoCo {}: the golden numbers were recorded on 2.2.2; compared to {:?} (relative, \
+             absolute)",
+            mjharness::mujoco::version(),
+            ACROSS_ENGINES
+        );
+    }
     if std::env::var_os("MJHARNESS_BLESS").is_some() {
+        assert_eq!(
+            crate::common::engine_major(),
+            2,
+            "bless the golden numbers on MuJoCo 2.2.2, the engine they are recorded on"
+        );
         std::fs::create_dir_all(golden_path.parent().expect("tests/golden")).expect("mkdir");
         let text = serde_json::to_string_pretty(&got).expect("json");
         std::fs::write(&golden_path, text + "\n").expect("write golden");

@@ -115,3 +115,28 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
+
+/// The major version of the MuJoCo this test binary links (2 for Debian's 2.2.2, 4 for today's).
+pub fn engine_major() -> u32 {
+    mjharness::mujoco::version()
+        .split('.')
+        .next()
+        .and_then(|m| m.parse().ok())
+        .expect("a MuJoCo version")
+}
+
+/// Whether a test (or its part) that only makes sense on MuJoCo `major` runs here; otherwise
+/// prints why it is skipped, never silently (straight to stderr, past the test harness's capture,
+/// so that `cargo test` shows it).
+pub fn on_engine(major: u32, what: &str) -> bool {
+    use std::io::Write as _;
+    let here = engine_major();
+    if here != major {
+        let _ = writeln!(
+            std::io::stderr(),
+            "skipped on MuJoCo {}: {what} (a MuJoCo {major} matter)",
+            mjharness::mujoco::version()
+        );
+    }
+    here == major
+}
