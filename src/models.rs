@@ -55,7 +55,7 @@ impl ModelSource {
         match self {
             Self::Builtin => {
                 let mut model = self.load_mjcf()?;
-                model.set_integrator(integrator);
+                model.set_integrator(integrator)?;
                 Ok(model)
             }
             Self::File(path) => Model::from_file_with_integrator(path, integrator),

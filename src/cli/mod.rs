@@ -254,11 +254,12 @@ fn load_model(spec: &str, integrator: Option<&str>) -> Result<Model, Box<dyn std
     })
 }
 
-/// `--integrator NAME`: one of MuJoCo 2.2.2's.
+/// `--integrator NAME`: one of the linked engine's.
 fn parse_integrator(name: &str) -> Result<Integrator, String> {
     Integrator::from_name(name).ok_or_else(|| {
         format!(
-            "--integrator {name:?} is not an integrator of libmujoco 2.2.2; it has {}",
+            "--integrator {name:?} is not an integrator of MuJoCo {}; it has {}",
+            crate::mujoco::version(),
             Integrator::list()
         )
     })

@@ -8,9 +8,106 @@
 //! takes a buffer (`mj_addBufferVFS`) where 2.2.2 handed out a slot to fill
 //! (`mj_makeEmptyFileVFS`).
 
-use std::ffi::CStr;
+use std::ffi::{CStr, c_int};
 
 use super::ffi;
+use super::model::Integrator;
+
+/// MJCF that MuJoCo 2.2.2 cannot read but today's published models use: attributes (written
+/// ` name="`) and values (written `"value"`).
+#[cfg(mujoco_major = "2")]
+const NEWER_MJCF: [(&str, &str); 6] = [
+    ("attribute", "inheritrange"),
+    ("attribute", "kv"),
+    ("attribute", "actuatorfrcrange"),
+    ("attribute", "actuatorgravcomp"),
+    ("attribute", "resolution"),
+    ("value", "implicitfast"),
+];
+
+/// On 2.2.2, one sentence listing everything in `text` that 2.2.2 does not know (with its lines)
+/// and the `autolimits` default the file relies on, saying which engine reads it; `None` when
+/// there is nothing (and always on 4.x, which reads all of it).
+pub(super) fn unknown_to_this_engine(text: &str) -> Option<String> {
+    #[cfg(mujoco_major = "4")]
+    {
+        let _ = text;
+        None
+    }
+    #[cfg(mujoco_major = "2")]
+    {
+        let mut found = Vec::new();
+        for (kind, word) in NEWER_MJCF {
+            let lines: Vec<usize> = text
+                .lines()
+                .enumerate()
+                .filter(|(_, line)| match kind {
+                    "attribute" => [" ", "\t"]
+                        .iter()
+                        .any(|space| line.contains(&format!("{space}{word}=\""))),
+                    _ => line.contains(&format!("\"{word}\"")),
+                })
+                .map(|(n, _)| n + 1)
+                .collect();
+            if let (Some(first), Some(last)) = (lines.first(), lines.last()) {
+                let at = match lines.len() {
+                    1 => format!("line {first}"),
+                    n => format!("{n} lines, {first} to {last}"),
+                };
+                found.push(format!("{word} ({at})"));
+            }
+        }
+        let relies_on_autolimits = text.contains(" range=\"") && !text.contains("autolimits=");
+        if found.is_empty() && !relies_on_autolimits {
+            return None;
+        }
+        let mut sentence = String::new();
+        if !found.is_empty() {
+            sentence.push_str(&format!(
+                "the file uses what MuJoCo 2.2.2 does not know: {}",
+                found.join(", ")
+            ));
+        }
+        if relies_on_autolimits {
+            if !sentence.is_empty() {
+                sentence.push_str("; ");
+            }
+            sentence.push_str(
+                "it gives ranges without limited=, relying on today's autolimits=\"true\" default \
+                 (2.2.2's is false)",
+            );
+        }
+        sentence.push_str(
+            ". Today's MuJoCo reads it unedited: sh scripts/install-mujoco.sh, then build with \
+             MJHARNESS_MUJOCO_DIR=/opt/mujoco-4.1.0 (README, \"Two engines\")",
+        );
+        Some(sentence)
+    }
+}
+
+/// The integrators of this engine with their `mjtIntegrator` codes.
+#[cfg(mujoco_major = "2")]
+pub(super) const INTEGRATORS: &[(Integrator, c_int)] = &[
+    (Integrator::Euler, ffi::mjtIntegrator::mjINT_EULER as c_int),
+    (Integrator::Rk4, ffi::mjtIntegrator::mjINT_RK4 as c_int),
+    (
+        Integrator::Implicit,
+        ffi::mjtIntegrator::mjINT_IMPLICIT as c_int,
+    ),
+];
+#[cfg(mujoco_major = "4")]
+pub(super) const INTEGRATORS: &[(Integrator, c_int)] = &[
+    (Integrator::Euler, ffi::mjtIntegrator::mjINT_EULER as c_int),
+    (Integrator::Rk4, ffi::mjtIntegrator::mjINT_RK4 as c_int),
+    (
+        Integrator::Implicit,
+        ffi::mjtIntegrator::mjINT_IMPLICIT as c_int,
+    ),
+    (
+        Integrator::ImplicitFast,
+        ffi::mjtIntegrator::mjINT_IMPLICITFAST as c_int,
+    ),
+];
 
 /// The engine this build links, e.g. "MuJoCo 2.2.2 (Debian libmujoco-dev)".
 pub fn describe() -> String {
@@ -119,6 +216,25 @@ pub(super) fn drop_activation(m: &mut ffi::mjModel, a: usize) {
     unsafe {
         *m.actuator_actadr.add(a) = -1;
         *m.actuator_actnum.add(a) = 0;
+    }
+}
+
+/// Joint `j`'s limit on the total actuator force (`actuatorfrcrange`, 4.x; 2.2.2 has none).
+pub(super) fn joint_actuator_force_range(m: &ffi::mjModel, j: usize) -> Option<[f64; 2]> {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = (m, j);
+        None
+    }
+    #[cfg(mujoco_major = "4")]
+    // SAFETY: njnt flags and 2·njnt ranges; j < njnt (the callers index by joint).
+    unsafe {
+        (*m.jnt_actfrclimited.add(j)).then(|| {
+            [
+                *m.jnt_actfrcrange.add(2 * j),
+                *m.jnt_actfrcrange.add(2 * j + 1),
+            ]
+        })
     }
 }
 

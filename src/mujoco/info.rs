@@ -149,17 +149,28 @@ impl fmt::Display for ModelSummary {
             "timestep   {} s, integrator {}",
             self.timestep, self.integrator
         )?;
+        // Name columns as wide as the longest name (published models have long ones).
+        let width = |names: &mut dyn Iterator<Item = usize>| names.max().unwrap_or(0).max(12);
+        let jw = width(&mut self.joints.iter().map(|j| j.name.chars().count()));
+        let bw = width(&mut self.bodies.iter().map(|b| b.name.chars().count()));
+        let aw = width(&mut self.actuators.iter().map(|a| a.name.chars().count()));
+        let tw = width(
+            &mut self
+                .actuators
+                .iter()
+                .map(|a| a.target.as_deref().map_or(1, |t| t.chars().count())),
+        );
         writeln!(f, "\njoints ({})", self.joints.len())?;
         writeln!(
             f,
-            "  {:<12} {:<6} {:<22} {:<20} {:>8} {:>8} {:>8}",
+            "  {:<jw$} {:<6} {:<22} {:<20} {:>8} {:>8} {:>8}",
             "name", "type", "axis", "range (rad or m)", "armature", "damping", "friction"
         )?;
         for j in &self.joints {
             let axis = format!("({:.3}, {:.3}, {:.3})", j.axis[0], j.axis[1], j.axis[2]);
             writeln!(
                 f,
-                "  {:<12} {:<6} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}",
+                "  {:<jw$} {:<6} {:<22} {:<20} {:>8.4} {:>8.4} {:>8.4}",
                 j.name,
                 j.kind,
                 axis,
@@ -176,18 +187,18 @@ impl fmt::Display for ModelSummary {
             self.total_mass()
         )?;
         for b in &self.bodies {
-            writeln!(f, "  {:<12} {:>10.6} kg", b.name, b.mass)?;
+            writeln!(f, "  {:<bw$} {:>10.6} kg", b.name, b.mass)?;
         }
         writeln!(f, "\nactuators ({})", self.actuators.len())?;
         writeln!(
             f,
-            "  {:<12} {:<14} {:<8} {:>6} {:<20} {:<20}",
+            "  {:<aw$} {:<tw$} {:<8} {:>6} {:<20} {:<20}",
             "name", "drives", "kind", "gear", "ctrl range", "force range"
         )?;
         for a in &self.actuators {
             writeln!(
                 f,
-                "  {:<12} {:<14} {:<8} {:>6.2} {:<20} {:<20}",
+                "  {:<aw$} {:<tw$} {:<8} {:>6.2} {:<20} {:<20}",
                 a.name,
                 a.target.as_deref().unwrap_or("-"),
                 a.kind,

@@ -84,17 +84,21 @@ impl ObjectKind {
     }
 }
 
-/// Numerical integrators of MuJoCo 2.2.2.
+/// Numerical integrators of MuJoCo; which ones this build's engine has is
+/// [`Integrator::all`] (2.2.2: Euler, RK4, implicit; 4.x adds implicitfast).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integrator {
     Euler,
     Rk4,
     Implicit,
+    ImplicitFast,
 }
 
 impl Integrator {
-    /// Every integrator MuJoCo 2.2.2 has.
-    pub const ALL: [Self; 3] = [Self::Euler, Self::Rk4, Self::Implicit];
+    /// Every integrator the linked engine has.
+    pub fn all() -> impl Iterator<Item = Self> {
+        engine::INTEGRATORS.iter().map(|(i, _)| *i)
+    }
 
     /// The name, as MJCF's `integrator` attribute spells it.
     pub fn name(self) -> &'static str {
@@ -102,12 +106,13 @@ impl Integrator {
             Self::Euler => "Euler",
             Self::Rk4 => "RK4",
             Self::Implicit => "implicit",
+            Self::ImplicitFast => "implicitfast",
         }
     }
 
-    /// "Euler, RK4 and implicit": the names of [`Integrator::ALL`], for messages.
+    /// "Euler, RK4 and implicit": the names of [`Integrator::all`], for messages.
     pub fn list() -> String {
-        let names: Vec<&str> = Self::ALL.iter().map(|i| i.name()).collect();
+        let names: Vec<&str> = Self::all().map(|i| i.name()).collect();
         format!(
             "{} and {}",
             names[..names.len() - 1].join(", "),
@@ -115,15 +120,33 @@ impl Integrator {
         )
     }
 
-    /// The integrator MJCF spells `name`.
+    /// The integrator MJCF spells `name`, if the linked engine has it.
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|i| i.name() == name)
+        Self::all().find(|i| i.name() == name)
+    }
+
+    /// Its `mjtIntegrator` code on the linked engine.
+    fn code(self) -> Option<c_int> {
+        engine::INTEGRATORS
+            .iter()
+            .find(|(i, _)| *i == self)
+            .map(|(_, c)| *c)
+    }
+}
+
+/// A load error with, on 2.2.2, everything else in the file that 2.2.2 does not know (one message,
+/// not one per attempt; see [`engine::unknown_to_this_engine`]).
+fn explain_load_error(text: Option<&str>, message: String) -> String {
+    let specific = explain_keyword(text, message);
+    match text.and_then(engine::unknown_to_this_engine) {
+        Some(newer) => format!("{specific}\n{newer}"),
+        None => specific,
     }
 }
 
 /// MuJoCo's "invalid keyword" parse error made specific: the file, the line, the attribute, the
 /// keyword and, for `integrator`, the ones 2.2.2 has. Other messages pass unchanged.
-fn explain_load_error(text: Option<&str>, message: String) -> String {
+fn explain_keyword(text: Option<&str>, message: String) -> String {
     let Some(keyword) = message
         .split("invalid keyword: '")
         .nth(1)
@@ -218,7 +241,7 @@ impl Model {
             message: e.to_string(),
         })?;
         let mut model = Self::from_text_at(path, &replace_integrator(&text, integrator))?;
-        model.set_integrator(integrator);
+        model.set_integrator(integrator)?;
         Ok(model)
     }
 
@@ -319,23 +342,24 @@ impl Model {
     /// The integrator, or `None` for a value MuJoCo 2.2.2 does not define.
     pub fn integrator(&self) -> Option<Integrator> {
         let raw = self.raw().opt.integrator;
-        [Integrator::Euler, Integrator::Rk4, Integrator::Implicit]
-            .into_iter()
-            .find(|i| {
-                raw == match i {
-                    Integrator::Euler => ffi::mjtIntegrator::mjINT_EULER,
-                    Integrator::Rk4 => ffi::mjtIntegrator::mjINT_RK4,
-                    Integrator::Implicit => ffi::mjtIntegrator::mjINT_IMPLICIT,
-                } as c_int
-            })
+        engine::INTEGRATORS
+            .iter()
+            .find(|(_, code)| *code == raw)
+            .map(|(i, _)| *i)
     }
 
-    pub fn set_integrator(&mut self, integrator: Integrator) {
-        self.raw_mut().opt.integrator = match integrator {
-            Integrator::Euler => ffi::mjtIntegrator::mjINT_EULER,
-            Integrator::Rk4 => ffi::mjtIntegrator::mjINT_RK4,
-            Integrator::Implicit => ffi::mjtIntegrator::mjINT_IMPLICIT,
-        } as c_int;
+    /// Sets the integrator; one the linked engine lacks ([`Integrator::all`]) is an error.
+    pub fn set_integrator(&mut self, integrator: Integrator) -> Result<(), MujocoError> {
+        let code = integrator.code().ok_or_else(|| {
+            MujocoError::InvalidArgument(format!(
+                "{} is not an integrator of MuJoCo {}; it has {}",
+                integrator.name(),
+                super::version(),
+                Integrator::list()
+            ))
+        })?;
+        self.raw_mut().opt.integrator = code;
+        Ok(())
     }
 
     /// Whether `mj_forward` computes potential and kinetic energy (`mjENBL_ENERGY`).
@@ -484,6 +508,15 @@ impl Model {
             self.raw().actuator_gainprm,
             ffi::mjNGAIN as usize * self.nu(),
         )
+    }
+    /// Whether actuator `a` is a plain motor: a constant gain and no bias (its control is a force).
+    pub fn actuator_is_motor(&self, a: usize) -> bool {
+        self.actuator_gaintype()[a] == ffi::mjtGain::mjGAIN_FIXED as i32
+            && self.actuator_biastype()[a] == ffi::mjtBias::mjBIAS_NONE as i32
+    }
+    /// Joint `j`'s limit on the total actuator force on it (`actuatorfrcrange`; MuJoCo 4.x only).
+    pub fn jnt_actuator_force_range(&self, j: usize) -> Option<[f64; 2]> {
+        engine::joint_actuator_force_range(self.raw(), j)
     }
     /// Whether actuator `a` clamps its control to `ctrlrange`.
     pub fn actuator_ctrllimited(&self, a: usize) -> bool {

@@ -400,7 +400,7 @@ impl ArmLayout {
             gear.push(g);
             let fallback = fallback_limits.map(|l| l[j]);
             torque_limits.push(
-                torque_limit(model, a, g, fallback)
+                torque_limit(model, a, joint, g, fallback)
                     .map_err(|why| format!("actuator {name} {why}"))?,
             );
         }
@@ -427,7 +427,21 @@ fn convert_to_torque_motors(
             }
             let name = actuator_name(model, a);
             let fallback = fallback_limits.map(|l| l[j]);
-            let limit = if !model.actuator_forcelimited(a) {
+            let joint_range = model.jnt_actuator_force_range(joint);
+            let limit = if let (false, Some([lo, hi])) =
+                (model.actuator_forcelimited(a), joint_range)
+            {
+                // The joint's limit on its total actuator force (MuJoCo 4.x's
+                // `actuatorfrcrange`), where the actuator has none of its own.
+                if !(hi > 0.0 && (lo + hi).abs() <= 1e-9 * hi) {
+                    return Err(format!(
+                        "arm joint {} has actuatorfrcrange [{lo}, {hi}]; a torque motor needs one \
+                         symmetric about 0",
+                        joint_name(model, joint)
+                    ));
+                }
+                fallback.map_or(hi, |f| f.min(hi))
+            } else if !model.actuator_forcelimited(a) {
                 fallback.ok_or_else(|| {
                     format!(
                         "actuator {name} (arm joint {}) has no forcerange, so the torque motor \
@@ -519,11 +533,21 @@ fn check_motor(model: &Model, a: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// The joint-torque limit of actuator `a` with total gain `g`: the tighter of its force range,
-/// its control range times the gain and the scenario's `fallback`. Limits must be symmetric about
-/// zero; without any, the scenario must give one.
-fn torque_limit(model: &Model, a: usize, g: f64, fallback: Option<f64>) -> Result<f64, String> {
-    let mut ranges = Vec::with_capacity(2);
+/// The joint-torque limit of actuator `a` on `joint` with total gain `g`: the tighter of its force
+/// range, its control range times the gain, the joint's `actuatorfrcrange` (4.x) and the
+/// scenario's `fallback`. Limits must be symmetric about zero; without any, the scenario must give
+/// one.
+fn torque_limit(
+    model: &Model,
+    a: usize,
+    joint: usize,
+    g: f64,
+    fallback: Option<f64>,
+) -> Result<f64, String> {
+    let mut ranges = Vec::with_capacity(3);
+    if let Some([lo, hi]) = model.jnt_actuator_force_range(joint) {
+        ranges.push((lo, hi));
+    }
     if model.actuator_forcelimited(a) {
         let r = &model.actuator_forcerange()[2 * a..2 * a + 2];
         ranges.push((r[0], r[1]));

@@ -466,8 +466,9 @@ impl Checker<'_> {
                         name.span(),
                         "plant.integrator",
                         format!(
-                            "{:?} is not an integrator of libmujoco 2.2.2; it has {}",
+                            "{:?} is not an integrator of MuJoCo {}; it has {}",
                             name.get_ref(),
+                            crate::mujoco::version(),
                             Integrator::list()
                         ),
                     )

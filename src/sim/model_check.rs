@@ -420,13 +420,18 @@ pub fn check_model(
 }
 
 /// The joint-torque limit an arm joint's actuator imposes, as far as the model says: its force
-/// range (times its gear), else a motor's control range times its gear.
+/// range (times its gear), else the joint's `actuatorfrcrange` (MuJoCo 4.x), else a torque
+/// motor's control range times its gear. A servo's control range is a position or velocity, not
+/// a torque, and gives none.
 fn actuator_torque_limit(model: &Model, joint: usize) -> Option<(usize, f64)> {
     let a = (0..model.nu()).find(|&a| model.actuator_trnid()[2 * a] == joint as i32)?;
     let gear = model.actuator_gear(a)[0].abs();
+    let is_motor = model.actuator_is_motor(a);
     if model.actuator_forcelimited(a) {
         Some((a, model.actuator_forcerange()[2 * a + 1] * gear))
-    } else if model.actuator_ctrllimited(a) {
+    } else if let Some([_, hi]) = model.jnt_actuator_force_range(joint) {
+        Some((a, hi))
+    } else if model.actuator_ctrllimited(a) && is_motor {
         Some((a, model.actuator_ctrlrange()[2 * a + 1] * gear))
     } else {
         None
@@ -510,10 +515,15 @@ impl fmt::Display for ModelCheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "plant  {} ({})", self.plant, self.end_effector)?;
         writeln!(f, "urdf   {} (tip {})", self.urdf, self.tip)?;
+        // Name columns as wide as the longest name (published models have long ones).
+        let longest = |names: &mut dyn Iterator<Item = usize>| names.max().unwrap_or(0).max(14);
+        let pw = longest(&mut self.joints.iter().map(|j| j.plant_name.chars().count()));
+        let uw = longest(&mut self.joints.iter().map(|j| j.urdf_name.chars().count()));
+        let lw = longest(&mut self.inertias.iter().map(|i| i.link.chars().count()));
         writeln!(f, "\njoints (paired by order)")?;
         writeln!(
             f,
-            "  {:<14} {:<14} {:>12} {:>18}  {:<12}",
+            "  {:<pw$} {:<uw$} {:>12} {:>18}  {:<12}",
             "plant", "urdf", "limits Δ", "torque / effort", "actuator"
         )?;
         for j in &self.joints {
@@ -527,7 +537,7 @@ impl fmt::Display for ModelCheckReport {
             };
             writeln!(
                 f,
-                "  {:<14} {:<14} {:>12.3e} {:>18}  {:<12}{mark}",
+                "  {:<pw$} {:<uw$} {:>12.3e} {:>18}  {:<12}{mark}",
                 j.plant_name,
                 j.urdf_name,
                 j.limit_deviation,
@@ -566,13 +576,13 @@ impl fmt::Display for ModelCheckReport {
         )?;
         writeln!(
             f,
-            "  {:<12} {:>10} {:>10} {:>12} {:>14}",
+            "  {:<lw$} {:>10} {:>10} {:>12} {:>14}",
             "link", "plant kg", "urdf kg", "com Δ (m)", "‖ΔI_c‖ kg·m²"
         )?;
         for i in &self.inertias {
             writeln!(
                 f,
-                "  {:<12} {:>10.4} {:>10.4} {:>12.3e} {:>14.3e}",
+                "  {:<lw$} {:>10.4} {:>10.4} {:>12.3e} {:>14.3e}",
                 i.link, i.plant_mass, i.urdf_mass, i.com_distance, i.inertia_difference
             )?;
         }

@@ -208,7 +208,11 @@ impl Run {
                 .error_at(
                     "controller.rate",
                     format!(
-                        "the control period must be a whole number of physics steps ({timestep} s)"
+                        "the control period {:.6} s must be a whole number of physics steps (the \
+                         plant's timestep is {timestep} s): set [plant] timestep to a divisor of \
+                         it (e.g. {:.6}), or another rate",
+                        1.0 / scenario.controller.rate,
+                        1.0 / scenario.controller.rate
                     ),
                 )
                 .into());

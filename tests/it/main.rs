@@ -17,6 +17,7 @@ mod mujoco_engine;
 mod mujoco_loading;
 mod own_robot;
 mod pseudo_inverse;
+mod published;
 mod recording;
 mod reports;
 mod robot_cli;

@@ -56,7 +56,7 @@ fn a_frictionless_rk4_free_swing_conserves_energy() {
         *f = 0.0;
     }
     assert!(model.dof_damping().iter().all(|&d| d == 0.0));
-    model.set_integrator(Integrator::Rk4);
+    model.set_integrator(Integrator::Rk4).expect("RK4");
     model.set_energy_enabled(true);
     let mut plant = MujocoPlant::new(Arc::new(model)).expect("plant");
     plant

@@ -367,6 +367,7 @@ fn size_errors_found_against_the_models_name_the_key_line() {
 /// The keys for a published model pair are checked when the file is read.
 #[test]
 fn plant_and_initial_keys_for_published_models_are_checked_on_load() {
+    let integrators = format!("it has {}", mjharness::mujoco::Integrator::list());
     let cases = [
         (
             DEFAULT_SCENARIO.replace(r#"site = "flange""#, "site = \"flange\"\nbody = \"link7\""),
@@ -375,13 +376,14 @@ fn plant_and_initial_keys_for_published_models_are_checked_on_load() {
             "not both",
         ),
         (
+            // Neither engine has it; the message lists the linked engine's integrators.
             DEFAULT_SCENARIO.replace(
                 r#"site = "flange""#,
-                "site = \"flange\"\nintegrator = \"implicitfast\"",
+                "site = \"flange\"\nintegrator = \"verlet\"",
             ),
             "integrator = ",
             "plant.integrator",
-            "Euler, RK4 and implicit",
+            integrators.as_str(),
         ),
         (
             DEFAULT_SCENARIO.replace(
