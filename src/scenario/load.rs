@@ -210,6 +210,7 @@ impl Checker<'_> {
         let controller = self.controller(&raw.controller)?;
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
+        let trajectory_origin = self.trajectory_origin(&raw.trajectory)?;
         if !raw.allow_jumps
             && let Some(jump) = trajectory.jumps(duration).first()
         {
@@ -385,6 +386,7 @@ impl Checker<'_> {
             controller,
             initial,
             trajectory,
+            trajectory_origin,
             allow_jumps: raw.allow_jumps,
             sub_task,
             disturbances,

@@ -167,6 +167,17 @@ pub fn check_run_name(name: &str) -> Result<(), String> {
     }
 }
 
+/// `[[trajectory]] origin`: what the segments' positions and rotations are measured from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrajectoryOrigin {
+    /// The base frame (the default).
+    World,
+    /// The end-effector pose of the start configuration (`[initial] q` or the keyframe's arm
+    /// angles), in the base frame's axes: the same task on any arm.
+    Start,
+}
+
 /// Remark 1's δ when a scenario sets no `[criteria] min_sigma`.
 pub const DEFAULT_MIN_SIGMA: f64 = 0.02;
 
@@ -237,6 +248,9 @@ pub struct Scenario {
     pub controller: ControllerSpec,
     pub initial: InitialState,
     pub trajectory: Trajectory,
+    /// Where the trajectory's poses are measured from (`origin`); the run anchors a `Start`
+    /// trajectory at the arm's start pose ([`Trajectory::from_origin`]).
+    pub trajectory_origin: TrajectoryOrigin,
     /// The trajectory's jumps were allowed (`allow_jumps = true`); without it a scenario whose
     /// trajectory jumps before the end of the run is refused.
     pub allow_jumps: bool,

@@ -272,6 +272,9 @@ pub struct RawInitial {
 #[serde(deny_unknown_fields)]
 pub struct RawSegment {
     pub duration: Spanned<f64>,
+    /// "world" (default: poses in the base frame) or "start" (relative to the arm's start pose);
+    /// the same in every segment.
+    pub origin: Option<Spanned<String>>,
     pub position: Spanned<RawPosition>,
     pub orientation: Spanned<RawOrientation>,
 }

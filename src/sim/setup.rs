@@ -20,6 +20,7 @@ use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{
     AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters,
     OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind, TorqueLimitSource,
+    TrajectoryOrigin,
 };
 
 /// Γ laid out like φ.
@@ -245,7 +246,19 @@ impl Run {
                 )
                 .into());
         }
-        let start = scenario.trajectory.sample(0.0);
+        // A trajectory written from the start pose is anchored at the start configuration's
+        // end-effector pose, before anything samples it.
+        let trajectory = match scenario.trajectory_origin {
+            TrajectoryOrigin::World => scenario.trajectory.clone(),
+            TrajectoryOrigin::Start => {
+                let at_start = chain.kinematics(&seed);
+                scenario
+                    .trajectory
+                    .clone()
+                    .from_origin(at_start.tip_position, at_start.tip_rotation)
+            }
+        };
+        let start = trajectory.sample(0.0);
         let q0 = match &initial.offset {
             None => seed.clone(),
             Some(offset) => {
@@ -302,6 +315,8 @@ impl Run {
             }
             warnings.push(format!("--force: {text}"));
         }
+        let mut scenario = scenario;
+        scenario.trajectory = trajectory;
         Ok(Self {
             scenario,
             plant,

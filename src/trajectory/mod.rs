@@ -57,6 +57,9 @@ pub struct Trajectory {
     segments: Vec<Segment>,
     /// The trajectory's clock at t = 0 (a campaign's random phase), s.
     phase: f64,
+    /// Where the segments' poses are measured from: `None`, the base frame; `Some((p₀, R₀))`, a
+    /// pose (the arm's start, `origin = "start"`): p_d = p₀ + p, R_d = R R₀, rates unchanged.
+    origin: Option<(Vector3<f64>, Matrix3<f64>)>,
 }
 
 impl Trajectory {
@@ -69,7 +72,16 @@ impl Trajectory {
         Self {
             segments,
             phase: 0.0,
+            origin: None,
         }
+    }
+
+    /// The same trajectory measured from the pose (`position`, `rotation`) in the base frame:
+    /// its positions are offsets from `position` and its rotations act on `rotation` from the
+    /// left (about the base frame's axes), so velocities and accelerations are unchanged.
+    pub fn from_origin(mut self, position: Vector3<f64>, rotation: Matrix3<f64>) -> Self {
+        self.origin = Some((position, rotation));
+        self
     }
 
     /// The same trajectory started `phase` seconds into it (sampled at t + phase).
@@ -124,6 +136,19 @@ impl Trajectory {
 
     /// The desired state at time `t`.
     pub fn sample(&self, t: f64) -> DesiredState {
+        let local = self.sample_local(t);
+        match &self.origin {
+            None => local,
+            Some((p0, r0)) => DesiredState {
+                position: p0 + local.position,
+                rotation: local.rotation * r0,
+                ..local
+            },
+        }
+    }
+
+    /// The desired state at `t` as the segments write it (before the origin).
+    fn sample_local(&self, t: f64) -> DesiredState {
         let t = t + self.phase;
         let mut start = 0.0;
         for segment in &self.segments {

@@ -140,3 +140,37 @@ fn messages_and_tables_fit_published_models() {
         assert_eq!(column(row, "hinge"), column(header, "type"), "{text}");
     }
 }
+
+/// The template runs on another arm by changing only its model lines and start: the FR3 pair as
+/// published (4.x), from its `home` keyframe, passes the same circle task.
+#[test]
+fn on_4_x_the_own_robot_template_runs_on_the_published_fr3() {
+    if !on_engine(4, "the FR3 as published") {
+        return;
+    }
+    let template = std::fs::read_to_string(crate_path("scenarios/own-robot-circle.toml"))
+        .expect("template")
+        .replace(
+            "model = \"builtin:panda\"",
+            "model = \"fr3.xml\"\nactuators = \"torque\"\ntimestep = 0.001",
+        )
+        .replace("site = \"flange\"", "site = \"attachment_site\"")
+        .replace(
+            "urdf = \"builtin:panda\"",
+            "urdf = \"fr3.urdf\"\ntip = \"fr3_link8\"",
+        )
+        .replace(
+            "q = [0.0, -0.2, 0.0, -2.2, 0.0, 2.0, 0.8]",
+            "keyframe = \"home\"",
+        );
+    let scenario = mjharness::scenario::load_scenario_str(
+        "fr3-template.toml",
+        &template,
+        &crate_path("tests/it/fixtures/franka_fr3"),
+    )
+    .expect("loads");
+    let report = Run::prepare(scenario)
+        .expect("set-up")
+        .execute(&mut [], &std::sync::atomic::AtomicBool::new(false));
+    assert!(report.passed, "{:?}", report.criteria);
+}

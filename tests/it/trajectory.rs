@@ -240,3 +240,62 @@ mod joins {
         assert_eq!(lyapunov.excluded_ticks, 1, "one tick sees the jump");
     }
 }
+
+/// `origin = "start"` anchors the trajectory at the start configuration's end-effector pose:
+/// at t = 0 the desired pose is the URDF's forward kinematics at `[initial] q`, and at every t the
+/// desired state equals the same task written in world coordinates (centre p₀ + c, rotations
+/// acting on R₀), rates included. The template passes on the Panda (the golden test runs it).
+#[test]
+fn a_trajectory_from_the_start_pose_is_the_world_task_anchored_at_the_start() {
+    let template =
+        std::fs::read_to_string(crate::common::crate_path("scenarios/own-robot-circle.toml"))
+            .expect("template");
+    let load = |text: &str| {
+        let scenario =
+            mjharness::scenario::load_scenario_str("t.toml", text, std::path::Path::new(""))
+                .expect("loads");
+        mjharness::sim::Run::prepare(scenario).expect("set-up")
+    };
+    let anchored = load(&template);
+    let seed = [0.0, -0.2, 0.0, -2.2, 0.0, 2.0, 0.8];
+    let fk = crate::common::panda_chain().kinematics(&seed);
+    let start = anchored.scenario.trajectory.sample(0.0);
+    assert!((start.position - fk.tip_position).norm() < 1e-12);
+    assert!((start.rotation - fk.tip_rotation).norm() < 1e-12);
+
+    let q = nalgebra::UnitQuaternion::from_matrix(&fk.tip_rotation);
+    let p = fk.tip_position;
+    let world = template
+        .replace("origin = \"start\"\n", "")
+        .replace(
+            "center = [-0.1, 0.0, 0.0]",
+            &format!("center = [{:?}, {:?}, {:?}]", p.x - 0.1, p.y, p.z),
+        )
+        .replace(
+            "base = { rpy_deg = [0.0, 0.0, 0.0] }",
+            &format!(
+                "base = {{ quat_wxyz = [{:?}, {:?}, {:?}, {:?}] }}",
+                q.w, q.i, q.j, q.k
+            ),
+        );
+    assert_ne!(world, template);
+    let world = load(&world);
+    for t in [0.0, 0.7, 1.9, 3.3, 6.1, 9.99] {
+        let (a, w) = (
+            anchored.scenario.trajectory.sample(t),
+            world.scenario.trajectory.sample(t),
+        );
+        assert!((a.position - w.position).norm() < 1e-12, "t = {t}");
+        assert!((a.velocity - w.velocity).norm() < 1e-12, "t = {t}");
+        assert!((a.acceleration - w.acceleration).norm() < 1e-12, "t = {t}");
+        assert!((a.rotation - w.rotation).norm() < 1e-9, "t = {t}");
+        assert!(
+            (a.angular_velocity - w.angular_velocity).norm() < 1e-12,
+            "t = {t}"
+        );
+        assert!(
+            (a.angular_acceleration - w.angular_acceleration).norm() < 1e-12,
+            "t = {t}"
+        );
+    }
+}

@@ -100,6 +100,43 @@ impl Checker<'_> {
         })
     }
 
+    /// `origin` of the segments: one value for all of them ("world" when none gives it).
+    pub(super) fn trajectory_origin(
+        &self,
+        raw: &Spanned<Vec<RawSegment>>,
+    ) -> Result<TrajectoryOrigin, ScenarioError> {
+        let mut origin = None;
+        for (i, seg) in raw.get_ref().iter().enumerate() {
+            let Some(value) = &seg.origin else { continue };
+            let key = format!("trajectory[{i}].origin");
+            let this = match value.get_ref().as_str() {
+                "world" => TrajectoryOrigin::World,
+                "start" => TrajectoryOrigin::Start,
+                other => {
+                    return Err(self.error(
+                        value.span(),
+                        &key,
+                        format!(
+                            "{other:?} is not an origin: \"world\" (the base frame) or \"start\" \
+                             (the arm's start pose)"
+                        ),
+                    ));
+                }
+            };
+            match origin {
+                Some(first) if first != this => {
+                    return Err(self.error(
+                        value.span(),
+                        &key,
+                        "differs from an earlier segment's: one trajectory has one origin",
+                    ));
+                }
+                _ => origin = Some(this),
+            }
+        }
+        Ok(origin.unwrap_or(TrajectoryOrigin::World))
+    }
+
     pub(super) fn trajectory(
         &mut self,
         raw: &Spanned<Vec<RawSegment>>,
