@@ -6,7 +6,10 @@
 //! flag arrays are `unsigned char` on 2.2.2 and `bool` on 4.x; `mjData.qM` is gone in 4.x, whose
 //! `mj_fullM` reads the mass matrix from `mjData` itself; 4.x's virtual file system is opaque and
 //! takes a buffer (`mj_addBufferVFS`) where 2.2.2 handed out a slot to fill
-//! (`mj_makeEmptyFileVFS`).
+//! (`mj_makeEmptyFileVFS`); 4.x stores actuator moments as sparse rows, addresses an actuator's
+//! force outputs (`actuator_outadr`, `nout` rows of `actuator_gear`) and activation slots
+//! (`actuator_actadr`), has `implicitfast` and joints' `actuatorfrcrange`; and 2.2.2 cannot read
+//! the MJCF that needs them.
 
 use std::ffi::{CStr, c_int};
 
