@@ -174,3 +174,41 @@ fn on_4_x_the_own_robot_template_runs_on_the_published_fr3() {
         .execute(&mut [], &std::sync::atomic::AtomicBool::new(false));
     assert!(report.passed, "{:?}", report.criteria);
 }
+
+/// Menagerie's Gen3 unedited: on 4.x it loads (implicitfast, `kv`, a camera `resolution`) and the
+/// pair agrees up to the URDF's 5-digit rotations (check-model exits 0, naming it rounding); on
+/// 2.2.2 it is refused in one message naming all three keywords.
+#[test]
+fn the_published_gen3_reads_on_4_x_and_is_refused_whole_on_2_2_2() {
+    let published = crate_path("tests/it/fixtures/kinova_gen3/published/gen3.xml");
+    if on_engine(2, "2.2.2's refusal of the unedited Gen3") {
+        let err = Model::from_file(&published)
+            .err()
+            .expect("refused")
+            .to_string();
+        for expected in [
+            "kv (2 lines, 14 to 17)",
+            "resolution (line 58)",
+            "implicitfast (line 4)",
+        ] {
+            assert!(err.contains(expected), "{err} lacks {expected:?}");
+        }
+        return;
+    }
+    let out = mjharness(&[
+        "check-model",
+        "--mjcf",
+        published.to_str().expect("utf-8"),
+        "--urdf",
+        crate_path("tests/it/fixtures/kinova_gen3/gen3.urdf")
+            .to_str()
+            .expect("utf-8"),
+        "--site",
+        "pinch_site",
+        "--tip",
+        "end_effector_link",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("rounding"), "{text}");
+}
