@@ -134,7 +134,10 @@ pub(super) fn toml_message(e: &toml::de::Error) -> String {
             message.replace_range(at..at + internal.len() + end, plain);
         }
     }
-    if message.contains("too large") || message.contains("expected i64") {
+    // An integer beyond i64 (a u64 seed, say), not any type error about an integer key.
+    let beyond_i64 = message.contains("too large")
+        || (message.contains("invalid value: integer") && message.contains("expected i64"));
+    if beyond_i64 {
         format!("{message}: the largest integer TOML holds is 9223372036854775807 (2⁶³ − 1)")
     } else {
         message

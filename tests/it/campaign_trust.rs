@@ -785,6 +785,9 @@ fn messages_name_what_the_user_wrote() {
     );
     let err = load_error(&base.replace("seed = 2026", "seed = 18446744073709551615"));
     assert!(err.message.contains("9223372036854775807"), "{err}");
+    // Only an integer beyond TOML's range is told the limit, not any type error of an integer key.
+    let err = load_error(&base.replace("samples = 40", "samples = 1.5"));
+    assert!(!err.message.contains("9223372036854775807"), "{err}");
     let dir = tempfile::tempdir().expect("temp dir");
     std::fs::write(dir.path().join("broken.toml"), "duration = [").expect("write");
     let o = mjharness_in(
