@@ -39,7 +39,8 @@ fn best_lower_bound(samples: usize) -> f64 {
     (0.5 * (1.0 - crate::campaign::CONFIDENCE)).powf(1.0 / samples as f64)
 }
 
-/// What the rest of the scenario a campaign perturbs: checked once the scenario is read.
+/// The parts of the scenario a campaign perturbs or is judged by, for the checks made once the
+/// whole scenario is read.
 pub(super) struct CampaignContext<'a> {
     pub duration: f64,
     pub trajectory: &'a Trajectory,
