@@ -193,6 +193,8 @@ fn the_published_gen3_reads_on_4_x_and_is_refused_whole_on_2_2_2() {
         ] {
             assert!(err.contains(expected), "{err} lacks {expected:?}");
         }
+    }
+    if !on_engine(4, "check-model of the unedited Gen3") {
         return;
     }
     let out = mjharness(&[
