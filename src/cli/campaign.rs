@@ -115,7 +115,7 @@ const PREVIOUS_RESULTS: [&str; 5] = [
 ];
 
 /// Clears `dir` of a previous campaign's results (the summary first).
-pub(super) fn clear_previous_results(dir: &Path) -> Result<(), String> {
+fn clear_previous_results(dir: &Path) -> Result<(), String> {
     for name in PREVIOUS_RESULTS {
         let path = dir.join(name);
         let removed = if path.is_dir() {

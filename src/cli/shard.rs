@@ -19,9 +19,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::campaign::{
-    CampaignCase, check_nominal, clear_previous_results, conclude, randomization_of, run_samples,
-};
+use super::campaign::{CampaignCase, check_nominal, conclude, randomization_of, run_samples};
 use super::lock::{lock_file, lock_output_folder};
 use super::suite::{SuiteOutputs, check_junit_path, suite_title, write_outputs};
 use super::{CommandResult, Interrupted, cancel_on_signal, plan, provenance_of};
@@ -668,7 +666,6 @@ fn merge_into(
         let dir = staging.join(&scenario.name);
         std::fs::create_dir_all(&dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-        clear_previous_results(&dir)?;
         let mut writer = CampaignWriter::create(
             &dir.join("campaign.json"),
             randomization.worst,

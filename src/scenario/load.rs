@@ -114,14 +114,7 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
 /// (TOML integers are signed 64-bit), and the harness's internal type names (`struct RawPlant`)
 /// replaced by what the key expects.
 pub(super) fn toml_message(e: &toml::de::Error) -> String {
-    let mut message = e
-        .message()
-        .trim()
-        .replace(
-            "struct RawDistribution",
-            "a distribution table such as { distribution = \"uniform\", low = 0.8, high = 1.2 }",
-        )
-        .replace("enum RawDistributionKind", "a distribution name");
+    let mut message = e.message().trim().to_string();
     for (internal, plain) in [
         ("struct Raw", "a table"),
         ("enum Raw", "one of the allowed names"),

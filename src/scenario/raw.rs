@@ -74,7 +74,10 @@ pub enum RawDistributionKind {
 
 /// `{ distribution = "uniform", low = 0.8, high = 1.2 }` and the like.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a distribution table such as { distribution = \"uniform\", low = 0.8, high = 1.2 }"
+)]
 pub struct RawDistribution {
     pub distribution: RawDistributionKind,
     pub low: Option<f64>,

@@ -15,20 +15,31 @@ fn fr3(file: &str) -> std::path::PathBuf {
     crate_path("tests/it/fixtures/franka_fr3").join(file)
 }
 
-/// The fixture is the published file byte for byte.
+/// The fixtures are the published files byte for byte: their SHA-256 is the one of the files in
+/// `../shared/published/` (recorded here, so that the check runs wherever the tests do).
 #[test]
-fn the_fixture_is_the_published_file() {
-    for file in ["fr3.xml", "fr3.urdf"] {
-        let published = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/published/franka_fr3")
-            .join(file);
-        if let Ok(original) = std::fs::read(&published) {
-            assert_eq!(
-                std::fs::read(fr3(file)).expect("fixture"),
-                original,
-                "{file}"
-            );
-        }
+fn the_fixtures_are_the_published_files() {
+    use sha2::{Digest, Sha256};
+    for (file, published) in [
+        (
+            "franka_fr3/fr3.xml",
+            "cf384543ac327a0b3626ea491e5169a87fbdc4e0a28eb2b3da7a31aac68d07cf",
+        ),
+        (
+            "franka_fr3/fr3.urdf",
+            "cf6cf4633e7b16c586eee84ecd6e51433593650d0de2a88557e032b7275883e0",
+        ),
+        (
+            "kinova_gen3/published/gen3.xml",
+            "01de6667ce0f07c01e3f2a3e15cc5e984619e3fc1288fd7fd63b92903330bfce",
+        ),
+    ] {
+        let bytes = std::fs::read(crate_path("tests/it/fixtures").join(file)).expect("fixture");
+        let digest: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        assert_eq!(digest, published, "{file} is not the published file");
     }
 }
 

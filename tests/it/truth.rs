@@ -40,6 +40,27 @@ struct Trace {
     events: Vec<(f64, Event)>,
 }
 
+impl Trace {
+    /// The largest |τᵢ|/effortᵢ over the recorded applied torques, and the ticks above 1.
+    fn effort(&self, efforts: &[f64]) -> (f64, usize) {
+        let ratio = |tau: &[f64]| {
+            tau.iter()
+                .zip(efforts)
+                .map(|(t, e)| t.abs() / e)
+                .fold(0.0, f64::max)
+        };
+        let ratios: Vec<f64> = self
+            .ticks
+            .iter()
+            .map(|x| ratio(&x.applied_torque))
+            .collect();
+        (
+            ratios.iter().copied().fold(0.0, f64::max),
+            ratios.iter().filter(|&&r| r > 1.0).count(),
+        )
+    }
+}
+
 impl Observer for Trace {
     fn tick(&mut self, s: &TickSample<'_>) {
         self.ticks.push(TickRecord {
@@ -285,23 +306,7 @@ fn a_motor_without_a_torque_limit_takes_the_urdf_efforts_and_effort_is_measured(
     let mut trace = Trace::default();
     let report = run_.execute(&mut [&mut trace], &AtomicBool::new(false));
     // Counted again from the applied torques the loop reported.
-    let efforts = [40.0, 40.0, 40.0, 40.0, 12.0, 12.0, 12.0];
-    let ratio = |tau: &[f64]| {
-        tau.iter()
-            .zip(efforts)
-            .map(|(t, e)| t.abs() / e)
-            .fold(0.0, f64::max)
-    };
-    let worst = trace
-        .ticks
-        .iter()
-        .map(|x| ratio(&x.applied_torque))
-        .fold(0.0, f64::max);
-    let over = trace
-        .ticks
-        .iter()
-        .filter(|x| ratio(&x.applied_torque) > 1.0)
-        .count();
+    let (worst, over) = trace.effort(&[40.0, 40.0, 40.0, 40.0, 12.0, 12.0, 12.0]);
     let e = &report.metrics.effort;
     assert_eq!(e.worst_ratio, worst);
     assert_eq!(e.fraction, over as f64 / trace.ticks.len() as f64);
@@ -326,29 +331,11 @@ fn effort_above_the_urdf_is_an_event_and_a_metric() {
     let text = DEFAULT_SCENARIO.replace("urdf = \"builtin:panda\"", "urdf = \"low-effort.urdf\"");
     let s = load_scenario_str("effort.toml", &text, dir.path()).expect("scenario");
     let (report, trace) = run(s);
-    let efforts = [20.0, 20.0, 20.0, 20.0, 12.0, 12.0, 12.0];
-    let ratio = |tau: &[f64]| {
-        tau.iter()
-            .zip(efforts)
-            .map(|(t, e)| t.abs() / e)
-            .fold(0.0, f64::max)
-    };
-    let over = trace
-        .ticks
-        .iter()
-        .filter(|x| ratio(&x.applied_torque) > 1.0)
-        .count();
+    let (worst, over) = trace.effort(&[20.0, 20.0, 20.0, 20.0, 12.0, 12.0, 12.0]);
     let e = &report.metrics.effort;
     assert!(over > 0);
     assert_eq!(e.fraction, over as f64 / trace.ticks.len() as f64);
-    assert_eq!(
-        e.worst_ratio,
-        trace
-            .ticks
-            .iter()
-            .map(|x| ratio(&x.applied_torque))
-            .fold(0.0, f64::max)
-    );
+    assert_eq!(e.worst_ratio, worst);
     assert!(
         trace
             .events
