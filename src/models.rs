@@ -41,10 +41,19 @@ impl ModelSource {
         }
     }
 
-    /// The plant's MJCF.
+    /// Whether this is a URDF file (by its extension, as `[plant] model` names one).
+    pub fn is_urdf(&self) -> bool {
+        matches!(self, Self::File(path) if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf")))
+    }
+
+    /// The plant's model: its MJCF, or a plant MuJoCo compiles from a URDF (a `.urdf` file:
+    /// torque motors added, meshes left out; see `mujoco::urdf_plant`).
     pub fn load_mjcf(&self) -> Result<Model, MujocoError> {
         match self {
             Self::Builtin => Model::from_xml_str(BUILTIN_PANDA, PANDA_MJCF),
+            Self::File(path) if self.is_urdf() => Model::from_urdf(path),
             Self::File(path) => Model::from_file(path),
         }
     }
@@ -55,6 +64,11 @@ impl ModelSource {
         match self {
             Self::Builtin => {
                 let mut model = self.load_mjcf()?;
+                model.set_integrator(integrator)?;
+                Ok(model)
+            }
+            Self::File(path) if self.is_urdf() => {
+                let mut model = Model::from_urdf(path)?;
                 model.set_integrator(integrator)?;
                 Ok(model)
             }

@@ -248,10 +248,14 @@ type CommandResult = Result<ExitCode, Box<dyn std::error::Error>>;
 /// An MJCF path or `builtin:panda`, with `--integrator` in place of the file's if given.
 fn load_model(spec: &str, integrator: Option<&str>) -> Result<Model, Box<dyn std::error::Error>> {
     let source = ModelSource::from_spec(spec, Path::new(""))?;
-    Ok(match integrator {
+    let model = match integrator {
         None => source.load_mjcf()?,
         Some(name) => source.load_mjcf_with_integrator(parse_integrator(name)?)?,
-    })
+    };
+    for note in model.notes() {
+        complain!("note: {}: {note}", model.source_name());
+    }
+    Ok(model)
 }
 
 /// `--integrator NAME`: one of the linked engine's.

@@ -11,6 +11,12 @@ pub enum MujocoError {
         source_name: String,
         message: String,
     },
+    /// A URDF could not be made into a plant (its text, or MuJoCo's compile of it).
+    #[error("cannot make a plant from URDF {source_name}: {message}")]
+    LoadUrdf {
+        source_name: String,
+        message: String,
+    },
     /// The model loaded, but is not something this harness can drive as a plant.
     #[error("model {source_name} is not a torque-controlled serial arm: {reason}")]
     Unsupported { source_name: String, reason: String },

@@ -11,6 +11,7 @@ mod handlers;
 mod info;
 mod model;
 mod plant;
+mod urdf_plant;
 
 pub use arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 pub use data::Data;
@@ -19,6 +20,7 @@ pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
 pub use model::{GeomShape, Integrator, Model, ObjectKind};
 pub use plant::{ActuatorMode, MujocoPlant, PlantOptions};
+pub use urdf_plant::URDF_PLANT_TIMESTEP;
 
 /// The MuJoCo library version linked at run time, e.g. "2.2.2" or "4.1.0".
 pub fn version() -> String {

@@ -11,12 +11,14 @@ use super::ffi;
 use super::handlers::{self, ERROR_BUFFER_LEN};
 
 /// MuJoCo 2.2.2's XML loader is not re-entrant; loads are serialised.
-static LOAD_LOCK: Mutex<()> = Mutex::new(());
+pub(super) static LOAD_LOCK: Mutex<()> = Mutex::new(());
 
 /// A compiled MuJoCo model. Freed with `mj_deleteModel` on drop.
 pub struct Model {
     raw: NonNull<ffi::mjModel>,
     source_name: String,
+    /// What loading added to or left out of the file (a URDF plant's motors, say).
+    notes: Vec<String>,
 }
 
 // SAFETY: an `mjModel` is a plain block of memory that MuJoCo only reads during simulation; the
@@ -275,6 +277,16 @@ impl Model {
         let c_name = CString::new(file_name).map_err(|_| load_error("name contains a NUL"))?;
         let vfs = Vfs::with_file(&c_name, xml).map_err(|m| load_error(&m))?;
         load(&c_name, vfs.0, name.to_string())
+    }
+
+    /// What loading added to the file or left out of it, to be shown with the model (empty for
+    /// an MJCF loaded as written).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    pub(super) fn add_notes(&mut self, notes: Vec<String>) {
+        self.notes.extend(notes);
     }
 
     /// The file (or label) the model was loaded from, for messages.
@@ -709,7 +721,11 @@ fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Mode
     };
     drop(guard);
     match NonNull::new(raw) {
-        Some(raw) if status == 0 => Ok(Model { raw, source_name }),
+        Some(raw) if status == 0 => Ok(Model {
+            raw,
+            source_name,
+            notes: Vec::new(),
+        }),
         _ => {
             let mut message = handlers::message_from_buffer(&err);
             if message.is_empty() {
@@ -724,7 +740,7 @@ fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Mode
 }
 
 /// An `mjVFS` on the heap (it is about 2 MB), freed with `mj_deleteVFS`.
-struct Vfs(*mut ffi::mjVFS);
+pub(super) struct Vfs(pub(super) *mut ffi::mjVFS);
 
 impl Vfs {
     fn new() -> Self {
@@ -735,7 +751,7 @@ impl Vfs {
     }
 
     /// A file system holding one file, `name` (MuJoCo keeps its base name), with `text`.
-    fn with_file(name: &CStr, text: &str) -> Result<Self, String> {
+    pub(super) fn with_file(name: &CStr, text: &str) -> Result<Self, String> {
         handlers::install();
         let vfs = Self::new();
         // SAFETY: `vfs` is a valid, default-initialised mjVFS.

@@ -78,3 +78,24 @@ int mjh_guard_load_xml(const char* filename, const mjVFS* vfs, mjModel** out, ch
   *out = NULL;
   MJH_GUARDED(*out = mj_loadXML(filename, vfs, err, errsz));
 }
+
+static int convert_to_mjcf(const char* filename, const mjVFS* vfs, const char* savefile,
+                           char* err, int errsz) {
+  mjModel* m = mj_loadXML(filename, vfs, err, errsz);
+  if (m == NULL) return 1;
+  int saved = mj_saveLastXML(savefile, m, err, errsz);
+  mj_deleteModel(m);
+  return saved ? 0 : 1;
+}
+
+static int guarded_convert(const char* filename, const mjVFS* vfs, const char* savefile,
+                           int* failed, char* err, int errsz) {
+  MJH_GUARDED(*failed = convert_to_mjcf(filename, vfs, savefile, err, errsz));
+}
+
+int mjh_guard_convert_to_mjcf(const char* filename, const mjVFS* vfs, const char* savefile,
+                              char* err, int errsz) {
+  int failed = 0;
+  if (guarded_convert(filename, vfs, savefile, &failed, err, errsz) != 0) return 1;
+  return failed;
+}

@@ -26,4 +26,10 @@ int mjh_guard_make_data(const mjModel* m, mjData** out, char* err, int errsz);
 // mj_loadXML(filename, vfs, ...) under the same guard; parse errors come back in `err` as usual.
 int mjh_guard_load_xml(const char* filename, const mjVFS* vfs, mjModel** out, char* err, int errsz);
 
+// Compiles `filename` (a URDF, say) from `vfs` and writes it back as MJCF to `savefile` with
+// mj_saveLastXML, under the same guard; returns 0 when both succeed. Not thread-safe: MuJoCo keeps
+// the last parsed file in a global, so the caller holds the load lock.
+int mjh_guard_convert_to_mjcf(const char* filename, const mjVFS* vfs, const char* savefile,
+                              char* err, int errsz);
+
 #endif

@@ -14,6 +14,7 @@ use crate::control::{
     OperationalSpaceController, PdGravityController, PoseErrorTracker, SubTask, TaskSpaceGains,
     TrackingController,
 };
+use crate::models::{ModelSource, PANDA_URDF};
 use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
 use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{Chain, RobotModelError};
@@ -80,6 +81,11 @@ impl Run {
             Some(integrator) => source.load_mjcf_with_integrator(integrator),
         }
         .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
+        let plant_notes: Vec<String> = model
+            .notes()
+            .iter()
+            .map(|note| format!("plant {}: {note}", model.source_name()))
+            .collect();
         let ee_key = match scenario.plant.end_effector {
             EndEffectorName::Body(_) => "plant.body",
             _ => "plant.site",
@@ -302,7 +308,15 @@ impl Run {
         let controller = build_controller(&scenario, chain, &q0)?;
         let period = steps_per_tick as f64 * timestep;
         let sampled_data = controller.sampled_data(&q0, period);
-        let mut warnings = Vec::new();
+        let mut warnings = plant_notes;
+        if same_urdf(&scenario.plant.model, &scenario.controller.urdf) {
+            warnings.push(
+                "the plant is compiled from the controller's own URDF: it differs from the \
+                 controller's model only by what the scenario adds (armature, friction, \
+                 disturbances), so a PASS says the law works on its nominal arm, not on the robot"
+                    .to_string(),
+            );
+        }
         if let Some(check) = sampled_data.as_ref().filter(|c| !c.passes()) {
             let text = check.describe(scenario.controller.rate);
             if !scenario.force {
@@ -336,6 +350,22 @@ impl Run {
             warnings,
         })
     }
+}
+
+/// Whether the plant is compiled from the URDF the controller reads (the same text, whether as a
+/// file or built in).
+fn same_urdf(plant: &ModelSource, controller: &ModelSource) -> bool {
+    let ModelSource::File(path) = plant else {
+        return false;
+    };
+    if !plant.is_urdf() {
+        return false;
+    }
+    let controller_text = match controller {
+        ModelSource::Builtin => Some(PANDA_URDF.to_string()),
+        ModelSource::File(c) => std::fs::read_to_string(c).ok(),
+    };
+    matches!((std::fs::read_to_string(path).ok(), controller_text), (Some(a), Some(b)) if a == b)
 }
 
 /// Configurations besides the start at which the pair is compared before a run.

@@ -30,3 +30,4 @@ mod subtask;
 mod suite;
 mod trajectory;
 mod truth;
+mod urdf_plant;
