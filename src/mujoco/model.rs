@@ -11,7 +11,7 @@ use super::ffi;
 use super::handlers::{self, ERROR_BUFFER_LEN};
 
 /// MuJoCo 2.2.2's XML loader is not re-entrant; loads are serialised.
-pub(super) static LOAD_LOCK: Mutex<()> = Mutex::new(());
+static LOAD_LOCK: Mutex<()> = Mutex::new(());
 
 /// A compiled MuJoCo model. Freed with `mj_deleteModel` on drop.
 pub struct Model {
@@ -703,40 +703,49 @@ impl Model {
 }
 
 fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Model, MujocoError> {
-    handlers::install();
-    let mut err = [0 as c_char; ERROR_BUFFER_LEN];
     let mut raw: *mut ffi::mjModel = std::ptr::null_mut();
-    let guard = LOAD_LOCK
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    // SAFETY: `file` is NUL-terminated, `vfs` is NULL or a valid mjVFS, `err` has the size given.
-    let status = unsafe {
-        ffi::mjh_guard_load_xml(
-            file.as_ptr(),
-            vfs,
-            &mut raw,
-            err.as_mut_ptr(),
-            ERROR_BUFFER_LEN as c_int,
-        )
-    };
-    drop(guard);
-    match NonNull::new(raw) {
-        Some(raw) if status == 0 => Ok(Model {
+    let rejected = "MuJoCo rejected the model without a message";
+    let loaded = locked_load_call(rejected, |err, size| {
+        // SAFETY: `file` is NUL-terminated, `vfs` is NULL or a valid mjVFS, `err` has `size`.
+        unsafe { ffi::mjh_guard_load_xml(file.as_ptr(), vfs, &mut raw, err, size) }
+    })
+    .and_then(|()| NonNull::new(raw).ok_or_else(|| rejected.to_string()));
+    match loaded {
+        Ok(raw) => Ok(Model {
             raw,
             source_name,
             notes: Vec::new(),
         }),
-        _ => {
-            let mut message = handlers::message_from_buffer(&err);
-            if message.is_empty() {
-                message = "MuJoCo rejected the model without a message".into();
-            }
-            Err(MujocoError::Load {
-                source_name,
-                message,
-            })
-        }
+        Err(message) => Err(MujocoError::Load {
+            source_name,
+            message,
+        }),
     }
+}
+
+/// Runs one of MuJoCo's XML loader calls under the load lock with an error buffer of its own
+/// (`call` gets the buffer and its size): Ok when it returns 0, else MuJoCo's message, or
+/// `rejected` when MuJoCo gave none.
+pub(super) fn locked_load_call(
+    rejected: &str,
+    call: impl FnOnce(*mut c_char, c_int) -> c_int,
+) -> Result<(), String> {
+    handlers::install();
+    let mut err = [0 as c_char; ERROR_BUFFER_LEN];
+    let guard = LOAD_LOCK
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let status = call(err.as_mut_ptr(), ERROR_BUFFER_LEN as c_int);
+    drop(guard);
+    if status == 0 {
+        return Ok(());
+    }
+    let message = handlers::message_from_buffer(&err);
+    Err(if message.is_empty() {
+        rejected.to_string()
+    } else {
+        message
+    })
 }
 
 /// An `mjVFS` on the heap (it is about 2 MB), freed with `mj_deleteVFS`.

@@ -18,8 +18,7 @@ use std::path::Path;
 
 use super::error::MujocoError;
 use super::ffi;
-use super::handlers::{self, ERROR_BUFFER_LEN};
-use super::model::{LOAD_LOCK, Model, Vfs};
+use super::model::{Model, Vfs, locked_load_call};
 
 /// The timestep of a plant made from a URDF, s.
 pub const URDF_PLANT_TIMESTEP: f64 = 0.001;
@@ -180,51 +179,27 @@ fn converted(path: &Path, source_name: &str, text: &str) -> Result<String, Mujoc
     let c_path = CString::new(path.as_os_str().as_encoded_bytes())
         .map_err(|_| error(source_name, "the path contains a NUL byte"))?;
     let vfs = Vfs::with_file(&c_path, text).map_err(|m| error(source_name, m))?;
-    let out = tempfile_path();
-    let c_out = CString::new(out.as_os_str().as_encoded_bytes())
+    // Created here (not guessable, removed on drop); MuJoCo overwrites it by name.
+    let out = tempfile::Builder::new()
+        .prefix("mjharness-urdf-")
+        .suffix(".xml")
+        .tempfile()
+        .map_err(|e| {
+            error(
+                source_name,
+                format!("a temporary file for MuJoCo's MJCF: {e}"),
+            )
+        })?;
+    let c_out = CString::new(out.path().as_os_str().as_encoded_bytes())
         .map_err(|_| error(source_name, "the temporary path contains a NUL byte"))?;
-    handlers::install();
-    let mut err = [0 as std::ffi::c_char; ERROR_BUFFER_LEN];
-    let guard = LOAD_LOCK
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    // SAFETY: both paths are NUL-terminated, `vfs` is a valid mjVFS, `err` has the size given;
-    // the load lock is held across the load and the save of MuJoCo's last parsed file.
-    let status = unsafe {
-        ffi::mjh_guard_convert_to_mjcf(
-            c_path.as_ptr(),
-            vfs.0,
-            c_out.as_ptr(),
-            err.as_mut_ptr(),
-            ERROR_BUFFER_LEN as std::ffi::c_int,
-        )
-    };
-    drop(guard);
-    let saved = std::fs::read_to_string(&out);
-    let _ = std::fs::remove_file(&out);
-    if status != 0 {
-        let message = handlers::message_from_buffer(&err);
-        return Err(error(
-            source_name,
-            if message.is_empty() {
-                "MuJoCo rejected the URDF without a message".to_string()
-            } else {
-                message
-            },
-        ));
-    }
-    saved.map_err(|e| error(source_name, format!("reading MuJoCo's MJCF back: {e}")))
-}
-
-/// A fresh path in the temporary folder for MuJoCo to write into.
-fn tempfile_path() -> std::path::PathBuf {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static NEXT: AtomicUsize = AtomicUsize::new(0);
-    std::env::temp_dir().join(format!(
-        "mjharness-urdf-{}-{}.xml",
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    ))
+    locked_load_call("MuJoCo rejected the URDF without a message", |err, size| {
+        // SAFETY: both paths are NUL-terminated, `vfs` is a valid mjVFS, `err` has `size`; the
+        // load lock is held across the load and the save of MuJoCo's last parsed file.
+        unsafe { ffi::mjh_guard_convert_to_mjcf(c_path.as_ptr(), vfs.0, c_out.as_ptr(), err, size) }
+    })
+    .map_err(|message| error(source_name, message))?;
+    std::fs::read_to_string(out.path())
+        .map_err(|e| error(source_name, format!("reading MuJoCo's MJCF back: {e}")))
 }
 
 impl Model {

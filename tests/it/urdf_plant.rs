@@ -105,9 +105,28 @@ fn info_reads_a_urdf_with_package_meshes() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stdout}{stderr}");
     assert!(stderr.contains("package://"), "{stderr}");
-    assert!(stdout.contains("joint_7"), "{stdout}");
-    let motors = stdout.lines().filter(|l| l.contains("motor")).count();
-    assert!(motors >= 7, "{stdout}");
+    assert!(stdout.contains("actuators (7)"), "{stdout}");
+    // Each motor is limited at the effort urdf-rs reads from the same file.
+    let model = Model::from_urdf(&urdf).expect("plant");
+    let robot = urdf_rs::read_file(&urdf).expect("urdf-rs");
+    let movable: Vec<_> = robot
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+        .collect();
+    assert_eq!(model.nu(), movable.len());
+    for joint in movable {
+        let a = model
+            .id(ObjectKind::Actuator, &joint.name)
+            .expect("a motor per joint");
+        let range = &model.actuator_ctrlrange()[2 * a..2 * a + 2];
+        assert_eq!(
+            range,
+            [-joint.limit.effort, joint.limit.effort],
+            "{}",
+            joint.name
+        );
+    }
 }
 
 /// A URDF plant and its own URDF as the controller's model: check-model finds one arm.
