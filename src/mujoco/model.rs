@@ -707,7 +707,9 @@ fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Mode
     let rejected = "MuJoCo rejected the model without a message";
     let loaded = locked_load_call(rejected, |err, size| {
         // SAFETY: `file` is NUL-terminated, `vfs` is NULL or a valid mjVFS, `err` has `size`.
-        unsafe { ffi::mjh_guard_load_xml(file.as_ptr(), vfs, &mut raw, err, size) }
+        // A parse error is no engine error: the guard returns 0 and the model is NULL.
+        let status = unsafe { ffi::mjh_guard_load_xml(file.as_ptr(), vfs, &mut raw, err, size) };
+        status == 0 && !raw.is_null()
     })
     .and_then(|()| NonNull::new(raw).ok_or_else(|| rejected.to_string()));
     match loaded {
@@ -724,20 +726,20 @@ fn load(file: &CStr, vfs: *const ffi::mjVFS, source_name: String) -> Result<Mode
 }
 
 /// Runs one of MuJoCo's XML loader calls under the load lock with an error buffer of its own
-/// (`call` gets the buffer and its size): Ok when it returns 0, else MuJoCo's message, or
-/// `rejected` when MuJoCo gave none.
+/// (`call` gets the buffer and its size, and says whether it succeeded): Ok, or MuJoCo's message,
+/// or `rejected` when MuJoCo gave none.
 pub(super) fn locked_load_call(
     rejected: &str,
-    call: impl FnOnce(*mut c_char, c_int) -> c_int,
+    call: impl FnOnce(*mut c_char, c_int) -> bool,
 ) -> Result<(), String> {
     handlers::install();
     let mut err = [0 as c_char; ERROR_BUFFER_LEN];
     let guard = LOAD_LOCK
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    let status = call(err.as_mut_ptr(), ERROR_BUFFER_LEN as c_int);
+    let succeeded = call(err.as_mut_ptr(), ERROR_BUFFER_LEN as c_int);
     drop(guard);
-    if status == 0 {
+    if succeeded {
         return Ok(());
     }
     let message = handlers::message_from_buffer(&err);

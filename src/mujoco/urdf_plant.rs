@@ -195,7 +195,10 @@ fn converted(path: &Path, source_name: &str, text: &str) -> Result<String, Mujoc
     locked_load_call("MuJoCo rejected the URDF without a message", |err, size| {
         // SAFETY: both paths are NUL-terminated, `vfs` is a valid mjVFS, `err` has `size`; the
         // load lock is held across the load and the save of MuJoCo's last parsed file.
-        unsafe { ffi::mjh_guard_convert_to_mjcf(c_path.as_ptr(), vfs.0, c_out.as_ptr(), err, size) }
+        let status = unsafe {
+            ffi::mjh_guard_convert_to_mjcf(c_path.as_ptr(), vfs.0, c_out.as_ptr(), err, size)
+        };
+        status == 0
     })
     .map_err(|message| error(source_name, message))?;
     std::fs::read_to_string(out.path())
