@@ -19,7 +19,9 @@ use mjharness::control::{
 use mjharness::mujoco::{Data, Model};
 use mjharness::record::RerunRecorder;
 use mjharness::robot::{Chain, chain_from_urdf_file, null_space_projector, pseudo_inverse};
-use mjharness::scenario::{ControlLaw, DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::scenario::{
+    AdaptiveGainChoice, AdaptiveSpec, ControlLaw, DEFAULT_SCENARIO, load_scenario_str,
+};
 use mjharness::sim::{Observer, Run};
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
@@ -152,15 +154,19 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
             }),
         ),
     ];
-    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
-        panic!("the default scenario runs the adaptive law");
+    let ControlLaw::Adaptive(AdaptiveSpec {
+        gains: AdaptiveGainChoice::Given(given),
+        ..
+    }) = &scenario.controller.law
+    else {
+        panic!("the default scenario runs the adaptive law with its gains given");
     };
     for (name, objective) in sub_tasks {
         let chain = chain();
         let gains = Gains {
-            k1: spec.k1,
-            k2: spec.k2,
-            kr: DVector::from_vec(spec.kr.clone()),
+            k1: given.k1,
+            k2: given.k2,
+            kr: DVector::from_vec(given.kr.clone()),
             gamma: DVector::from_element(chain.parameter_count(), 1.0),
         };
         let phi0 = nominal.clone();

@@ -49,6 +49,7 @@ mod simulate;
 mod slurm;
 mod study;
 mod suite;
+mod tune;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -105,6 +106,9 @@ enum Command {
     /// Measure what the harness costs on a scenario: the plant alone, the controller's tick and
     /// the closed loop with and without recording, as ratios to mj_step.
     Bench(bench::Args),
+    /// Print the adaptive gains `gains = "auto"` derives for a scenario, as a [controller.gains]
+    /// table to paste.
+    Tune(tune::Args),
     /// Combine the partial results of `suite --shard I/N` runs into what one `suite` writes.
     Merge(shard::MergeArgs),
     /// Write (and with --submit, submit) a Slurm job array of suite shards and its merge job.
@@ -135,6 +139,7 @@ pub fn main() -> ExitCode {
         Command::Inspect(args) => inspect::run(&args),
         Command::RrdInfo(args) => rrd_info::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Tune(args) => tune::run(&args),
         Command::Merge(args) => shard::merge(&args),
         Command::Slurm(args) => slurm::run(&args),
     };

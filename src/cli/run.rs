@@ -52,14 +52,18 @@ pub(super) struct Args {
     force: bool,
 }
 
-/// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
-pub(super) fn run(args: &Args) -> CommandResult {
-    let scenario = match &args.scenario {
+/// The scenario `run` and `tune` act on: the file's (its `--cell` for a matrix), or the embedded
+/// default.
+pub(super) fn chosen_scenario(
+    path: Option<&Path>,
+    cell: Option<&str>,
+) -> Result<crate::scenario::Scenario, Box<dyn std::error::Error>> {
+    Ok(match path {
         Some(path) => {
             let mut scenarios = expand_scenario_file(path)?;
-            match &args.cell {
+            match cell {
                 Some(cell) => {
-                    let Some(i) = scenarios.iter().position(|s| &s.name == cell) else {
+                    let Some(i) = scenarios.iter().position(|s| s.name == cell) else {
                         let names: Vec<&str> = scenarios.iter().map(|s| s.name.as_str()).collect();
                         return Err(format!(
                             "--cell {cell}: {} has no scenario of that name; it has {}",
@@ -84,8 +88,12 @@ pub(super) fn run(args: &Args) -> CommandResult {
             }
         }
         None => load_scenario_str("builtin:default", DEFAULT_SCENARIO, Path::new(""))?,
-    };
-    let mut scenario = scenario;
+    })
+}
+
+/// Exit 0 when the criteria pass, 1 when they fail (or the run diverged), 2 on bad input.
+pub(super) fn run(args: &Args) -> CommandResult {
+    let mut scenario = chosen_scenario(args.scenario.as_deref(), args.cell.as_deref())?;
     scenario.force = args.force;
     match (&scenario.randomize, args.sample) {
         (Some(r), Some(k)) if k < r.samples => scenario.sample = Some(k),
@@ -407,6 +415,10 @@ pub(super) fn report_text(report: &RunReport) -> String {
             "sampled-data check: {} = {:.4} (limit {})",
             check.quantity, check.figure, check.limit
         );
+    }
+    if let Some(auto) = &report.auto_gains {
+        let _ = writeln!(out, "gains = \"auto\": {}", super::tune::describe(auto));
+        let _ = writeln!(out, "  chose {}", super::tune::gains_line(auto));
     }
     let limits = &m.joint_limits;
     match (limits.worst_joint, limits.first_at) {

@@ -25,7 +25,10 @@ use crate::robot::quaternion::Quaternion;
 use crate::robot::{Chain, Jacobian, SingularJacobian};
 use crate::trajectory::DesiredState;
 
-pub use adaptive::{AdaptiveTick, Gains, LambdaConvention, TrackingController, UdDotMethod};
+pub use adaptive::{
+    AdaptiveTick, AutoGains, AutoGainsError, Gains, GammaByKind, LambdaConvention,
+    TrackingController, UdDotMethod, derive_auto_gains,
+};
 pub use computed_torque::ComputedTorqueController;
 pub use geometry::Geometry;
 pub use osc::OperationalSpaceController;

@@ -88,17 +88,25 @@ pub fn second_order_figure(
     stiffness: &DMatrix<f64>,
     dt: f64,
 ) -> f64 {
+    second_order_state(mass, damping, stiffness).map_or(f64::INFINITY, |a| worst_mode(&a, dt))
+}
+
+/// The state matrix [[0, I], [−M⁻¹K, −M⁻¹D]] of M q̈ + D q̇ + K q = 0; `None` if M is not
+/// positive definite.
+pub(crate) fn second_order_state(
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
     let n = mass.nrows();
-    let Some(cholesky) = mass.clone().cholesky() else {
-        return f64::INFINITY;
-    };
+    let cholesky = mass.clone().cholesky()?;
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     a.view_mut((0, n), (n, n)).fill_with_identity();
     a.view_mut((n, 0), (n, n))
         .copy_from(&-(cholesky.solve(stiffness)));
     a.view_mut((n, n), (n, n))
         .copy_from(&-(cholesky.solve(damping)));
-    worst_mode(&a, dt)
+    Some(a)
 }
 
 fn worst_mode(a: &DMatrix<f64>, dt: f64) -> f64 {

@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+pub use crate::control::GammaByKind;
 use crate::control::{LambdaConvention, UdDotMethod};
 
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +58,20 @@ pub struct AdaptiveSpec {
     pub ud_dot: UdDotMethod,
     pub adapt: bool,
     pub initial_parameters: InitialParameters,
+    pub gains: AdaptiveGainChoice,
+}
+
+/// `[controller.gains]` of the adaptive law, or `gains = "auto"`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AdaptiveGainChoice {
+    Given(AdaptiveGains),
+    /// Derived at the start (`control::derive_auto_gains`).
+    Auto,
+}
+
+/// K₁, K₂ (32), K_r (29) and Γ (30).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveGains {
     pub k1: Vector3<f64>,
     pub k2: Vector3<f64>,
     pub kr: Vec<f64>,
@@ -71,16 +86,6 @@ pub enum InitialParameters {
     Nominal {
         scale: f64,
     },
-}
-
-/// Γ by kind of parameter.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct GammaByKind {
-    pub mass: f64,
-    pub first_moment: f64,
-    pub inertia: f64,
-    pub viscous: f64,
-    pub armature: f64,
 }
 
 /// A baseline's task-space gains over [position; orientation] and its null-space term.

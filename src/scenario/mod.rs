@@ -16,8 +16,8 @@ use crate::trajectory::Trajectory;
 
 pub use crate::models::ModelSource;
 pub use controller::{
-    AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec, GammaByKind, InitialParameters,
-    OSC_START_POSTURE_STIFFNESS, PostureSpec,
+    AdaptiveGainChoice, AdaptiveGains, AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec,
+    GammaByKind, InitialParameters, OSC_START_POSTURE_STIFFNESS, PostureSpec,
 };
 pub use load::{
     DEFAULT_SCENARIO, MAX_SAMPLES, ScenarioError, load_scenario_file, load_scenario_str,

@@ -174,8 +174,42 @@ pub struct RawController {
     pub initial_parameters: Option<Spanned<RawInitialParameters>>,
     /// Multiplies the nominal φ when `initial_parameters = "nominal"`.
     pub initial_parameters_scale: Option<Spanned<f64>>,
-    #[serde(default)]
-    pub gains: RawGains,
+    /// `[controller.gains]`, or `gains = "auto"` (the adaptive law derives its own).
+    pub gains: Option<Spanned<RawGainSetting>>,
+}
+
+/// `gains = "auto"` or a `[controller.gains]` table.
+#[derive(Debug)]
+pub enum RawGainSetting {
+    Auto,
+    Table(Box<RawGains>),
+}
+
+impl<'de> Deserialize<'de> for RawGainSetting {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Setting;
+        impl<'de> serde::de::Visitor<'de> for Setting {
+            type Value = RawGainSetting;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"auto\" or a [controller.gains] table")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                if v == "auto" {
+                    Ok(RawGainSetting::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                RawGains::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(|table| RawGainSetting::Table(Box::new(table)))
+            }
+        }
+        deserializer.deserialize_any(Setting)
+    }
 }
 
 /// `[controller] base = { xyz = [..], rpy = [..] }` (or `quat_wxyz`): the URDF root's pose in
@@ -227,7 +261,7 @@ pub enum RawInitialParameters {
 }
 
 /// Every law's gains in one table; each law takes its own keys and refuses the others'.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGains {
     // adaptive
@@ -243,6 +277,22 @@ pub struct RawGains {
     // osc
     pub posture: Option<Spanned<Vec<f64>>>,
     pub k_posture: Option<Spanned<f64>>,
+}
+
+impl RawGains {
+    /// No `[controller.gains]` table: every law's defaults.
+    pub const EMPTY: Self = Self {
+        k1: None,
+        k2: None,
+        kr: None,
+        gamma: None,
+        kp: None,
+        kd: None,
+        damping_ratio: None,
+        null_damping: None,
+        posture: None,
+        k_posture: None,
+    };
 }
 
 /// Γ by kind of parameter (each joint's block of φ shares them).

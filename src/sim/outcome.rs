@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::metrics::Metrics;
-use crate::control::SampledDataCheck;
+use crate::control::{AutoGains, SampledDataCheck};
 use crate::scenario::Criteria;
 
 /// Things worth a line in the event log.
@@ -161,6 +161,8 @@ pub struct RunReport {
     pub final_q: Vec<f64>,
     /// The law's sampled-data figure at the start (see `control::sampled_data`).
     pub sampled_data: Option<SampledDataCheck>,
+    /// The gains `gains = "auto"` chose (`None`: the scenario gave them).
+    pub auto_gains: Option<AutoGains>,
     /// Warnings given at set-up (a sampled-data check overridden by `--force`).
     pub warnings: Vec<String>,
 }

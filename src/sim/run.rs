@@ -14,7 +14,9 @@ use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::sigma::SigmaMonitor;
 use super::truth::{true_beta, true_parameters};
 use crate::control::subtask::joint_limit_margin;
-use crate::control::{Controller, LyapunovTerms, PoseErrorTracker, SampledDataCheck, TickOutput};
+use crate::control::{
+    AutoGains, Controller, LyapunovTerms, PoseErrorTracker, SampledDataCheck, TickOutput,
+};
 use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
 use crate::plant::friction::FrictionLaw;
 use crate::plant::{Plant, PlantError};
@@ -103,6 +105,8 @@ pub struct Run {
     pub(super) initial_orientation_error: f64,
     /// The law's sampled-data figure at the start, when it offers one.
     pub sampled_data: Option<SampledDataCheck>,
+    /// The gains `gains = "auto"` chose, with the figures they were placed by.
+    pub auto_gains: Option<AutoGains>,
     /// What the run was warned of at set-up (a forced sampled-data check).
     pub warnings: Vec<String>,
 }
@@ -581,6 +585,7 @@ impl Run {
             initial_q,
             final_q: self.plant.positions().to_vec(),
             sampled_data: self.sampled_data.clone(),
+            auto_gains: self.auto_gains.clone(),
             warnings: self.warnings.clone(),
         };
         for o in observers.iter_mut() {

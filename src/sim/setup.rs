@@ -1,7 +1,7 @@
 //! Building a run from a scenario: the plant with its overrides, the controller the scenario
 //! names, the start pose, and the truth the harness keeps for its probes.
 
-use nalgebra::{DVector, Vector6};
+use nalgebra::{DVector, Vector3, Vector6};
 
 use super::initial::solve_pose;
 use super::measurement::Measurement;
@@ -10,38 +10,18 @@ use super::run::{Run, SetupError};
 use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use super::truth::true_parameters;
 use crate::control::{
-    ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
+    AutoGains, ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
     OperationalSpaceController, PdGravityController, PoseErrorTracker, SubTask, TaskSpaceGains,
-    TrackingController,
+    TrackingController, derive_auto_gains,
 };
 use crate::models::{ModelSource, PANDA_URDF};
 use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
-use crate::robot::parameters::PARAMS_PER_JOINT;
 use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{
-    AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance, GammaByKind, InitialParameters,
-    OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind, TorqueLimitSource,
-    TrajectoryOrigin,
+    AdaptiveGainChoice, AdaptiveGains, AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance,
+    InitialParameters, OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind,
+    TorqueLimitSource, TrajectoryOrigin,
 };
-
-/// Γ laid out like φ.
-fn gamma_vector(n: usize, g: &GammaByKind) -> DVector<f64> {
-    let block = [
-        g.mass,
-        g.first_moment,
-        g.first_moment,
-        g.first_moment,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.inertia,
-        g.viscous,
-        g.armature,
-    ];
-    DVector::from_iterator(PARAMS_PER_JOINT * n, (0..n).flat_map(|_| block))
-}
 
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
@@ -305,6 +285,9 @@ impl Run {
         let true_phi = true_parameters(&mut plant, &chain)?;
         plant.set_state(&q0, &qd0)?;
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
+        let mut scenario = scenario;
+        scenario.trajectory = trajectory;
+        let auto_gains = resolve_auto_gains(&mut scenario, &chain, &q0)?;
         let controller = build_controller(&scenario, chain, &q0)?;
         let period = steps_per_tick as f64 * timestep;
         let sampled_data = controller.sampled_data(&q0, period);
@@ -329,8 +312,6 @@ impl Run {
             }
             warnings.push(format!("--force: {text}"));
         }
-        let mut scenario = scenario;
-        scenario.trajectory = trajectory;
         Ok(Self {
             scenario,
             plant,
@@ -347,6 +328,7 @@ impl Run {
             initial_position_error,
             initial_orientation_error,
             sampled_data,
+            auto_gains,
             warnings,
         })
     }
@@ -516,7 +498,10 @@ pub fn build_controller(
         Ok((gains, null_space))
     };
     Ok(match &scenario.controller.law {
-        ControlLaw::Adaptive(spec) => Box::new(adaptive(scenario, spec, chain, sub_task)?),
+        ControlLaw::Adaptive(spec) => {
+            let gains = adaptive_gains(scenario, spec, &chain, start)?;
+            Box::new(adaptive(scenario, spec, &gains, chain, sub_task)?)
+        }
         ControlLaw::Osc(spec) => {
             let (gains, null_space) = baseline(spec, sub_task, true)?;
             Box::new(OperationalSpaceController::new(chain, gains, null_space))
@@ -532,11 +517,70 @@ pub fn build_controller(
     })
 }
 
+/// `gains = "auto"` replaced by the gains derived for `chain` at `start` (with the scenario's
+/// nominal armature), which are returned; `None` for gains given or another law.
+pub fn resolve_auto_gains(
+    scenario: &mut Scenario,
+    chain: &Chain,
+    start: &[f64],
+) -> Result<Option<AutoGains>, ScenarioError> {
+    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
+        return Ok(None);
+    };
+    if spec.gains != AdaptiveGainChoice::Auto {
+        return Ok(None);
+    }
+    let (gains, derived) = derived_gains(scenario, chain, start)?;
+    if let ControlLaw::Adaptive(spec) = &mut scenario.controller.law {
+        spec.gains = AdaptiveGainChoice::Given(gains);
+    }
+    Ok(Some(derived))
+}
+
+/// The gains `gains = "auto"` derives for `chain` at `start`, as the law takes them and with the
+/// figures they were placed by.
+fn derived_gains(
+    scenario: &Scenario,
+    chain: &Chain,
+    start: &[f64],
+) -> Result<(AdaptiveGains, AutoGains), ScenarioError> {
+    let chain = with_nominal_armature(scenario, chain.clone())?;
+    let derived = derive_auto_gains(
+        &chain,
+        start,
+        1.0 / scenario.controller.rate,
+        &scenario.trajectory,
+        scenario.duration,
+    )
+    .map_err(|e| scenario.error_at("controller.gains", format!("\"auto\": {e}")))?;
+    let gains = AdaptiveGains {
+        k1: Vector3::repeat(derived.k),
+        k2: Vector3::repeat(derived.k),
+        kr: derived.kr.clone(),
+        gamma: derived.gamma,
+    };
+    Ok((gains, derived))
+}
+
+/// The adaptive law's gains: as given, or derived at `start` (see [`resolve_auto_gains`]).
+fn adaptive_gains(
+    scenario: &Scenario,
+    spec: &AdaptiveSpec,
+    chain: &Chain,
+    start: &[f64],
+) -> Result<AdaptiveGains, ScenarioError> {
+    match &spec.gains {
+        AdaptiveGainChoice::Given(gains) => Ok(gains.clone()),
+        AdaptiveGainChoice::Auto => Ok(derived_gains(scenario, chain, start)?.0),
+    }
+}
+
 /// The adaptive law of a scenario with `kind = "adaptive"`, on `chain`, as a concrete type (for
-/// tests that need the law's own methods).
+/// tests that need the law's own methods); derived gains are derived at `start`.
 pub fn adaptive_controller(
     scenario: &Scenario,
     chain: Chain,
+    start: &[f64],
 ) -> Result<TrackingController, ScenarioError> {
     let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
         return Err(scenario.error_at(
@@ -547,9 +591,10 @@ pub fn adaptive_controller(
             ),
         ));
     };
+    let gains = adaptive_gains(scenario, spec, &chain, start)?;
     let chain = with_nominal_armature(scenario, chain)?;
     let sub_task = sub_task_of(scenario, &chain)?;
-    adaptive(scenario, spec, chain, sub_task)
+    adaptive(scenario, spec, &gains, chain, sub_task)
 }
 
 /// The chain with `[controller] nominal_armature` in its nominal model, which every law uses.
@@ -570,20 +615,21 @@ fn with_nominal_armature(scenario: &Scenario, mut chain: Chain) -> Result<Chain,
 fn adaptive(
     scenario: &Scenario,
     spec: &AdaptiveSpec,
+    given: &AdaptiveGains,
     chain: Chain,
     sub_task: Option<SubTask>,
 ) -> Result<TrackingController, ScenarioError> {
     let n = chain.dof();
-    let kr = per_joint(scenario, n, "controller.gains.kr", &spec.kr)?;
+    let kr = per_joint(scenario, n, "controller.gains.kr", &given.kr)?;
     let phi0 = match spec.initial_parameters {
         InitialParameters::Zero => DVector::zeros(chain.parameter_count()),
         InitialParameters::Nominal { scale } => chain.nominal_parameters() * scale,
     };
     let gains = Gains {
-        k1: spec.k1,
-        k2: spec.k2,
+        k1: given.k1,
+        k2: given.k2,
         kr: DVector::from_vec(kr),
-        gamma: gamma_vector(n, &spec.gamma),
+        gamma: given.gamma.per_parameter(n),
     };
     let controller =
         TrackingController::new(chain, gains, spec.lambda, spec.ud_dot, spec.adapt, phi0);

@@ -10,7 +10,9 @@ use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use mjharness::mujoco::{Model, MujocoPlant};
 use mjharness::plant::Plant;
 use mjharness::robot::chain_from_urdf_str;
-use mjharness::scenario::{ControlLaw, DEFAULT_SCENARIO, load_scenario_str};
+use mjharness::scenario::{
+    AdaptiveGainChoice, AdaptiveSpec, ControlLaw, DEFAULT_SCENARIO, load_scenario_str,
+};
 use mjharness::sim::{Run, RunEnd, RunReport};
 use nalgebra::{DVector, Vector3};
 
@@ -113,13 +115,17 @@ fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
 fn check_ud_dot(sub_task: Option<SubTask>) {
     let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
     let chain = chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, None).expect("chain");
-    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
-        panic!("the default scenario runs the adaptive law");
+    let ControlLaw::Adaptive(AdaptiveSpec {
+        gains: AdaptiveGainChoice::Given(given),
+        ..
+    }) = &scenario.controller.law
+    else {
+        panic!("the default scenario runs the adaptive law with its own gains");
     };
     let gains = Gains {
-        k1: spec.k1,
-        k2: spec.k2,
-        kr: DVector::from_vec(spec.kr.clone()),
+        k1: given.k1,
+        k2: given.k2,
+        kr: DVector::from_vec(given.kr.clone()),
         gamma: DVector::from_element(chain.parameter_count(), 1.0),
     };
     let phi0 = DVector::zeros(chain.parameter_count());

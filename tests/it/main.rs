@@ -4,6 +4,7 @@
 
 mod common;
 
+mod auto_gains;
 mod baselines;
 mod campaign;
 mod campaign_trust;

@@ -318,7 +318,7 @@ fn initial_ud(text: &str) -> Vec<f64> {
         .urdf
         .load_urdf(None, &Default::default())
         .expect("URDF");
-    adaptive_controller(&scenario, chain)
+    adaptive_controller(&scenario, chain, &q0)
         .expect("the adaptive law")
         .desired_joint_velocity(0.0, &q0, &desired)
         .expect("regular")

@@ -1,6 +1,9 @@
 //! Gains and options of the tracking law.
 
 use nalgebra::{DVector, Vector3};
+use serde::Serialize;
+
+use crate::robot::parameters::PARAMS_PER_JOINT;
 
 /// Positive-definite diagonal gains of (29)–(32).
 #[derive(Debug, Clone, PartialEq)]
@@ -41,4 +44,35 @@ pub enum UdDotMethod {
     Exact,
     /// A backward difference of u_d between control ticks, for comparison.
     BackwardDifference,
+}
+
+/// Γ by kind of parameter: every joint's block of φ shares these five.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GammaByKind {
+    pub mass: f64,
+    pub first_moment: f64,
+    pub inertia: f64,
+    pub viscous: f64,
+    pub armature: f64,
+}
+
+impl GammaByKind {
+    /// Γ laid out like φ for `n` joints (the layout of `robot::parameters`).
+    pub fn per_parameter(&self, n: usize) -> DVector<f64> {
+        let block = [
+            self.mass,
+            self.first_moment,
+            self.first_moment,
+            self.first_moment,
+            self.inertia,
+            self.inertia,
+            self.inertia,
+            self.inertia,
+            self.inertia,
+            self.inertia,
+            self.viscous,
+            self.armature,
+        ];
+        DVector::from_iterator(PARAMS_PER_JOINT * n, (0..n).flat_map(|_| block))
+    }
 }

@@ -2,11 +2,13 @@
 //! with the corrected Λ, the adaptation (30) and the exact u̇_d, plus the null-space sub-task
 //! controller (39)–(47) through h of (32).
 
+mod auto_gains;
 mod gains;
 
 use nalgebra::{DMatrix, DVector, DVectorView, Matrix3, Vector6};
 
-pub use gains::{Gains, LambdaConvention, UdDotMethod};
+pub use auto_gains::{AutoGains, AutoGainsError, derive as derive_auto_gains};
+pub use gains::{Gains, GammaByKind, LambdaConvention, UdDotMethod};
 
 use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, TrackingErrors};

@@ -5,14 +5,14 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use toml::Spanned;
 
 use super::super::raw::{
-    RawBase, RawController, RawControllerKind, RawGains, RawInitialParameters, RawLambda, RawUdDot,
-    ScalarOrList,
+    RawBase, RawController, RawControllerKind, RawGainSetting, RawGains, RawInitialParameters,
+    RawLambda, RawUdDot, ScalarOrList,
 };
 use super::Checker;
 use crate::control::{LambdaConvention, UdDotMethod};
 use crate::scenario::{
-    AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec, GammaByKind, InitialParameters,
-    PostureSpec, ScenarioError,
+    AdaptiveGainChoice, AdaptiveGains, AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec,
+    GammaByKind, InitialParameters, PostureSpec, ScenarioError,
 };
 
 /// Default gains of the baselines (the README documents them).
@@ -168,29 +168,32 @@ impl Checker<'_> {
             self.error(
                 raw.urdf.span(),
                 key,
-                "is required for kind = \"adaptive\" (the [controller.gains] table)",
+                "is required for kind = \"adaptive\" (the [controller.gains] table), unless \
+                 gains = \"auto\"",
             )
         })
     }
 
-    fn adaptive(&mut self, raw: &RawController) -> Result<AdaptiveSpec, ScenarioError> {
-        let g = &raw.gains;
-        let foreign = [
-            ("kp", g.kp.as_ref().map(Spanned::span)),
-            ("kd", g.kd.as_ref().map(Spanned::span)),
-            ("damping_ratio", g.damping_ratio.as_ref().map(Spanned::span)),
-            ("null_damping", g.null_damping.as_ref().map(Spanned::span)),
-            ("posture", g.posture.as_ref().map(Spanned::span)),
-            ("k_posture", g.k_posture.as_ref().map(Spanned::span)),
-        ];
-        if let Some((key, Some(span))) = foreign.into_iter().find(|(_, s)| s.is_some()) {
-            return Err(self.foreign(
-                span,
-                &format!("controller.gains.{key}"),
-                "adaptive",
-                "osc\", \"computed-torque\" or \"pd-gravity",
-            ));
+    /// `[controller.gains]` as given (empty when absent), or `None` for `gains = "auto"`.
+    fn gain_table<'r>(&mut self, raw: &'r RawController) -> Option<&'r RawGains> {
+        static NO_TABLE: RawGains = RawGains::EMPTY;
+        match &raw.gains {
+            None => Some(&NO_TABLE),
+            Some(setting) => {
+                self.remember("controller.gains", setting);
+                match setting.get_ref() {
+                    RawGainSetting::Table(table) => Some(table.as_ref()),
+                    RawGainSetting::Auto => None,
+                }
+            }
         }
+    }
+
+    fn adaptive(&mut self, raw: &RawController) -> Result<AdaptiveSpec, ScenarioError> {
+        let gains = match self.gain_table(raw) {
+            None => AdaptiveGainChoice::Auto,
+            Some(g) => AdaptiveGainChoice::Given(self.adaptive_gains(raw, g)?),
+        };
         let initial_parameters = match (
             raw.initial_parameters.as_ref().map(|v| *v.get_ref()),
             &raw.initial_parameters_scale,
@@ -210,6 +213,43 @@ impl Checker<'_> {
                 },
             },
         };
+        Ok(AdaptiveSpec {
+            lambda: match raw.lambda.as_ref().map(|v| *v.get_ref()) {
+                None | Some(RawLambda::Corrected) => LambdaConvention::Corrected,
+                Some(RawLambda::AsPrinted) => LambdaConvention::AsPrinted,
+            },
+            ud_dot: match raw.ud_dot.as_ref().map(|v| *v.get_ref()) {
+                None | Some(RawUdDot::Exact) => UdDotMethod::Exact,
+                Some(RawUdDot::BackwardDifference) => UdDotMethod::BackwardDifference,
+            },
+            adapt: raw.adapt.as_ref().is_none_or(|v| *v.get_ref()),
+            initial_parameters,
+            gains,
+        })
+    }
+
+    /// The adaptive law's `[controller.gains]`: K₁, K₂, K_r and Γ, each required.
+    fn adaptive_gains(
+        &mut self,
+        raw: &RawController,
+        g: &RawGains,
+    ) -> Result<AdaptiveGains, ScenarioError> {
+        let foreign = [
+            ("kp", g.kp.as_ref().map(Spanned::span)),
+            ("kd", g.kd.as_ref().map(Spanned::span)),
+            ("damping_ratio", g.damping_ratio.as_ref().map(Spanned::span)),
+            ("null_damping", g.null_damping.as_ref().map(Spanned::span)),
+            ("posture", g.posture.as_ref().map(Spanned::span)),
+            ("k_posture", g.k_posture.as_ref().map(Spanned::span)),
+        ];
+        if let Some((key, Some(span))) = foreign.into_iter().find(|(_, s)| s.is_some()) {
+            return Err(self.foreign(
+                span,
+                &format!("controller.gains.{key}"),
+                "adaptive",
+                "osc\", \"computed-torque\" or \"pd-gravity",
+            ));
+        }
         let kr_raw = self.required(raw, "controller.gains.kr", &g.kr)?;
         let kr = self
             .per_joint("controller.gains.kr", &Some(kr_raw.clone()))?
@@ -232,17 +272,7 @@ impl Checker<'_> {
             viscous: self.positive("controller.gains.gamma.viscous", &gamma.viscous)?,
             armature: self.positive("controller.gains.gamma.armature", &gamma.armature)?,
         };
-        Ok(AdaptiveSpec {
-            lambda: match raw.lambda.as_ref().map(|v| *v.get_ref()) {
-                None | Some(RawLambda::Corrected) => LambdaConvention::Corrected,
-                Some(RawLambda::AsPrinted) => LambdaConvention::AsPrinted,
-            },
-            ud_dot: match raw.ud_dot.as_ref().map(|v| *v.get_ref()) {
-                None | Some(RawUdDot::Exact) => UdDotMethod::Exact,
-                Some(RawUdDot::BackwardDifference) => UdDotMethod::BackwardDifference,
-            },
-            adapt: raw.adapt.as_ref().is_none_or(|v| *v.get_ref()),
-            initial_parameters,
+        Ok(AdaptiveGains {
             k1: self.gain3(
                 "controller.gains.k1",
                 self.required(raw, "controller.gains.k1", &g.k1)?,
@@ -285,7 +315,16 @@ impl Checker<'_> {
         kind: &str,
         defaults: &BaselineDefaults,
     ) -> Result<BaselineSpec, ScenarioError> {
-        let g: &RawGains = &raw.gains;
+        let Some(g) = self.gain_table(raw) else {
+            return Err(self.error(
+                raw.gains.as_ref().map_or(0..0, Spanned::span),
+                "controller.gains",
+                format!(
+                    "\"auto\" applies to kind = \"adaptive\" only; kind = \"{kind}\" has \
+                     default gains (README) or takes a [controller.gains] table"
+                ),
+            ));
+        };
         let adaptive_only = [
             ("controller.gains.k1", g.k1.as_ref().map(Spanned::span)),
             ("controller.gains.k2", g.k2.as_ref().map(Spanned::span)),

@@ -1,0 +1,92 @@
+//! `mjharness tune [SCENARIO] [--cell NAME]`: the adaptive gains `[controller] gains = "auto"`
+//! derives for a scenario (its arm, start, control rate and trajectory), printed as the
+//! `[controller.gains]` table that gives the same run.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::CommandResult;
+use crate::control::AutoGains;
+use crate::scenario::{AdaptiveGainChoice, ControlLaw};
+use crate::sim::Run;
+
+#[derive(clap::Args)]
+pub(super) struct Args {
+    /// Scenario file (default: the embedded default scenario); its own gains are ignored.
+    scenario: Option<PathBuf>,
+    /// The matrix cell of this name.
+    #[arg(long, value_name = "NAME")]
+    cell: Option<String>,
+}
+
+pub(super) fn run(args: &Args) -> CommandResult {
+    let mut scenario = super::run::chosen_scenario(args.scenario.as_deref(), args.cell.as_deref())?;
+    let ControlLaw::Adaptive(spec) = &mut scenario.controller.law else {
+        return Err(format!(
+            "{}: tune derives the adaptive law's gains; this scenario's [controller] kind is \"{}\"",
+            scenario.source,
+            scenario.controller.law.kind()
+        )
+        .into());
+    };
+    spec.gains = AdaptiveGainChoice::Auto;
+    let source = scenario.source.clone();
+    let rate = scenario.controller.rate;
+    let run = Run::prepare(scenario)?;
+    let Some(auto) = &run.auto_gains else {
+        return Err(format!("{source}: no gains were derived").into());
+    };
+    say!("# {source} at {rate} Hz: {}", describe(auto));
+    say!("{}", table(auto));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The figures the gains were placed by, in one line.
+pub(super) fn describe(auto: &AutoGains) -> String {
+    format!(
+        "k1 = k2 = {:.4} 1/s; inner modes the task sees from {:.2} 1/s (λ_min of J M̂⁻¹K_r J⁺), \
+         fastest {:.2} 1/s (dt·λ_max(M̂⁻¹K_r) = {:.3}); trajectory {:.3} 1/s; adaptation up to \
+         {:.2} 1/s, viscous {:.3} 1/s",
+        auto.k,
+        auto.inner_slowest,
+        auto.inner_fastest,
+        auto.sampled_data_figure,
+        auto.trajectory_rate,
+        auto.adaptation_rate,
+        auto.viscous_rate
+    )
+}
+
+/// The gains themselves, in one line (`tune` prints them exactly).
+pub(super) fn gains_line(auto: &AutoGains) -> String {
+    let kr: Vec<String> = auto.kr.iter().map(|k| format!("{k:.4}")).collect();
+    let g = &auto.gamma;
+    format!(
+        "kr = [{}]; Γ: mass {:.4}, first_moment {:.4}, inertia {:.4}, viscous {:.4}, armature {:.4}",
+        kr.join(", "),
+        g.mass,
+        g.first_moment,
+        g.inertia,
+        g.viscous,
+        g.armature
+    )
+}
+
+/// The `[controller.gains]` table of the derived gains, each number written so that it reads back
+/// exactly (a pasted table runs what `gains = "auto"` runs).
+fn table(auto: &AutoGains) -> String {
+    let number = |x: f64| format!("{x:?}");
+    let kr: Vec<String> = auto.kr.iter().map(|&k| number(k)).collect();
+    let g = &auto.gamma;
+    format!(
+        "[controller.gains]\nk1 = {k}\nk2 = {k}\nkr = [{}]\n\n[controller.gains.gamma]\n\
+         mass = {}\nfirst_moment = {}\ninertia = {}\nviscous = {}\narmature = {}",
+        kr.join(", "),
+        number(g.mass),
+        number(g.first_moment),
+        number(g.inertia),
+        number(g.viscous),
+        number(g.armature),
+        k = number(auto.k),
+    )
+}

@@ -1,0 +1,260 @@
+//! `[controller] gains = "auto"` and `mjharness tune`: gains derived from the controller's own
+//! model that fit arms the shipped Panda gains do not, judged on the plant.
+
+use std::sync::atomic::AtomicBool;
+
+use crate::common::{crate_path, mjharness, on_engine};
+use mjharness::control::SAMPLED_DATA_LIMIT;
+use mjharness::scenario::{DEFAULT_SCENARIO, Scenario, load_scenario_str};
+use mjharness::sim::{Run, RunReport};
+
+/// `text` with its `[controller.gains]` tables replaced by `gains = "auto"` under `[controller]`.
+fn with_auto_gains(text: &str) -> String {
+    let start = text.find("[controller.gains]").expect("a gains table");
+    let end = start
+        + text[start..]
+            .find("\n[initial]")
+            .expect("[initial] after the gains");
+    let without = format!("{}{}", &text[..start], &text[end + 1..]);
+    without.replacen("[controller]\n", "[controller]\ngains = \"auto\"\n", 1)
+}
+
+fn scenario(name: &str, text: &str, folder: &str) -> Scenario {
+    load_scenario_str(name, text, &crate_path(folder)).expect("scenario loads")
+}
+
+fn run(scenario: Scenario) -> RunReport {
+    Run::prepare(scenario)
+        .expect("set-up")
+        .execute(&mut [], &AtomicBool::new(false))
+}
+
+fn final_errors(report: &RunReport) -> (f64, f64) {
+    (
+        report.metrics.position_error.window_max,
+        report.metrics.orientation_error.window_max,
+    )
+}
+
+/// `text` with the rotor inertia `armature` (kg·m²) given to the plant and to the controller.
+fn with_armature(text: &str, armature: f64) -> String {
+    text.replacen("[plant]\n", &format!("[plant]\narmature = {armature}\n"), 1)
+        .replacen(
+            "[controller]\n",
+            &format!("[controller]\nnominal_armature = {armature}\n"),
+            1,
+        )
+}
+
+fn gen3_text() -> String {
+    std::fs::read_to_string(crate_path("tests/it/fixtures/kinova_gen3/circle.toml"))
+        .expect("fixture")
+}
+
+/// Menagerie's Gen3 has no armature: its nominal M̂ is so unevenly spread that with K_r ∝ diag(M̂)
+/// at 1 kHz the task sees an inner mode of 3.3 1/s, too slow for a circle of 4 s. "auto" refuses
+/// that and says what would help; with a rotor inertia of 0.01 kg·m² on both sides (a stand-in,
+/// not an identified value) the derived gains make the plant follow the circle at 1 kHz.
+#[test]
+fn derived_gains_refuse_the_bare_gen3_and_follow_its_circle_with_rotor_inertia() {
+    let folder = "tests/it/fixtures/kinova_gen3";
+    let bare = match Run::prepare(scenario(
+        "gen3-auto.toml",
+        &with_auto_gains(&gen3_text()),
+        folder,
+    )) {
+        Ok(_) => panic!("auto gains accepted on the bare Gen3 at 1 kHz"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        bare.contains("controller.gains") && bare.contains("nominal_armature"),
+        "{bare}"
+    );
+    let report = run(scenario(
+        "gen3-auto-armature.toml",
+        &with_armature(&with_auto_gains(&gen3_text()), 0.01),
+        folder,
+    ));
+    let auto = report.auto_gains.as_ref().expect("derived gains reported");
+    let check = report.sampled_data.as_ref().expect("sampled-data check");
+    // The controller's own check at the start, computed apart from the derivation, agrees.
+    assert!(
+        (check.figure - SAMPLED_DATA_LIMIT / 4.0).abs() <= 1e-9,
+        "{check:?}"
+    );
+    assert!((auto.sampled_data_figure - check.figure).abs() <= 1e-9);
+    assert!(
+        auto.k * 5.0 <= auto.inner_slowest * (1.0 + 1e-12),
+        "{auto:?}"
+    );
+    // Viscous friction converges at the trajectory's rate, less the little by which all of Γ
+    // was scaled down to keep the frozen loop's bounds (0.05 % here).
+    assert!(auto.viscous_rate >= auto.trajectory_rate * 0.99, "{auto:?}");
+    assert!(report.passed, "{:?} {auto:?}", report.criteria);
+    let (e_p, e_v) = final_errors(&report);
+    eprintln!("gen3 (armature 0.01) auto at 1 kHz: final-window {e_p:.3e} m, {e_v:.3e}; {auto:?}");
+}
+
+/// The default scenario with derived gains instead of the hand-tuned ones still passes on the
+/// Panda, and the run prints the gains it chose.
+#[test]
+fn derived_gains_pass_the_default_circle_on_the_panda() {
+    let shipped = run(scenario("default.toml", DEFAULT_SCENARIO, "scenarios"));
+    let auto = run(scenario(
+        "default-auto.toml",
+        &with_auto_gains(DEFAULT_SCENARIO),
+        "scenarios",
+    ));
+    assert!(auto.passed, "{:?}", auto.criteria);
+    let (shipped_p, shipped_v) = final_errors(&shipped);
+    let (auto_p, auto_v) = final_errors(&auto);
+    eprintln!(
+        "panda final window: shipped {shipped_p:.3e} m {shipped_v:.3e}, auto {auto_p:.3e} m \
+         {auto_v:.3e}; {:?}",
+        auto.auto_gains
+    );
+    let dir = tempfile::tempdir().expect("tmp");
+    let path = dir.path().join("auto.toml");
+    std::fs::write(&path, with_auto_gains(DEFAULT_SCENARIO)).expect("write");
+    let out = mjharness(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--no-record",
+        "--quiet",
+        "--out",
+        dir.path().join("out").to_str().expect("utf-8"),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("gains = \"auto\": k1 = k2 = "), "{text}");
+    assert!(
+        text.contains("  chose kr = [") && text.contains("viscous"),
+        "{text}"
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).expect("summary"),
+    )
+    .expect("json");
+    let kr = &summary["report"]["auto_gains"]["kr"];
+    assert!(kr.as_array().is_some_and(|kr| kr.len() == 7), "{summary}");
+}
+
+/// Above 1 kHz no mode is made faster than at 1 kHz: the Panda's gains at 10 kHz are its gains
+/// at 1 kHz (the roll-out is the same; only the figures scale with the period).
+#[test]
+fn a_faster_rate_buys_a_finer_hold_not_stiffer_gains() {
+    let fast = with_auto_gains(DEFAULT_SCENARIO)
+        .replace("rate = 1000.0", "rate = 10000.0")
+        .replacen("[plant]\n", "[plant]\ntimestep = 0.0001\n", 1);
+    let gains = |text: &str| {
+        Run::prepare(scenario("auto.toml", text, "scenarios"))
+            .expect("set-up")
+            .auto_gains
+            .expect("derived")
+    };
+    let (slow, fast) = (gains(&with_auto_gains(DEFAULT_SCENARIO)), gains(&fast));
+    for (a, b) in slow.kr.iter().zip(&fast.kr) {
+        assert!((a - b).abs() <= 1e-9 * a, "{slow:?}\n{fast:?}");
+    }
+    assert!((slow.k - fast.k).abs() <= 1e-9 * slow.k);
+    assert!((fast.sampled_data_figure - slow.sampled_data_figure / 10.0).abs() <= 1e-9);
+}
+
+/// `tune` prints a table that, pasted in place of `gains = "auto"`, runs exactly the same run.
+#[test]
+fn the_tuned_table_runs_what_auto_runs() {
+    let out = mjharness(&["tune"]);
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{printed}");
+    let table: String = printed
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let text = DEFAULT_SCENARIO;
+    let start = text.find("[controller.gains]").expect("table");
+    let end = start + text[start..].find("\n[initial]").expect("initial");
+    let pasted = format!("{}{table}{}", &text[..start], &text[end..]);
+    let from_table = run(scenario("default-tuned.toml", &pasted, "scenarios"));
+    let from_auto = run(scenario(
+        "default-auto.toml",
+        &with_auto_gains(text),
+        "scenarios",
+    ));
+    assert!(from_table.auto_gains.is_none());
+    assert_eq!(from_table.final_phi_hat, from_auto.final_phi_hat);
+    assert_eq!(final_errors(&from_table), final_errors(&from_auto));
+}
+
+/// The FR3 as published (4.x), with its friction, at 1 kHz: the derived gains against the
+/// Panda's, both judged on the plant.
+#[test]
+fn on_4_x_derived_gains_follow_the_published_fr3_circle() {
+    if !on_engine(4, "the FR3 as published") {
+        return;
+    }
+    let text = std::fs::read_to_string(crate_path("tests/it/fixtures/franka_fr3/circle.toml"))
+        .expect("fixture");
+    let folder = "tests/it/fixtures/franka_fr3";
+    let auto = run(scenario("fr3-auto.toml", &with_auto_gains(&text), folder));
+    let shipped = run(scenario("fr3.toml", &text, folder));
+    eprintln!(
+        "fr3 final window: Panda gains {:?}, auto {:?}; {:?}",
+        final_errors(&shipped),
+        final_errors(&auto),
+        auto.auto_gains
+    );
+    assert!(auto.passed, "{:?}", auto.criteria);
+}
+
+fn setup_error(text: &str) -> String {
+    match Run::prepare(scenario("bad.toml", text, "scenarios")) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn auto_is_refused_where_it_cannot_hold() {
+    // A baseline has no derivation: refused with the file, line and key.
+    let osc = with_auto_gains(DEFAULT_SCENARIO).replace(
+        "[controller]\ngains = \"auto\"\n",
+        "[controller]\ngains = \"auto\"\nkind = \"osc\"\n",
+    );
+    let osc = osc
+        .replace("lambda = \"corrected\"\n", "")
+        .replace("ud_dot = \"exact\"\n", "")
+        .replace("adapt = true\n", "")
+        .replace("initial_parameters = \"zero\"\n", "");
+    let Err(e) = load_scenario_str("osc.toml", &osc, &crate_path("scenarios")) else {
+        panic!("osc with auto gains accepted")
+    };
+    let message = e.to_string();
+    assert!(
+        message.contains("osc.toml:13: controller.gains") && message.contains("\"adaptive\" only"),
+        "{message}"
+    );
+    // Another word than "auto": what the key takes.
+    let other = with_auto_gains(DEFAULT_SCENARIO).replace("gains = \"auto\"", "gains = \"fast\"");
+    let Err(e) = load_scenario_str("fast.toml", &other, &crate_path("scenarios")) else {
+        panic!("gains = \"fast\" accepted")
+    };
+    assert!(
+        e.to_string()
+            .contains("\"auto\" or a [controller.gains] table"),
+        "{e}"
+    );
+    // A circle a tenth of a second round: the task loop cannot be made fast enough. At 1 kHz the
+    // inner modes are at their cap, so a faster rate would not help and is not offered; at
+    // 250 Hz the rate is what holds them back, and the message says so.
+    let fast = with_auto_gains(DEFAULT_SCENARIO).replace("period = 5.0", "period = 0.1");
+    let message = setup_error(&fast);
+    assert!(
+        message.contains("controller.gains")
+            && message.contains("slow the trajectory")
+            && !message.contains("raise [controller] rate"),
+        "{message}"
+    );
+    let message = setup_error(&fast.replace("rate = 1000.0", "rate = 250.0"));
+    assert!(message.contains("raise [controller] rate"), "{message}");
+}
