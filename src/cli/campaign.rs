@@ -9,7 +9,10 @@ use std::time::Instant;
 
 use super::run::{Viewer, execute};
 use crate::campaign::{CampaignSummary, CampaignWriter, Provenance, SampleRow};
-use crate::record::{FigureFiles, Histogram, write_atomically, write_histogram};
+use crate::record::{
+    FigureFiles, ForestPlot, ForestRow, Histogram, write_atomically, write_forest_plot,
+    write_histogram,
+};
 use crate::scenario::Scenario;
 use crate::sim::Run;
 
@@ -286,7 +289,7 @@ pub(super) fn conclude(
     let plots = dir.join("plots");
     std::fs::create_dir_all(&plots)
         .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
-    for (name, (values, limit, _unmeasured)) in &distributions {
+    for (name, (values, limit, unmeasured)) in &distributions {
         let positive = values.iter().all(|&v| v > 0.0);
         let spread = values.last().zip(values.first()).map(|(hi, lo)| hi / lo);
         let histogram = Histogram {
@@ -296,6 +299,7 @@ pub(super) fn conclude(
             limit: *limit,
             log_x: positive && spread.is_some_and(|s| s > 100.0),
             bins: 20,
+            unmeasured: *unmeasured,
         };
         let files = write_histogram(&histogram, &plots.join(format!("hist-{}", slug(name))))?;
         figures.push((name.clone(), files));
@@ -410,9 +414,52 @@ pub(super) fn quantile_table(s: &CampaignSummary) -> String {
     out
 }
 
-/// The campaigns' section of `report.md`: a table of pass rates, then each campaign's quantiles
-/// and histograms (paths relative to the suite's folder).
-pub(super) fn campaign_markdown(cases: &[CampaignCase], out: &Path) -> String {
+/// The campaigns' pass rates with their intervals as one forest plot, a row per campaign (its
+/// matrix variants, or its name), written to `out/plots/campaign-pass-rates`.
+pub(super) fn campaign_forest(cases: &[CampaignCase], out: &Path) -> Result<FigureFiles, String> {
+    let rows = cases
+        .iter()
+        .filter_map(|c| {
+            let s = c.result.as_ref().ok()?;
+            let label = c
+                .variants
+                .iter()
+                .map(|(_, v)| v.as_str())
+                .collect::<Vec<_>>()
+                .join(", ");
+            Some(ForestRow {
+                label: if label.is_empty() {
+                    c.name.clone()
+                } else {
+                    label
+                },
+                pass_rate: s.pass_rate,
+                interval: s.pass_rate_interval,
+                min_pass_rate: s.min_pass_rate,
+                passed: s.meets_min_pass_rate,
+                samples: s.samples,
+            })
+        })
+        .collect();
+    let plots = out.join("plots");
+    std::fs::create_dir_all(&plots)
+        .map_err(|e| format!("cannot create {}: {e}", plots.display()))?;
+    write_forest_plot(
+        &ForestPlot {
+            title: "Campaigns: pass rate and its 95 % interval (samples in brackets)".into(),
+            rows,
+        },
+        &plots.join("campaign-pass-rates"),
+    )
+}
+
+/// The campaigns' section of `report.md`: a table of pass rates and the forest plot of them,
+/// then each campaign's quantiles and histograms (paths relative to the suite's folder).
+pub(super) fn campaign_markdown(
+    cases: &[CampaignCase],
+    out: &Path,
+    forest: &FigureFiles,
+) -> String {
     let mut md = String::from("\n## Campaigns\n\n");
     md.push_str(
         "Pass rates over randomized plants with their 95 % Clopper–Pearson intervals; a campaign \
@@ -440,6 +487,11 @@ pub(super) fn campaign_markdown(cases: &[CampaignCase], out: &Path) -> String {
             Err(e) => md.push_str(&format!("| {} | – | – | – | – | ERROR: {e} |\n", c.name)),
         }
     }
+    let forest = forest.svg.strip_prefix(out).unwrap_or(&forest.svg);
+    md.push_str(&format!(
+        "\n![Campaigns: pass rates with their intervals]({})\n",
+        forest.display()
+    ));
     for c in cases {
         let Ok(s) = &c.result else { continue };
         md.push_str(&format!(

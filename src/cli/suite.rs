@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use super::campaign::{CampaignCase, campaign_markdown, run_campaign};
+use super::campaign::{CampaignCase, campaign_forest, campaign_markdown, run_campaign};
 use super::lock::lock_output_folder;
 use super::plan::{Job, check_unique_names, jobs, scenario_files};
 use super::progress::SuiteProgress;
@@ -19,8 +19,8 @@ use super::study::write_study;
 use super::{CommandResult, Interrupted, cancel_on_signal};
 use crate::control::SubTask;
 use crate::record::{
-    CaseOutcome, JunitCase, PageFigure, RunSeries, SeriesCollector, VerdictRow, junit_xml,
-    write_atomically, write_suite_report,
+    CaseOutcome, JunitCase, PageFigure, RunSeries, SeriesCollector, SuitePage, VerdictRow,
+    junit_xml, write_atomically, write_suite_report,
 };
 use crate::robot::Chain;
 use crate::scenario::DEFAULT_MAX_RUNS;
@@ -110,12 +110,7 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
         },
         Job::Run { file, scenario } => {
             let name = scenario.name.clone();
-            let group = scenario
-                .variants
-                .iter()
-                .find(|(axis, _)| axis == "controller")
-                .map(|(_, v)| v.clone());
-            let mut collector = SeriesCollector::new(&name, group, COMPARE_DECIMATION);
+            let mut collector = SeriesCollector::new(&name, COMPARE_DECIMATION);
             let mut model = None;
             let result = Run::prepare((**scenario).clone())
                 .map_err(|e| e.to_string())
@@ -544,28 +539,43 @@ pub(super) fn write_outputs(
         "mujoco": crate::mujoco::version(),
         "wall_time": o.started.elapsed().as_secs_f64(),
     });
-    let mut figures = write_study(o.out, cases)?;
+    let mut study = write_study(o.out, cases)?;
+    let forest = match campaign_cases.is_empty() {
+        true => None,
+        false => Some(campaign_forest(campaign_cases, o.out)?),
+    };
+    if let Some(files) = &forest {
+        study.figures.push(PageFigure {
+            title: "Campaigns: pass rates with their 95 % intervals".into(),
+            files: files.clone(),
+        });
+    }
     // The campaigns' histograms go into the page too, while it stays a reasonable size; a large
     // matrix of campaigns keeps them in report.md and the campaign folders.
     if campaign_cases.len() <= MAX_CAMPAIGNS_ON_PAGE {
         for c in campaign_cases {
             for (name, files) in &c.figures {
-                figures.push(PageFigure {
+                study.figures.push(PageFigure {
                     title: format!("{}: {name}", c.name),
                     files: files.clone(),
                 });
             }
         }
     }
-    if !campaign_cases.is_empty() {
+    if let Some(forest) = &forest {
         let path = o.out.join("report.md");
         let mut md = std::fs::read_to_string(&path).unwrap_or_default();
-        md.push_str(&campaign_markdown(campaign_cases, o.out));
+        md.push_str(&campaign_markdown(campaign_cases, o.out, forest));
         write_atomically(&path, md.as_bytes())?;
     }
     write_suite_report(
         &o.out.join("report.html"),
-        &o.title,
+        SuitePage {
+            title: &o.title,
+            answer: &study.answer,
+            details: &study.details,
+            figures: &study.figures,
+        },
         cases
             .iter()
             .zip(&junit)
@@ -577,7 +587,6 @@ pub(super) fn write_outputs(
                     .map(|(c, j)| campaign_verdict_row(c, j)),
             )
             .collect(),
-        &figures,
     )?;
     say!(
         "comparison: {}, {} and {}",

@@ -5,10 +5,12 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plots::{Drawing, FigureFiles, write_svg_and_png};
+use super::plots::{Drawing, FigureFiles, draw_legend, write_svg_and_png};
 
 /// A histogram of `values` with `bins` equal bins over their range (log₁₀ of them with `log_x`),
-/// and the `limit` as a vertical line (the axis stretches to it).
+/// and the `limit` as a vertical line. The axis stretches to the limit only while that leaves
+/// the bars readable (the limit at most [`LIMIT_REACH`] data spans away); a limit further off is
+/// named in the legend with the side it lies on.
 pub struct Histogram<'a> {
     pub title: String,
     /// The x axis title, with its unit.
@@ -17,7 +19,12 @@ pub struct Histogram<'a> {
     pub limit: Option<f64>,
     pub log_x: bool,
     pub bins: usize,
+    /// Samples without a value (they did not run to the end): counted in the legend.
+    pub unmeasured: usize,
 }
+
+/// How many spans of the data the axis may stretch beyond them to show the limit.
+const LIMIT_REACH: f64 = 2.0;
 
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
@@ -60,9 +67,12 @@ where
         let b = (((x - lo) / width) as usize).min(bins - 1);
         counts[b] += 1;
     }
-    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
+    let most = counts.iter().copied().max().unwrap_or(0).max(1);
+    let top = most as f64 + 0.5;
+    let reach = LIMIT_REACH * (hi - lo);
+    let shown_limit = limit.filter(|&l| l >= lo - reach && l <= hi + reach);
     let (mut x0, mut x1) = (lo, hi);
-    if let Some(l) = limit {
+    if let Some(l) = shown_limit {
         (x0, x1) = (x0.min(l), x1.max(l));
     }
     let pad = 0.03 * (x1 - x0);
@@ -74,20 +84,27 @@ where
         .build_cartesian_2d((x0 - pad)..(x1 + pad), 0.0..top)
         .map_err(err)?;
     let log_x = h.log_x;
+    let unit = |v: f64| if log_x { 10f64.powf(v) } else { v };
     chart
         .configure_mesh()
         .x_desc(h.x_label.as_str())
         .y_desc("samples")
         .axis_desc_style(("sans-serif", 16))
         .label_style(("sans-serif", 13))
-        .x_label_formatter(&|v: &f64| {
-            if log_x {
-                format!("{:.2e}", 10f64.powf(*v))
+        // A tick within rounding of zero is zero, not 1e-16.
+        .x_label_formatter(&|v: &f64| match v.abs() < 1e-9 * (x1 - x0) {
+            true if !log_x => "0".to_string(),
+            _ => format!("{:.3e}", unit(*v)),
+        })
+        // Whole counts only, each once.
+        .y_labels((most + 1).min(11))
+        .y_label_formatter(&|v: &f64| {
+            if (v - v.round()).abs() < 1e-9 {
+                format!("{v:.0}")
             } else {
-                format!("{v:.3e}")
+                String::new()
             }
         })
-        .y_label_formatter(&|v: &f64| format!("{v:.0}"))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
@@ -98,24 +115,40 @@ where
             Rectangle::new([(x0, 0.0), (x0 + width * 0.95, c as f64)], bar)
         }))
         .map_err(err)?
-        .label(format!("{} samples", xs.len()))
+        .label(if h.unmeasured == 0 {
+            format!("{} samples", xs.len())
+        } else {
+            format!(
+                "{} samples; {} did not run to the end",
+                xs.len(),
+                h.unmeasured
+            )
+        })
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], bar));
-    if let Some(l) = limit {
-        let red = ShapeStyle::from(&RGBColor(200, 40, 40)).stroke_width(2);
-        chart
-            .draw_series(LineSeries::new([(l, 0.0), (l, top)], red))
-            .map_err(err)?
-            .label("criterion's limit")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], red));
+    let red = ShapeStyle::from(&RGBColor(200, 40, 40)).stroke_width(2);
+    match (limit, shown_limit) {
+        (Some(l), Some(_)) => {
+            chart
+                .draw_series(LineSeries::new([(l, 0.0), (l, top)], red))
+                .map_err(err)?
+                .label("criterion's limit")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], red));
+        }
+        (Some(l), None) => {
+            // Off the axis: named in the legend, with the side it lies on.
+            let side = if l > hi { "→" } else { "←" };
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                .map_err(err)?
+                .label(format!(
+                    "criterion's limit {:.3e} {side} (off the axis)",
+                    unit(l)
+                ))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], red));
+        }
+        _ => {}
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(err)
 }
 

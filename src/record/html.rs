@@ -8,6 +8,7 @@ use minijinja::{Environment, context};
 use serde::Serialize;
 
 use super::plots::FigureFiles;
+use super::tables::Table;
 
 /// One figure of a page: its title and the SVG file it is embedded from.
 #[derive(Debug, Clone)]
@@ -90,26 +91,39 @@ fn embed(figures: &[PageFigure], page: &Path) -> Result<Vec<Embedded>, String> {
         .collect()
 }
 
-/// The suite's page: verdicts (failing first), the comparison figures, each run's parameters and
-/// recording.
+/// What a suite's page shows beside its runs' verdicts.
+#[derive(Debug, Clone, Copy)]
+pub struct SuitePage<'a> {
+    pub title: &'a str,
+    /// What the suite found (a matrix study's tables): first on the page when there is any.
+    pub answer: &'a [Table],
+    /// Every run's numbers, behind a disclosure after the verdicts.
+    pub details: &'a [Table],
+    pub figures: &'a [PageFigure],
+}
+
+/// The suite's page: for a study, what it found, its figures, then the verdicts (failing first,
+/// a line each); for a suite of unrelated scenarios the verdicts first; then every run's
+/// numbers and parameters.
 pub fn write_suite_report(
     page: &Path,
-    title: &str,
+    suite: SuitePage<'_>,
     mut rows: Vec<VerdictRow>,
-    figures: &[PageFigure],
 ) -> Result<(), String> {
     rows.sort_by_key(|r| r.verdict == "pass");
     let passed = rows.iter().filter(|r| r.verdict == "pass").count();
-    let figures = embed(figures, page)?;
+    let figures = embed(suite.figures, page)?;
     let html = environment()?
         .get_template("suite.html")
         .and_then(|t| {
             t.render(context! {
-                title => title,
+                title => suite.title,
                 style => STYLE,
                 passed => passed,
                 total => rows.len(),
                 rows => rows,
+                answer => suite.answer,
+                details => suite.details,
                 figures => figures,
             })
         })

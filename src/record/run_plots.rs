@@ -54,12 +54,14 @@ impl RunPlotCollector {
                         time: &self.time,
                         values: &self.position_error,
                         reference: false,
+                        colour: None,
                     },
                     Line {
                         label: "‖e_v‖".into(),
                         time: &self.time,
                         values: &self.orientation_error,
                         reference: false,
+                        colour: None,
                     },
                 ],
             },
@@ -88,6 +90,7 @@ impl RunPlotCollector {
                 time: &self.time,
                 values,
                 reference: false,
+                colour: None,
             });
         }
         for values in &angle_limits {
@@ -96,6 +99,7 @@ impl RunPlotCollector {
                 time: &span,
                 values,
                 reference: true,
+                colour: None,
             });
         }
         figures.push(("joints", joints));
@@ -111,6 +115,7 @@ impl RunPlotCollector {
                 time: &self.time,
                 values,
                 reference: false,
+                colour: None,
             });
         }
         for values in &torque_limits {
@@ -119,6 +124,7 @@ impl RunPlotCollector {
                 time: &span,
                 values,
                 reference: true,
+                colour: None,
             });
         }
         figures.push(("torques", torques));
@@ -134,6 +140,7 @@ impl RunPlotCollector {
                         time: &self.time,
                         values: &self.phi_norm,
                         reference: false,
+                        colour: None,
                     }],
                 },
             ));
@@ -150,6 +157,7 @@ impl RunPlotCollector {
                         time: &self.time,
                         values: &self.lyapunov,
                         reference: false,
+                        colour: None,
                     }],
                 },
             ));

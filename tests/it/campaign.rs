@@ -258,6 +258,16 @@ fn a_campaign_is_the_same_whatever_the_jobs_and_its_samples_replay() {
         report.contains("## Campaigns") && report.contains("hist-"),
         "{report}"
     );
+    // The pass rate with its interval, drawn: a row for the campaign and its 6 samples.
+    assert!(report.contains("plots/campaign-pass-rates.svg"), "{report}");
+    let forest = std::fs::read_to_string(dir.path().join("one/plots/campaign-pass-rates.svg"))
+        .expect("forest plot");
+    roxmltree::Document::parse(&forest).expect("valid SVG");
+    assert!(
+        forest.contains("campaign-default (6)"),
+        "the campaign's row"
+    );
+    assert!(forest.contains("min_pass_rate"), "the rate it must reach");
 
     // Row k again, alone.
     let out = dir.path().join("replay");

@@ -111,15 +111,22 @@ fn the_junit_report_validates_against_the_junit_schema() {
     assert!(validate(&invalid).is_err());
 }
 
-/// Headless Chromium's DOM of `page` after it loaded (scripts run), and a screenshot of it.
-fn browser(page: &Path, screenshot: &Path) -> String {
+/// Headless Chromium's DOM of `page` after it loaded (scripts run) in a window of `size`, and a
+/// screenshot of that window.
+fn browser_window(page: &Path, screenshot: &Path, size: &str) -> String {
     let url = format!("file://{}", path_str(page));
+    let window = format!("--window-size={size}");
     let base = [
         "--headless",
         "--no-sandbox",
         "--disable-gpu",
         "--hide-scrollbars",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
         "--virtual-time-budget=10000",
+        window.as_str(),
     ];
     let dom = Command::new("chromium")
         .args(base)
@@ -133,11 +140,7 @@ fn browser(page: &Path, screenshot: &Path) -> String {
     );
     let shot = Command::new("chromium")
         .args(base)
-        .args([
-            "--window-size=1280,2400",
-            &format!("--screenshot={}", path_str(screenshot)),
-            &url,
-        ])
+        .args([&format!("--screenshot={}", path_str(screenshot)), &url])
         .output()
         .expect("chromium");
     assert!(
@@ -147,6 +150,20 @@ fn browser(page: &Path, screenshot: &Path) -> String {
     );
     assert!(std::fs::metadata(screenshot).is_ok_and(|m| m.len() > 10_000));
     String::from_utf8_lossy(&dom.stdout).into_owned()
+}
+
+/// [`browser_window`] in a tall window, to see a whole page.
+fn browser(page: &Path, screenshot: &Path) -> String {
+    browser_window(page, screenshot, "1280,2400")
+}
+
+/// The number in `attribute` of the element with `id` in the DOM dump `dom` (HTML, read as
+/// text: the attribute within that element's start tag).
+fn attribute(dom: &str, id: &str, attribute: &str) -> Option<f64> {
+    let at = dom.find(&format!("id=\"{id}\""))?;
+    let tag = &dom[dom[..at].rfind('<')?..at + dom[at..].find('>')?];
+    let start = tag.find(&format!("{attribute}=\""))? + attribute.len() + 2;
+    tag[start..].split('"').next()?.parse().ok()
 }
 
 /// The "images loaded: k of n" line the page's script writes once every image has loaded.
@@ -186,16 +203,33 @@ fn the_friction_study_report_opens_in_a_browser_with_every_figure() {
     let page = out.join("report.html");
     let dom = browser(&page, &output_folder().join("friction-study-report.png"));
     assert!(dom.contains("<title>mjharness suite"), "the title");
-    // The verdict table: one row per run (the DOM is HTML, counted as text).
-    let table = &dom[dom.find("id=\"verdicts\"").expect("verdict table")..];
+    // What the study found comes first, in the first screen a person sees at 1400×900.
+    let first_screen = browser_window(
+        &page,
+        &output_folder().join("friction-study-first-screen.png"),
+        "1400,900",
+    );
+    let bottom = attribute(&first_screen, "fold-check", "data-bottom").expect("the fold check ran");
+    let window = attribute(&first_screen, "fold-check", "data-window").expect("the window");
+    // The window's viewport is what a 900 px high window leaves below the browser's own bar.
+    assert!((700.0..=900.0).contains(&window), "viewport {window} px");
+    assert!(
+        bottom <= window,
+        "the comparison table ends at {bottom} of {window} px"
+    );
+    let answer = dom.find("id=\"answer\"").expect("the answer section");
+    let verdicts = dom.find("id=\"verdicts\"").expect("verdict table");
+    assert!(answer < verdicts, "the answer before the verdicts");
+    // The verdict table: one compact row per run (the DOM is HTML, counted as text).
+    let table = &dom[verdicts..];
     let table = &table[..table.find("</table>").expect("closed")];
     assert_eq!(table.matches("<tr class=").count(), 96, "a row per run");
-    // Every figure: 4 friction laws × controllers, 6 sub-tasks; all loaded.
+    // Every figure: ‖e_p‖ by controller, and β with ‖e_p‖ for each of 5 sub-tasks; all loaded.
     let (loaded, total) = images_loaded(&dom);
-    assert_eq!(total, 10, "the study's figures");
+    assert_eq!(total, 6, "the study's figures");
     assert_eq!(loaded, total, "every image loads");
-    // Each figure has axis titles with units and a legend.
-    let svg = std::fs::read_to_string(out.join("plots/ep-controllers-coulomb.svg")).expect("svg");
+    // Small multiples: a panel per friction law, the controllers in the legend, axes with units.
+    let svg = std::fs::read_to_string(out.join("plots/ep-controllers.svg")).expect("svg");
     for text in [
         "t (s)",
         "‖e_p‖ (m)",
@@ -203,10 +237,12 @@ fn the_friction_study_report_opens_in_a_browser_with_every_figure() {
         "osc",
         "computed-torque",
         "pd-gravity",
+        "coulomb",
+        "gaz",
     ] {
         assert!(svg.contains(text), "{text} in the figure");
     }
-    assert!(out.join("plots/ep-controllers-coulomb.png").is_file());
+    assert!(out.join("plots/ep-controllers.png").is_file());
 }
 
 #[test]
@@ -305,4 +341,64 @@ fn values_from_the_scenario_are_escaped_in_every_report_page() {
             page.display()
         );
     }
+}
+
+/// The bars of `svg` (plotters' rectangles in the histogram's bar colour): their widths, px.
+fn bar_widths(svg: &str) -> Vec<f64> {
+    let doc = roxmltree::Document::parse(svg).expect("valid SVG");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("rect") && n.attribute("fill") == Some("#4682B4"))
+        .filter_map(|n| n.attribute("width")?.parse().ok())
+        .collect()
+}
+
+/// The texts of `svg` that are whole numbers: the histogram's count ticks.
+fn integer_ticks(svg: &str) -> Vec<i64> {
+    let doc = roxmltree::Document::parse(svg).expect("valid SVG");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text()?.trim().parse().ok())
+        .collect()
+}
+
+#[test]
+fn a_histogram_shows_every_bar_whatever_its_limit() {
+    use mjharness::record::{Histogram, write_histogram};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let draw = |values: &[f64], limit: f64, unmeasured: usize| {
+        let files = write_histogram(
+            &Histogram {
+                title: "t".into(),
+                x_label: "x".into(),
+                values,
+                limit: Some(limit),
+                log_x: false,
+                bins: 20,
+                unmeasured,
+            },
+            &dir.path().join("h"),
+        )
+        .expect("written");
+        std::fs::read_to_string(files.svg).expect("svg")
+    };
+    // Three identical samples and a limit 500 times their value: the axis stays on the samples,
+    // the one bar is wide, the limit is named off the axis, the counts are 0–3 once each.
+    let svg = draw(&[0.002; 3], 1.0, 2);
+    let widths = bar_widths(&svg);
+    assert!(widths.iter().any(|&w| w >= 20.0), "bars {widths:?}");
+    assert!(svg.contains("off the axis"), "the far limit is named");
+    assert!(
+        svg.contains("2 did not run to the end"),
+        "the samples without a value"
+    );
+    let mut ticks = integer_ticks(&svg);
+    ticks.sort_unstable();
+    assert_eq!(ticks, [0, 1, 2, 3], "count ticks");
+    // A limit near the samples is drawn where it falls.
+    let svg = draw(&[1.0, 2.0, 2.5, 3.0, 4.0], 5.0, 0);
+    assert!(
+        svg.contains(" limit\n</text>") && !svg.contains("off the axis"),
+        "{svg}"
+    );
+    assert!(bar_widths(&svg).iter().all(|&w| w >= 5.0));
 }

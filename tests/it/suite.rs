@@ -246,31 +246,70 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         "unmodelled Coulomb friction costs accuracy"
     );
 
-    // The comparison recording overlays every run per metric; β only where there is a sub-task.
+    // The comparison recording holds every run per metric (β only where there is a sub-task),
+    // under a tab per sub-task and a view per friction law: no view overlays more than the four
+    // controllers of one cell.
     let compare =
         mjharness::record::read_rrd(&out.join("compare.rrd")).expect("readable comparison");
     assert!(compare.has_blueprint);
-    let count = |metric: &str| {
+    let count = |prefix: &str| {
         compare
             .rows
             .keys()
-            .filter(|k| k.starts_with(&format!("/compare/{metric}/")))
+            .filter(|k| k.starts_with(&format!("/compare/{prefix}")))
             .count()
     };
-    assert_eq!(count("ep_norm"), 96);
+    assert_eq!(count("ep_norm/"), 96);
+    assert_eq!(count("log10_ep_norm/"), 96);
     assert_eq!(
-        count("beta"),
+        count("beta/"),
         80,
         "the sixteen runs without a sub-task have no β"
     );
-    // … grouped by controller.
-    for controller in CONTROLLERS {
-        assert_eq!(count(&format!("ep_norm/{controller}")), 24, "{controller}");
+    for friction in ["none", "viscous", "coulomb", "gaz"] {
+        assert_eq!(
+            count(&format!("log10_ep_norm/no-sub-task/{friction}/")),
+            4,
+            "{friction}"
+        );
+        assert_eq!(
+            count(&format!("beta/sub-task-manipulability/{friction}/")),
+            4,
+            "{friction}"
+        );
     }
-    // The report: a table and a plot per sub-task, β gained against the run without one.
+    // The report: what the study found first — the controller × friction table, then one β
+    // table per sub-task — then every run's numbers, with β gained against the run without one.
     let report = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    let found = report.find("## What the suite found").expect("the answer");
+    let every = report.find("## Every run").expect("every run");
+    assert!(found < every, "the answer first");
+    let answer: Vec<&str> = report[found..every]
+        .lines()
+        .skip_while(|l| !l.starts_with("### Final-window max ‖e_p‖"))
+        .skip_while(|l| !l.starts_with("| "))
+        .take_while(|l| l.starts_with("| "))
+        .collect();
+    assert_eq!(answer[0], "| controller | coulomb | gaz | none | viscous |");
+    for controller in CONTROLLERS {
+        let row = answer
+            .iter()
+            .find(|l| l.starts_with(&format!("| {controller} |")))
+            .unwrap_or_else(|| panic!("no {controller} row: {answer:?}"));
+        // The table's numbers are the runs' own.
+        let none: f64 = row
+            .split('|')
+            .nth(4)
+            .and_then(|c| c.split_whitespace().next())
+            .and_then(|c| c.parse().ok())
+            .expect("a number");
+        let run = window(&format!("friction-study-{controller}-none-none")) * 1e3;
+        assert!(
+            (none - run).abs() < 5e-4,
+            "{controller}: {none} against {run}"
+        );
+    }
     for sub_task in [
-        "none",
         "manipulability",
         "joint-limits",
         "impact-force",
@@ -278,16 +317,20 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         "posture",
     ] {
         assert!(
-            report.contains(&format!("## sub-task: {sub_task}")),
+            report[found..every].contains(&format!("### Sub-task {sub_task}: β gained")),
             "{report}"
         );
-        let plot = out.join(format!("plots/ep-{sub_task}.svg"));
-        roxmltree::Document::parse(&std::fs::read_to_string(&plot).expect("plot"))
-            .expect("valid SVG");
+        let plot = out.join(format!("plots/sub-task-{sub_task}.svg"));
+        let svg = std::fs::read_to_string(&plot).expect("plot");
+        roxmltree::Document::parse(&svg).expect("valid SVG");
+        for text in ["β", "‖e_p‖ (m)", "none", "coulomb"] {
+            assert!(svg.contains(text), "{sub_task}: {text} in the figure");
+        }
     }
     let manipulability_row = report
         .lines()
-        .skip_while(|l| !l.contains("## sub-task: manipulability"))
+        .skip_while(|l| !l.contains("### Sub-task manipulability"))
+        .skip(1)
         .find(|l| l.starts_with("| adaptive, none |"))
         .expect("frictionless manipulability row");
     let gained: f64 = manipulability_row
@@ -300,14 +343,15 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
         "manipulability gained {gained}: {manipulability_row}"
     );
 
-    // Per friction law, the controllers side by side, with a plot of them overlaid.
+    // Per friction law, the controllers side by side; one figure of them, a panel per law.
     for friction in ["none", "viscous", "coulomb", "gaz"] {
         let table: Vec<&str> = report
             .lines()
-            .skip_while(|l| *l != format!("### friction: {friction}"))
+            .skip_while(|l| *l != format!("### Controllers, friction {friction}"))
             .skip(1)
             .take_while(|l| !l.starts_with("###") && !l.starts_with("## "))
             .filter(|l| l.starts_with("| ") && !l.starts_with("| controller"))
+            .filter(|l| !l.starts_with("| ---"))
             .collect();
         assert_eq!(table.len(), 4 * 6, "{friction}: {table:?}");
         for controller in CONTROLLERS {
@@ -318,15 +362,17 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
                 "{friction}: no {controller} row"
             );
         }
-        let plot = out.join(format!("plots/ep-controllers-{friction}.svg"));
-        let svg = std::fs::read_to_string(&plot).expect("plot");
-        roxmltree::Document::parse(&svg).expect("valid SVG");
-        for controller in CONTROLLERS {
-            assert!(
-                svg.contains(&format!("\n{controller}\n</text>")),
-                "{friction}: {controller} in the legend"
-            );
-        }
+    }
+    let svg = std::fs::read_to_string(out.join("plots/ep-controllers.svg")).expect("plot");
+    roxmltree::Document::parse(&svg).expect("valid SVG");
+    for text in CONTROLLERS
+        .iter()
+        .chain(&["none", "viscous", "coulomb", "gaz"])
+    {
+        assert!(
+            svg.contains(&format!("\n{text}\n</text>")),
+            "{text} in the figure"
+        );
     }
 
     // `run` refuses a matrix file with a pointer to `suite`.
