@@ -49,6 +49,7 @@ mod simulate;
 mod slurm;
 mod study;
 mod suite;
+mod suite_outputs;
 mod tune;
 
 use std::path::Path;

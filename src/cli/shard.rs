@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::campaign::{CampaignCase, check_nominal, conclude, randomization_of, run_samples};
 use super::lock::{lock_file, lock_output_folder};
-use super::suite::{SuiteOutputs, check_junit_path, suite_title, write_outputs};
+use super::suite_outputs::{SuiteOutputs, check_junit_path, suite_title, write_outputs};
 use super::{CommandResult, Interrupted, cancel_on_signal, plan, provenance_of};
 use crate::campaign::{CampaignWriter, Limit, Provenance, SampleRow};
 use crate::scenario::{DEFAULT_MAX_RUNS, MAX_SAMPLES, Scenario};

@@ -1,30 +1,24 @@
 //! `mjharness suite [DIR|FILES...] [--out DIR] [--junit FILE] [--jobs N]`: many scenarios in
-//! parallel, each with its recording and summary, then a JUnit XML and an overall summary.
+//! parallel, each with its recording and summary; then what `suite_outputs` writes from them.
 
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use serde_json::json;
-
-use super::campaign::{CampaignCase, campaign_forest, campaign_markdown, run_campaign};
+use super::campaign::{CampaignCase, run_campaign};
 use super::lock::lock_output_folder;
 use super::plan::{Job, check_unique_names, jobs, scenario_files};
 use super::progress::SuiteProgress;
 use super::run::{Viewer, execute};
 use super::shard::{parse_shard, run_shard};
-use super::study::write_study;
+use super::suite_outputs::{SuiteOutputs, check_junit_path, outcome, suite_title, write_outputs};
 use super::{CommandResult, Interrupted, cancel_on_signal};
 use crate::control::SubTask;
-use crate::record::{
-    CaseOutcome, JunitCase, PageFigure, RunSeries, SeriesCollector, SuitePage, VerdictRow,
-    junit_xml, write_atomically, write_suite_report,
-};
+use crate::record::{CaseOutcome, RunSeries, SeriesCollector};
 use crate::robot::Chain;
 use crate::scenario::DEFAULT_MAX_RUNS;
-use crate::sim::{Run, RunEnd, RunReport};
+use crate::sim::{Run, RunReport};
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -147,151 +141,6 @@ fn run_case(job: &Job, out: &Path, record: bool, max_steps: f64, cancel: &Atomic
             }
         }
     }
-}
-
-fn outcome(case: &Case) -> CaseOutcome {
-    match &case.result {
-        Err(message) => CaseOutcome::Error {
-            message: message.clone(),
-        },
-        Ok(report) if report.passed => CaseOutcome::Passed,
-        Ok(report) => {
-            let mut details: Vec<String> = report
-                .criteria
-                .iter()
-                .filter(|c| !c.passed)
-                .map(|c| c.describe())
-                .collect();
-            if report.end != RunEnd::Completed {
-                details.insert(0, report.end.describe());
-            }
-            CaseOutcome::Failed {
-                message: details
-                    .first()
-                    .cloned()
-                    .unwrap_or_else(|| "criteria failed".into()),
-                details,
-            }
-        }
-    }
-}
-
-/// A case as the HTML report's verdict table shows it.
-fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
-    let report = case.result.as_ref().ok();
-    let (verdict, failed) = match &junit.outcome {
-        CaseOutcome::Passed => ("pass", Vec::new()),
-        CaseOutcome::Failed { details, .. } => ("FAIL", details.clone()),
-        CaseOutcome::Error { message } => ("ERROR", vec![message.clone()]),
-    };
-    let rrd = format!("{}/{}.rrd", case.name, case.name);
-    VerdictRow {
-        name: case.name.clone(),
-        file: case.file.display().to_string(),
-        controller: report.map_or_else(String::new, |r| r.controller.clone()),
-        verdict: verdict.to_string(),
-        failed,
-        position_error: report.map(|r| r.metrics.position_error.window_max),
-        orientation_error: report.map(|r| r.metrics.orientation_error.window_max),
-        description: case.description.clone(),
-        variants: variants_label(&case.variants),
-        rrd: (recorded && report.is_some()).then_some(rrd),
-    }
-}
-
-/// A matrix cell's variants as the verdict table names them: "axis = variant, …".
-fn variants_label(variants: &[(String, String)]) -> String {
-    variants
-        .iter()
-        .map(|(axis, v)| format!("{axis} = {v}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// A campaign as the HTML report's verdict table shows it.
-fn campaign_verdict_row(case: &CampaignCase, junit: &JunitCase) -> VerdictRow {
-    let (verdict, failed) = match &junit.outcome {
-        CaseOutcome::Passed => ("pass", Vec::new()),
-        CaseOutcome::Failed { details, .. } => ("FAIL", details.iter().take(6).cloned().collect()),
-        CaseOutcome::Error { message } => ("ERROR", vec![message.clone()]),
-    };
-    VerdictRow {
-        name: case.name.clone(),
-        file: case.file.display().to_string(),
-        controller: "campaign".to_string(),
-        verdict: verdict.to_string(),
-        failed,
-        position_error: None,
-        orientation_error: None,
-        description: match &case.result {
-            Ok(s) => format!("{} — {}", case.description, s.describe()),
-            Err(_) => case.description.clone(),
-        },
-        variants: variants_label(&case.variants),
-        rrd: None,
-    }
-}
-
-/// The metrics a CI dashboard shows beside a case.
-fn key_metrics(report: &RunReport) -> Vec<(String, String)> {
-    let m = &report.metrics;
-    // A window the run never reached has no value to show.
-    let window = |value: f64| match value.is_nan() {
-        true => format!(
-            "not reached: the run stopped at t = {:.4} s",
-            m.simulated_time
-        ),
-        false => format!("{value:e}"),
-    };
-    let mut out = vec![
-        ("engine".to_string(), crate::mujoco::engine()),
-        ("controller".to_string(), report.controller.clone()),
-        ("end".to_string(), report.end.describe()),
-        (
-            "final_window_max_position_error_m".to_string(),
-            window(m.position_error.window_max),
-        ),
-        (
-            "final_window_max_orientation_error".to_string(),
-            window(m.orientation_error.window_max),
-        ),
-        ("min_sigma".to_string(), format!("{:e}", m.min_sigma)),
-        ("saturation".to_string(), format!("{:e}", m.saturation_any)),
-        (
-            "real_time_factor".to_string(),
-            format!("{:.1}", report.real_time_factor),
-        ),
-    ];
-    if let Some(st) = &m.sub_task {
-        out.push(("beta_final".to_string(), format!("{:e}", st.beta_final)));
-        out.push((
-            "theorem2_applies".to_string(),
-            st.theorem2.applies.to_string(),
-        ));
-    }
-    out
-}
-
-/// `--junit PATH` must be a file that can be written: checked before any run, so that no run's
-/// work is lost to a typo.
-pub(super) fn check_junit_path(path: &Path) -> Result<(), String> {
-    if path.is_dir() {
-        return Err(format!(
-            "--junit {} is a folder: give the path of the XML file to write",
-            path.display()
-        ));
-    }
-    let mut probe = path.as_os_str().to_owned();
-    probe.push(".probe");
-    let probe = PathBuf::from(probe);
-    write_atomically(&probe, b"").map_err(|e| {
-        format!(
-            "--junit {}: {e} (checked before running anything)",
-            path.display()
-        )
-    })?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
 }
 
 /// `--jobs`, or one per core.
@@ -448,166 +297,4 @@ pub(super) fn run(args: &Args) -> CommandResult {
         ))));
     }
     Ok(code)
-}
-
-/// Most campaigns whose histograms `report.html` embeds.
-const MAX_CAMPAIGNS_ON_PAGE: usize = 8;
-
-/// "mjharness suite: a.toml, b.toml" (at most a few names).
-pub(super) fn suite_title(files: &[PathBuf]) -> String {
-    let names: Vec<String> = files
-        .iter()
-        .map(|f| {
-            f.file_name().map_or_else(
-                || f.display().to_string(),
-                |n| n.to_string_lossy().into_owned(),
-            )
-        })
-        .collect();
-    if names.len() <= 4 {
-        format!("mjharness suite: {}", names.join(", "))
-    } else {
-        format!(
-            "mjharness suite: {}, … ({} files)",
-            names[..3].join(", "),
-            names.len()
-        )
-    }
-}
-
-/// What a suite writes once its runs are done: the JUnit, `summary.json`, `report.md` (with the
-/// campaigns' section), `report.html`; the exit code. `merge` writes the same from partials.
-pub(super) struct SuiteOutputs<'a> {
-    pub out: &'a Path,
-    /// The folder the messages name (a merge writes into a hidden sibling renamed to this).
-    pub shown_as: &'a Path,
-    /// The HTML report's title (from the inputs, so that a merge writes the same page).
-    pub title: String,
-    pub junit: Option<&'a Path>,
-    pub record: bool,
-    pub started: Instant,
-    /// A signal stopped the work: the summary says so and nothing counts as passed.
-    pub interrupted: bool,
-}
-
-pub(super) fn write_outputs(
-    o: &SuiteOutputs<'_>,
-    cases: &[Case],
-    campaign_cases: &[CampaignCase],
-) -> CommandResult {
-    let junit: Vec<JunitCase> = cases
-        .iter()
-        .map(|c| JunitCase {
-            file: c.file.display().to_string(),
-            name: c.name.clone(),
-            seconds: c.seconds,
-            outcome: outcome(c),
-            properties: c.result.as_ref().map(key_metrics).unwrap_or_default(),
-            system_out: c.result.as_ref().ok().map(super::run::report_text),
-        })
-        .chain(campaign_cases.iter().map(CampaignCase::junit))
-        .collect();
-    if let Some(path) = &o.junit {
-        write_atomically(path, junit_xml("mjharness", &junit)?.as_bytes())?;
-    }
-    let passed = junit
-        .iter()
-        .filter(|c| c.outcome == CaseOutcome::Passed)
-        .count();
-    let summary = json!({
-        "scenarios": cases.iter().zip(&junit).map(|(c, j)| json!({
-            "file": c.file.display().to_string(),
-            "name": c.name,
-            "passed": j.outcome == CaseOutcome::Passed,
-            "error": match &c.result { Err(e) => Some(e.clone()), Ok(_) => None },
-            "scenario_sha256": c.digest,
-            "wall_time": c.seconds,
-            "report": c.result.as_ref().ok(),
-        })).collect::<Vec<_>>(),
-        "campaigns": campaign_cases.iter().map(|c| json!({
-            "file": c.file.display().to_string(),
-            "name": c.name,
-            "wall_time": c.seconds,
-            "error": c.result.as_ref().err(),
-            "provenance": c.provenance,
-            "summary": c.result.as_ref().ok().map(|s| s.to_json()),
-        })).collect::<Vec<_>>(),
-        "passed": passed,
-        "total": junit.len(),
-        "interrupted": o.interrupted,
-        "mjharness": env!("CARGO_PKG_VERSION"),
-        "mujoco": crate::mujoco::version(),
-        "wall_time": o.started.elapsed().as_secs_f64(),
-    });
-    let mut study = write_study(o.out, cases)?;
-    let forest = match campaign_cases.is_empty() {
-        true => None,
-        false => Some(campaign_forest(campaign_cases, o.out)?),
-    };
-    if let Some(files) = &forest {
-        study.figures.push(PageFigure {
-            title: "Campaigns: pass rates with their 95 % intervals".into(),
-            files: files.clone(),
-        });
-    }
-    // The campaigns' histograms go into the page too, while it stays a reasonable size; a large
-    // matrix of campaigns keeps them in report.md and the campaign folders.
-    if campaign_cases.len() <= MAX_CAMPAIGNS_ON_PAGE {
-        for c in campaign_cases {
-            for (name, files) in &c.figures {
-                study.figures.push(PageFigure {
-                    title: format!("{}: {name}", c.name),
-                    files: files.clone(),
-                });
-            }
-        }
-    }
-    if let Some(forest) = &forest {
-        let path = o.out.join("report.md");
-        let mut md = std::fs::read_to_string(&path).unwrap_or_default();
-        md.push_str(&campaign_markdown(campaign_cases, o.out, forest));
-        write_atomically(&path, md.as_bytes())?;
-    }
-    write_suite_report(
-        &o.out.join("report.html"),
-        SuitePage {
-            title: &o.title,
-            answer: &study.answer,
-            details: &study.details,
-            figures: &study.figures,
-        },
-        cases
-            .iter()
-            .zip(&junit)
-            .map(|(c, j)| verdict_row(c, j, o.record))
-            .chain(
-                campaign_cases
-                    .iter()
-                    .zip(&junit[cases.len()..])
-                    .map(|(c, j)| campaign_verdict_row(c, j)),
-            )
-            .collect(),
-    )?;
-    say!(
-        "comparison: {}, {} and {}",
-        o.shown_as.join("compare.rrd").display(),
-        o.shown_as.join("report.md").display(),
-        o.shown_as.join("report.html").display()
-    );
-    let summary_path = o.out.join("summary.json");
-    write_atomically(
-        &summary_path,
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
-    say!(
-        "suite: {passed} of {} passed in {:.1} s; summary {}",
-        junit.len(),
-        o.started.elapsed().as_secs_f64(),
-        o.shown_as.join("summary.json").display()
-    );
-    Ok(if passed == junit.len() && !o.interrupted {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
 }
