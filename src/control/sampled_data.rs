@@ -8,7 +8,7 @@
 //! over its modes. Above [`SAMPLED_DATA_LIMIT`] the fastest mode grows from one tick to the next
 //! whatever the continuous-time proof says: the gains are too stiff for the rate.
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
 
 /// The largest figure a run may start with: the forward-Euler stability boundary.
@@ -110,7 +110,11 @@ pub(crate) fn second_order_state(
 }
 
 fn worst_mode(a: &DMatrix<f64>, dt: f64) -> f64 {
-    let modes = a.complex_eigenvalues();
+    worst_mode_figure(a.complex_eigenvalues().as_slice(), dt)
+}
+
+/// The largest figure of a loop's continuous-time `modes` at period `dt`.
+pub(crate) fn worst_mode_figure(modes: &[Complex<f64>], dt: f64) -> f64 {
     let fastest = modes.iter().map(|l| l.norm()).fold(0.0, f64::max);
     modes
         .iter()

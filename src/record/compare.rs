@@ -184,32 +184,19 @@ pub fn write_comparison_rrd(path: &Path, runs: &[ComparedRun<'_>]) -> Result<(),
         let has_beta = in_tab
             .iter()
             .any(|r| r.series.values[2].iter().any(|v| !v.is_nan()));
-        let mut views: Vec<ContainerLike> = Vec::new();
-        for panel in &panels {
-            views.push(
-                TimeSeriesView::new(format!("{} — {tab}, {panel}", LOG_METRICS[0].2))
-                    .with_origin(entity(&[
-                        "compare",
-                        LOG_METRICS[0].1,
-                        &html_id(tab),
-                        &html_id(panel),
-                    ]))
-                    .into(),
-            );
-        }
+        let view = |metric: &str, title: &str, panel: &str| -> ContainerLike {
+            TimeSeriesView::new(format!("{title} — {tab}, {panel}"))
+                .with_origin(entity(&["compare", metric, &html_id(tab), &html_id(panel)]))
+                .into()
+        };
+        let (log_ep, log_ep_title) = (LOG_METRICS[0].1, LOG_METRICS[0].2);
+        let (beta, beta_title) = METRICS[2];
+        let mut views: Vec<ContainerLike> = panels
+            .iter()
+            .map(|panel| view(log_ep, log_ep_title, panel))
+            .collect();
         if has_beta {
-            for panel in &panels {
-                views.push(
-                    TimeSeriesView::new(format!("{} — {tab}, {panel}", METRICS[2].1))
-                        .with_origin(entity(&[
-                            "compare",
-                            METRICS[2].0,
-                            &html_id(tab),
-                            &html_id(panel),
-                        ]))
-                        .into(),
-                );
-            }
+            views.extend(panels.iter().map(|panel| view(beta, beta_title, panel)));
         }
         let columns = panels.len().clamp(1, 4) as u32;
         Grid::new(views)

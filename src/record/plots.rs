@@ -75,7 +75,7 @@ fn series_colour(i: usize) -> Rgb {
 
 /// One colour per name, the same in every figure and recording of a report: the names sorted,
 /// each given the colour of its place.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ColourKey {
     names: Vec<String>,
 }

@@ -30,13 +30,13 @@
 //!      FAIL. Raising inertia or armature the same way did not help (README, "Your own robot").
 //!    - If the raised Γ breaks the frozen loop's bounds, all of Γ is scaled down until it holds.
 
-use nalgebra::{DMatrix, DVector, Rotation3, UnitQuaternion, Vector6};
+use nalgebra::{Complex, DMatrix, DVector, Rotation3, UnitQuaternion, Vector6};
 use serde::Serialize;
 
 use super::gains::GammaByKind;
 use crate::control::Geometry;
 use crate::control::sampled_data::{
-    SAMPLED_DATA_LIMIT, first_order_figure, second_order_figure, second_order_state,
+    SAMPLED_DATA_LIMIT, first_order_figure, second_order_state, worst_mode_figure,
 };
 use crate::robot::Chain;
 use crate::robot::parameters::PARAMS_PER_JOINT;
@@ -153,9 +153,12 @@ pub fn derive(
     let motion = roll_out(chain, q0, trajectory, horizon, k)?;
     let excitation = excitation(chain, &motion, &kr);
     let acceptable = |gamma: [f64; 5]| {
-        let stiffness = excitation.spring(&by_kind(gamma), n);
-        second_order_damping(&mass, &gain, &stiffness) >= MIN_DAMPING_RATIO
-            && second_order_figure(&mass, &gain, &stiffness, dt) <= figure_bound
+        let stiffness = excitation.spring(gamma);
+        second_order_state(&mass, &gain, &stiffness).is_some_and(|a| {
+            let modes = a.complex_eigenvalues();
+            least_damping(modes.as_slice()) >= MIN_DAMPING_RATIO
+                && worst_mode_figure(modes.as_slice(), dt) <= figure_bound
+        })
     };
     let scaled = |gamma: [f64; 5], f: f64| gamma.map(|g| g * f);
     let factor = largest_factor(|f| acceptable(scaled(excitation.nominal, f)));
@@ -171,7 +174,7 @@ pub fn derive(
             largest_factor(|f| f <= 1.0 && acceptable(scaled(gamma, f))),
         );
     }
-    let spring = excitation.spring(&by_kind(gamma), n);
+    let spring = excitation.spring(gamma);
     let kr_cholesky = gain.clone().cholesky().ok_or(AutoGainsError::MassMatrix)?;
     Ok(AutoGains {
         k,
@@ -201,16 +204,9 @@ fn largest_factor(acceptable: impl Fn(f64) -> bool) -> f64 {
     low.exp()
 }
 
-/// The smallest damping ratio −Re λ/|λ| over the modes of M q̈ + D q̇ + K q = 0.
-fn second_order_damping(
-    mass: &DMatrix<f64>,
-    damping: &DMatrix<f64>,
-    stiffness: &DMatrix<f64>,
-) -> f64 {
-    let Some(a) = second_order_state(mass, damping, stiffness) else {
-        return 0.0;
-    };
-    a.complex_eigenvalues()
+/// The smallest damping ratio −Re λ/|λ| over `modes` (a loop's eigenvalues; 1 for none).
+fn least_damping(modes: &[Complex<f64>]) -> f64 {
+    modes
         .iter()
         .filter(|l| l.norm() > 0.0)
         .map(|l| -l.re / l.norm())
@@ -308,8 +304,9 @@ const VISCOUS: usize = 3;
 
 /// What each kind of parameter brings to the adaptation along the motion.
 struct Excitation {
-    /// Y(θ, θ̇, θ̇, θ̈) at each roll-out sample.
-    regressors: Vec<DMatrix<f64>>,
+    /// Per kind, mean(Y_κ Y_κᵀ) over the motion (Y_κ: the kind's columns of Y(θ, θ̇, θ̇, θ̈)):
+    /// the spring mean(Y Γ Yᵀ) is Σ_κ Γ_κ times these, so each Γ tried costs five n×n sums.
+    springs: [DMatrix<f64>; 5],
     /// The mean square of the kind's nominal parameters (at least [`NOMINAL_FLOOR`]).
     nominal: [f64; 5],
     /// The kind's mean of Σᵢ Yᵢⱼ²/K_r,ᵢ over its parameters j and the motion: Γ times it is
@@ -322,37 +319,36 @@ const NOMINAL_FLOOR: f64 = 1e-4;
 
 fn excitation(chain: &Chain, motion: &Motion, kr: &[f64]) -> Excitation {
     let n = chain.dof();
-    let regressors: Vec<DMatrix<f64>> = motion
-        .states
-        .iter()
-        .map(|(q, qd, qdd)| chain.regressor(q, qd, qd, qdd))
-        .collect();
+    let samples = motion.states.len().max(1) as f64;
+    let mut springs: [DMatrix<f64>; 5] = std::array::from_fn(|_| DMatrix::zeros(n, n));
+    let mut weighted = [0.0; 5];
+    for (q, qd, qdd) in &motion.states {
+        let y = chain.regressor(q, qd, qd, qdd);
+        for (k, kind) in KINDS.iter().enumerate() {
+            for joint in 0..n {
+                for c in kind.clone() {
+                    let column = y.column(PARAMS_PER_JOINT * joint + c);
+                    springs[k].ger(1.0, &column, &column, 1.0);
+                    weighted[k] += column.iter().zip(kr).map(|(v, g)| v * v / g).sum::<f64>();
+                }
+            }
+        }
+    }
     let phi = chain.nominal_parameters();
     let mut nominal = [0.0; 5];
     let mut reach = [0.0; 5];
     for (k, kind) in KINDS.iter().enumerate() {
         let count = (n * kind.len()) as f64;
-        let mut sum = 0.0;
-        let mut weighted = 0.0;
-        for joint in 0..n {
-            for c in kind.clone() {
-                let j = PARAMS_PER_JOINT * joint + c;
-                sum += phi[j].powi(2);
-                for y in &regressors {
-                    weighted += y
-                        .column(j)
-                        .iter()
-                        .zip(kr)
-                        .map(|(v, g)| v * v / g)
-                        .sum::<f64>();
-                }
-            }
-        }
+        let sum: f64 = (0..n)
+            .flat_map(|joint| kind.clone().map(move |c| PARAMS_PER_JOINT * joint + c))
+            .map(|j| phi[j].powi(2))
+            .sum();
         nominal[k] = (sum / count).max(NOMINAL_FLOOR);
-        reach[k] = weighted / (count * regressors.len() as f64);
+        reach[k] = weighted[k] / (count * samples);
+        springs[k] /= samples;
     }
     Excitation {
-        regressors,
+        springs,
         nominal,
         reach,
     }
@@ -360,14 +356,12 @@ fn excitation(chain: &Chain, motion: &Motion, kr: &[f64]) -> Excitation {
 
 impl Excitation {
     /// mean(Y Γ Yᵀ) along the motion: the spring the adaptation puts on r.
-    fn spring(&self, gamma: &GammaByKind, n: usize) -> DMatrix<f64> {
-        let weights = gamma.per_parameter(n);
-        let mut spring = DMatrix::zeros(n, n);
-        for y in &self.regressors {
-            let weighted = DMatrix::from_fn(n, y.ncols(), |r, c| y[(r, c)] * weights[c]);
-            spring += weighted * y.transpose();
-        }
-        spring / self.regressors.len() as f64
+    fn spring(&self, gamma: [f64; 5]) -> DMatrix<f64> {
+        let n = self.springs[0].nrows();
+        self.springs
+            .iter()
+            .zip(gamma)
+            .fold(DMatrix::zeros(n, n), |sum, (s, g)| sum + s * g)
     }
 }
 
