@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion};
+use mjharness::control::kinds::adaptive::{AdaptiveGainChoice, AdaptiveSpec};
 use mjharness::control::{
     ComputedTorqueController, Controller, Gains, LambdaConvention, NullSpaceInput, Objective,
     OperationalSpaceController, PdGravityController, SubTask, TaskSpaceGains, TrackingController,
@@ -19,9 +20,7 @@ use mjharness::control::{
 use mjharness::mujoco::{Data, Model};
 use mjharness::record::RerunRecorder;
 use mjharness::robot::{Chain, chain_from_urdf_file, null_space_projector, pseudo_inverse};
-use mjharness::scenario::{
-    AdaptiveGainChoice, AdaptiveSpec, ControlLaw, DEFAULT_SCENARIO, load_scenario_str,
-};
+use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::{Observer, Run};
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
@@ -154,10 +153,10 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
             }),
         ),
     ];
-    let ControlLaw::Adaptive(AdaptiveSpec {
+    let Some(AdaptiveSpec {
         gains: AdaptiveGainChoice::Given(given),
         ..
-    }) = &scenario.controller.law
+    }) = scenario.controller.config::<AdaptiveSpec>()
     else {
         panic!("the default scenario runs the adaptive law with its gains given");
     };

@@ -12,6 +12,7 @@ pub mod models;
 pub mod mujoco;
 pub mod plant;
 pub mod record;
+pub mod registry;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

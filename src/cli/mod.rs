@@ -116,6 +116,16 @@ enum Command {
     Slurm(slurm::Args),
 }
 
+/// [`main`] with `registry` as the process's extensions (a user's own controller kinds beside the
+/// built-in ones): the entry of a user's binary, which then has every command for its kinds.
+pub fn main_with(registry: crate::registry::Registry) -> ExitCode {
+    if registry.install().is_err() {
+        complain!("error: a registry was in use before main_with installed this one");
+        return ExitCode::from(2);
+    }
+    main()
+}
+
 /// Exit codes: 0 success, 1 a run's criteria failed, 2 an error (bad input, engine failure), 130 a
 /// suite, shard or merge stopped by a signal (its outputs are absent or say "interrupted").
 pub fn main() -> ExitCode {

@@ -7,7 +7,6 @@ use std::process::ExitCode;
 
 use super::CommandResult;
 use crate::control::AutoGains;
-use crate::scenario::{AdaptiveGainChoice, ControlLaw};
 use crate::sim::Run;
 
 #[derive(clap::Args)]
@@ -21,15 +20,15 @@ pub(super) struct Args {
 
 pub(super) fn run(args: &Args) -> CommandResult {
     let mut scenario = super::run::chosen_scenario(args.scenario.as_deref(), args.cell.as_deref())?;
-    let ControlLaw::Adaptive(spec) = &mut scenario.controller.law else {
+    let Some(deriving) = scenario.controller.law.deriving_gains() else {
         return Err(format!(
             "{}: tune derives the adaptive law's gains; this scenario's [controller] kind is \"{}\"",
             scenario.source,
-            scenario.controller.law.kind()
+            scenario.controller.kind()
         )
         .into());
     };
-    spec.gains = AdaptiveGainChoice::Auto;
+    scenario.controller.law = deriving;
     let source = scenario.source.clone();
     let rate = scenario.controller.rate;
     let run = Run::prepare(scenario)?;

@@ -12,6 +12,7 @@
 pub mod adaptive;
 pub mod computed_torque;
 mod geometry;
+pub mod kinds;
 pub mod osc;
 pub mod pd_gravity;
 mod pose_error;
@@ -178,6 +179,12 @@ pub trait Controller {
         _qd: &[f64],
         _desired: &DesiredState,
     ) -> Option<LyapunovStateTerms> {
+        None
+    }
+
+    /// The gains the controller derived for itself at the start (`gains = "auto"`), with the
+    /// figures they were placed by, for the run's report; `None` for gains as given.
+    fn derived_gains(&self) -> Option<&AutoGains> {
         None
     }
 }

@@ -6,7 +6,9 @@ use std::ops::Range;
 use std::path::Path;
 
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
+use serde::Deserialize;
 use toml::Spanned;
+use toml::de::{DeTable, DeValue};
 
 use super::raw::*;
 use super::*;
@@ -16,6 +18,8 @@ use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 mod controller_table;
 mod criteria_table;
+mod kind_table;
+pub use kind_table::KindTable;
 mod disturbance_table;
 mod plant_table;
 mod randomize_table;
@@ -97,17 +101,43 @@ pub fn load_scenario_file(path: &Path) -> Result<Scenario, ScenarioError> {
 
 /// Parses scenario text; `file` names it in messages, `base` resolves relative paths.
 pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario, ScenarioError> {
-    let raw: RawScenario = toml::from_str(text).map_err(|e| {
+    let parse_error = |e: toml::de::Error| {
         let line = e.span().map(|span| line_at(text, span.start));
         ScenarioError::new(file, line, "", toml_message(&e))
-    })?;
+    };
+    let mut document = DeTable::parse(text).map_err(parse_error)?;
+    // `[controller]` splits into the keys every kind shares and the kind's own.
+    let own = split_controller(document.get_mut());
+    let raw: RawScenario =
+        RawScenario::deserialize(toml::de::Deserializer::from(document)).map_err(parse_error)?;
     Checker {
         file,
         text,
         base,
         lines: KeyLines::default(),
     }
-    .scenario(raw)
+    .scenario(raw, own)
+}
+
+/// Takes the kind's own keys out of the document's `[controller]` table (empty when there is no
+/// such table: deserializing the rest then says what is missing).
+fn split_controller<'a>(document: &mut DeTable<'a>) -> Spanned<DeTable<'a>> {
+    let Some(controller) = document
+        .iter_mut()
+        .find(|(k, _)| k.get_ref() == "controller")
+        .map(|(_, v)| v)
+    else {
+        return Spanned::new(0..0, DeTable::new());
+    };
+    let span = controller.span();
+    let DeValue::Table(table) = controller.get_mut() else {
+        return Spanned::new(span, DeTable::new());
+    };
+    let (shared, own): (DeTable<'a>, DeTable<'a>) = std::mem::take(table)
+        .into_iter()
+        .partition(|(k, _)| RawController::SHARED_KEYS.contains(&k.get_ref().as_ref()));
+    *table = shared;
+    Spanned::new(span, own)
 }
 
 /// The TOML parser's message, with the limit named where it only says a number is too large
@@ -148,7 +178,7 @@ struct Checker<'a> {
     lines: KeyLines,
 }
 
-impl Checker<'_> {
+impl<'a> Checker<'a> {
     fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> ScenarioError {
         ScenarioError::new(
             self.file,
@@ -200,10 +230,25 @@ impl Checker<'_> {
             .map_err(|why| self.error(spec.span(), key, why))
     }
 
-    fn scenario(mut self, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+    /// A checker of the same text with no lines kept yet.
+    fn fresh(&self) -> Self {
+        Checker {
+            file: self.file,
+            text: self.text,
+            base: self.base,
+            lines: KeyLines::default(),
+        }
+    }
+
+    fn scenario(
+        mut self,
+        raw: RawScenario,
+        own_controller_keys: Spanned<DeTable<'a>>,
+    ) -> Result<Scenario, ScenarioError> {
         let duration = self.positive("duration", &raw.duration)?;
         let plant = self.plant(&raw.plant)?;
-        let controller = self.controller(&raw.controller)?;
+        let controller =
+            self.controller(&raw.controller, own_controller_keys, raw.sub_task.is_some())?;
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
         let trajectory_origin = self.trajectory_origin(&raw.trajectory)?;
@@ -289,19 +334,6 @@ impl Checker<'_> {
                 }
             }
         }
-        if let ControlLaw::Osc(BaselineSpec {
-            posture: Some(_), ..
-        }) = &controller.law
-            && sub_task.is_some()
-        {
-            return Err(ScenarioError::new(
-                self.file,
-                self.lines.line_of("controller.gains.posture"),
-                "controller.gains.posture",
-                "the null-space term is either the posture or the [sub_task], not both \
-                 (a posture sub-task is [sub_task] kind = \"posture\")",
-            ));
-        }
         if let Some(v) = &raw.criteria.max_lyapunov_increase
             && !controller.law.has_lyapunov_function()
         {
@@ -310,7 +342,7 @@ impl Checker<'_> {
                 "criteria.max_lyapunov_increase",
                 format!(
                     "kind = \"{}\" has no Lyapunov function to probe",
-                    controller.law.kind()
+                    controller.kind()
                 ),
             ));
         }

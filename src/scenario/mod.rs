@@ -15,12 +15,9 @@ use crate::plant::friction::FrictionLaw;
 use crate::trajectory::Trajectory;
 
 pub use crate::models::ModelSource;
-pub use controller::{
-    AdaptiveGainChoice, AdaptiveGains, AdaptiveSpec, BaselineSpec, ControlLaw, ControllerSpec,
-    GammaByKind, InitialParameters, OSC_START_POSTURE_STIFFNESS, PostureSpec,
-};
+pub use controller::{ControllerSpec, GammaByKind};
 pub use load::{
-    DEFAULT_SCENARIO, MAX_SAMPLES, ScenarioError, load_scenario_file, load_scenario_str,
+    DEFAULT_SCENARIO, KindTable, MAX_SAMPLES, ScenarioError, load_scenario_file, load_scenario_str,
 };
 pub use matrix::{
     DEFAULT_MAX_RUNS, expand_scenario_file, expand_scenario_file_within, expand_scenario_str,
@@ -30,6 +27,7 @@ pub use randomize::{
     Distribution, Quantity, Randomization, Stream as RandomStream, stream as randomize_stream,
     truncated_standard_normal,
 };
+pub use raw::ScalarOrList;
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]

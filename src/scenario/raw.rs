@@ -152,11 +152,13 @@ pub struct RawFriction {
     pub regularisation: Option<Spanned<f64>>,
 }
 
+/// The keys of `[controller]` every kind shares; the rest belong to the kind
+/// ([`super::KindTable`]).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawController {
-    /// Which law (default: the adaptive one).
-    pub kind: Option<Spanned<RawControllerKind>>,
+    /// Which kind (default: the adaptive law), as registered.
+    pub kind: Option<Spanned<String>>,
     pub urdf: Spanned<String>,
     pub tip: Option<String>,
     /// URDF joints off the chain locked at these values (m or rad), e.g. open fingers.
@@ -167,49 +169,19 @@ pub struct RawController {
     pub nominal_armature: Option<Spanned<ScalarOrList>>,
     /// Where the URDF's root sits in the plant's world.
     pub base: Option<Spanned<RawBase>>,
-    // The adaptive law's options.
-    pub lambda: Option<Spanned<RawLambda>>,
-    pub ud_dot: Option<Spanned<RawUdDot>>,
-    pub adapt: Option<Spanned<bool>>,
-    pub initial_parameters: Option<Spanned<RawInitialParameters>>,
-    /// Multiplies the nominal φ when `initial_parameters = "nominal"`.
-    pub initial_parameters_scale: Option<Spanned<f64>>,
-    /// `[controller.gains]`, or `gains = "auto"` (the adaptive law derives its own).
-    pub gains: Option<Spanned<RawGainSetting>>,
 }
 
-/// `gains = "auto"` or a `[controller.gains]` table.
-#[derive(Debug)]
-pub enum RawGainSetting {
-    Auto,
-    Table(Box<RawGains>),
-}
-
-impl<'de> Deserialize<'de> for RawGainSetting {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct Setting;
-        impl<'de> serde::de::Visitor<'de> for Setting {
-            type Value = RawGainSetting;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("\"auto\" or a [controller.gains] table")
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
-                if v == "auto" {
-                    Ok(RawGainSetting::Auto)
-                } else {
-                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
-                }
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(
-                self,
-                map: A,
-            ) -> Result<Self::Value, A::Error> {
-                RawGains::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(|table| RawGainSetting::Table(Box::new(table)))
-            }
-        }
-        deserializer.deserialize_any(Setting)
-    }
+impl RawController {
+    /// The keys above, as the TOML names them.
+    pub const SHARED_KEYS: [&'static str; 7] = [
+        "kind",
+        "urdf",
+        "tip",
+        "lock",
+        "rate",
+        "nominal_armature",
+        "base",
+    ];
 }
 
 /// `[controller] base = { xyz = [..], rpy = [..] }` (or `quat_wxyz`): the URDF root's pose in
@@ -224,86 +196,6 @@ pub struct RawBase {
 
 fn yes() -> bool {
     true
-}
-
-#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawControllerKind {
-    #[default]
-    Adaptive,
-    Osc,
-    ComputedTorque,
-    PdGravity,
-}
-
-#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawLambda {
-    #[default]
-    Corrected,
-    AsPrinted,
-}
-
-#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawUdDot {
-    #[default]
-    Exact,
-    BackwardDifference,
-}
-
-#[derive(Debug, Default, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawInitialParameters {
-    #[default]
-    Zero,
-    Nominal,
-}
-
-/// Every law's gains in one table; each law takes its own keys and refuses the others'.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawGains {
-    // adaptive
-    pub k1: Option<Spanned<ScalarOrList>>,
-    pub k2: Option<Spanned<ScalarOrList>>,
-    pub kr: Option<Spanned<ScalarOrList>>,
-    pub gamma: Option<Spanned<RawGamma>>,
-    // osc, computed-torque, pd-gravity: one value or six ([position; orientation])
-    pub kp: Option<Spanned<ScalarOrList>>,
-    pub kd: Option<Spanned<ScalarOrList>>,
-    pub damping_ratio: Option<Spanned<f64>>,
-    pub null_damping: Option<Spanned<f64>>,
-    // osc
-    pub posture: Option<Spanned<Vec<f64>>>,
-    pub k_posture: Option<Spanned<f64>>,
-}
-
-impl RawGains {
-    /// No `[controller.gains]` table: every law's defaults.
-    pub const EMPTY: Self = Self {
-        k1: None,
-        k2: None,
-        kr: None,
-        gamma: None,
-        kp: None,
-        kd: None,
-        damping_ratio: None,
-        null_damping: None,
-        posture: None,
-        k_posture: None,
-    };
-}
-
-/// Γ by kind of parameter (each joint's block of φ shares them).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawGamma {
-    pub mass: Spanned<f64>,
-    pub first_moment: Spanned<f64>,
-    pub inertia: Spanned<f64>,
-    pub viscous: Spanned<f64>,
-    pub armature: Spanned<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -18,4 +18,4 @@ mod truth;
 
 pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};
 pub use run::{Observer, Run, SetupError, TickSample};
-pub use setup::{adaptive_controller, build_controller};
+pub use setup::build_controller;

@@ -1,27 +1,18 @@
 //! Building a run from a scenario: the plant with its overrides, the controller the scenario
 //! names, the start pose, and the truth the harness keeps for its probes.
 
-use nalgebra::{DVector, Vector3, Vector6};
-
 use super::initial::solve_pose;
 use super::measurement::Measurement;
 use super::model_check::{arm_deviation, random_configurations};
 use super::run::{Run, SetupError};
 use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use super::truth::true_parameters;
-use crate::control::{
-    AutoGains, ComputedTorqueController, Controller, Gains, NullSpaceInput, Objective,
-    OperationalSpaceController, PdGravityController, PoseErrorTracker, SubTask, TaskSpaceGains,
-    TrackingController, derive_auto_gains,
-};
+use crate::control::kinds::{ControllerContext, per_joint};
+use crate::control::{Controller, PoseErrorTracker};
 use crate::models::{ModelSource, PANDA_URDF};
 use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
 use crate::robot::{Chain, RobotModelError};
-use crate::scenario::{
-    AdaptiveGainChoice, AdaptiveGains, AdaptiveSpec, BaselineSpec, ControlLaw, Disturbance,
-    InitialParameters, OSC_START_POSTURE_STIFFNESS, Scenario, ScenarioError, SubTaskKind,
-    TorqueLimitSource, TrajectoryOrigin,
-};
+use crate::scenario::{Disturbance, Scenario, ScenarioError, TorqueLimitSource, TrajectoryOrigin};
 
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
@@ -287,8 +278,8 @@ impl Run {
         let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
         let mut scenario = scenario;
         scenario.trajectory = trajectory;
-        let auto_gains = resolve_auto_gains(&mut scenario, &chain, &q0)?;
         let controller = build_controller(&scenario, chain, &q0)?;
+        let auto_gains = controller.derived_gains().cloned();
         let period = steps_per_tick as f64 * timestep;
         let sampled_data = controller.sampled_data(&q0, period);
         let mut warnings = plant_notes;
@@ -398,243 +389,13 @@ enum DofArray {
     Armature,
 }
 
-/// `values` for every joint: one value for all, or one per joint.
-fn per_joint(
-    scenario: &Scenario,
-    n: usize,
-    key: &str,
-    values: &[f64],
-) -> Result<Vec<f64>, ScenarioError> {
-    match values.len() {
-        1 => Ok(vec![values[0]; n]),
-        len if len == n => Ok(values.to_vec()),
-        len => Err(scenario.error_at(key, format!("has {len} entries; the arm has {n} joints"))),
-    }
-}
-
-/// The scenario's `[sub_task]` on the controller's chain.
-fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, ScenarioError> {
-    let n = chain.dof();
-    Ok(match &scenario.sub_task {
-        None => None,
-        Some(spec) => Some(SubTask {
-            objective: match &spec.kind {
-                SubTaskKind::Manipulability => Objective::Manipulability,
-                SubTaskKind::JointLimits => Objective::JointLimits,
-                SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
-                    direction: *direction,
-                    nominal: chain.nominal_parameters(),
-                },
-                SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
-                    p_max: *p_max,
-                    nominal: chain.nominal_parameters(),
-                },
-                SubTaskKind::Posture { target } => {
-                    if target.len() != n {
-                        return Err(scenario.error_at(
-                            "sub_task.target",
-                            format!("has {} angles; the arm has {n} joints", target.len()),
-                        ));
-                    }
-                    Objective::Posture {
-                        target: target.clone(),
-                    }
-                }
-            },
-            alpha: spec.alpha,
-            gain: spec.gain,
-            delta_bar: spec.delta_bar,
-            delta_2: spec.delta_2,
-            active: spec.active,
-        }),
-    })
-}
-
-/// The controller `[controller] kind` names, on the URDF chain, with the sub-task if any;
-/// `start` is the configuration the run starts from (osc's default posture).
+/// The controller `[controller] kind` names, built by its kind on the URDF chain (with the
+/// scenario's nominal armature and sub-task); `start` is the configuration the run starts from.
 pub fn build_controller(
     scenario: &Scenario,
     chain: Chain,
     start: &[f64],
 ) -> Result<Box<dyn Controller>, ScenarioError> {
-    let n = chain.dof();
-    let chain = with_nominal_armature(scenario, chain)?;
-    let sub_task = sub_task_of(scenario, &chain)?;
-    let baseline = |spec: &BaselineSpec, sub_task: Option<SubTask>, hold_start: bool| {
-        let gains = TaskSpaceGains {
-            kp: Vector6::from_row_slice(&spec.kp),
-            kd: Vector6::from_row_slice(&spec.kd),
-        };
-        let null_space = match (sub_task, &spec.posture) {
-            (Some(task), _) => NullSpaceInput::SubTask {
-                task,
-                damping: spec.null_damping,
-            },
-            (None, Some(posture)) => {
-                if posture.target.len() != n {
-                    return Err(scenario.error_at(
-                        "controller.gains.posture",
-                        format!(
-                            "has {} angles; the arm has {n} joints",
-                            posture.target.len()
-                        ),
-                    ));
-                }
-                NullSpaceInput::Posture {
-                    target: posture.target.clone(),
-                    stiffness: posture.stiffness,
-                    damping: spec.null_damping,
-                }
-            }
-            (None, None) if hold_start => NullSpaceInput::Posture {
-                target: start.to_vec(),
-                stiffness: OSC_START_POSTURE_STIFFNESS,
-                damping: spec.null_damping,
-            },
-            (None, None) => NullSpaceInput::Damping {
-                gain: spec.null_damping,
-            },
-        };
-        Ok((gains, null_space))
-    };
-    Ok(match &scenario.controller.law {
-        ControlLaw::Adaptive(spec) => {
-            let gains = adaptive_gains(scenario, spec, &chain, start)?;
-            Box::new(adaptive(scenario, spec, &gains, chain, sub_task)?)
-        }
-        ControlLaw::Osc(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task, true)?;
-            Box::new(OperationalSpaceController::new(chain, gains, null_space))
-        }
-        ControlLaw::ComputedTorque(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task, false)?;
-            Box::new(ComputedTorqueController::new(chain, gains, null_space))
-        }
-        ControlLaw::PdGravity(spec) => {
-            let (gains, null_space) = baseline(spec, sub_task, false)?;
-            Box::new(PdGravityController::new(chain, gains, null_space))
-        }
-    })
-}
-
-/// `gains = "auto"` replaced by the gains derived for `chain` at `start` (with the scenario's
-/// nominal armature), which are returned; `None` for gains given or another law.
-pub fn resolve_auto_gains(
-    scenario: &mut Scenario,
-    chain: &Chain,
-    start: &[f64],
-) -> Result<Option<AutoGains>, ScenarioError> {
-    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
-        return Ok(None);
-    };
-    if spec.gains != AdaptiveGainChoice::Auto {
-        return Ok(None);
-    }
-    let (gains, derived) = derived_gains(scenario, chain, start)?;
-    if let ControlLaw::Adaptive(spec) = &mut scenario.controller.law {
-        spec.gains = AdaptiveGainChoice::Given(gains);
-    }
-    Ok(Some(derived))
-}
-
-/// The gains `gains = "auto"` derives for `chain` at `start`, as the law takes them and with the
-/// figures they were placed by.
-fn derived_gains(
-    scenario: &Scenario,
-    chain: &Chain,
-    start: &[f64],
-) -> Result<(AdaptiveGains, AutoGains), ScenarioError> {
-    let chain = with_nominal_armature(scenario, chain.clone())?;
-    let derived = derive_auto_gains(
-        &chain,
-        start,
-        1.0 / scenario.controller.rate,
-        &scenario.trajectory,
-        scenario.duration,
-    )
-    .map_err(|e| scenario.error_at("controller.gains", format!("\"auto\": {e}")))?;
-    let gains = AdaptiveGains {
-        k1: Vector3::repeat(derived.k),
-        k2: Vector3::repeat(derived.k),
-        kr: derived.kr.clone(),
-        gamma: derived.gamma,
-    };
-    Ok((gains, derived))
-}
-
-/// The adaptive law's gains: as given, or derived at `start` (see [`resolve_auto_gains`]).
-fn adaptive_gains(
-    scenario: &Scenario,
-    spec: &AdaptiveSpec,
-    chain: &Chain,
-    start: &[f64],
-) -> Result<AdaptiveGains, ScenarioError> {
-    match &spec.gains {
-        AdaptiveGainChoice::Given(gains) => Ok(gains.clone()),
-        AdaptiveGainChoice::Auto => Ok(derived_gains(scenario, chain, start)?.0),
-    }
-}
-
-/// The adaptive law of a scenario with `kind = "adaptive"`, on `chain`, as a concrete type (for
-/// tests that need the law's own methods); derived gains are derived at `start`.
-pub fn adaptive_controller(
-    scenario: &Scenario,
-    chain: Chain,
-    start: &[f64],
-) -> Result<TrackingController, ScenarioError> {
-    let ControlLaw::Adaptive(spec) = &scenario.controller.law else {
-        return Err(scenario.error_at(
-            "controller.kind",
-            format!(
-                "is \"{}\", not \"adaptive\"",
-                scenario.controller.law.kind()
-            ),
-        ));
-    };
-    let gains = adaptive_gains(scenario, spec, &chain, start)?;
-    let chain = with_nominal_armature(scenario, chain)?;
-    let sub_task = sub_task_of(scenario, &chain)?;
-    adaptive(scenario, spec, &gains, chain, sub_task)
-}
-
-/// The chain with `[controller] nominal_armature` in its nominal model, which every law uses.
-fn with_nominal_armature(scenario: &Scenario, mut chain: Chain) -> Result<Chain, ScenarioError> {
-    if let Some(armature) = &scenario.controller.nominal_armature {
-        let n = chain.dof();
-        chain.set_nominal_armature(&per_joint(
-            scenario,
-            n,
-            "controller.nominal_armature",
-            armature,
-        )?);
-    }
-    Ok(chain)
-}
-
-/// The adaptive law with φ̂(0), K₁, K₂, K_r and Γ from the scenario.
-fn adaptive(
-    scenario: &Scenario,
-    spec: &AdaptiveSpec,
-    given: &AdaptiveGains,
-    chain: Chain,
-    sub_task: Option<SubTask>,
-) -> Result<TrackingController, ScenarioError> {
-    let n = chain.dof();
-    let kr = per_joint(scenario, n, "controller.gains.kr", &given.kr)?;
-    let phi0 = match spec.initial_parameters {
-        InitialParameters::Zero => DVector::zeros(chain.parameter_count()),
-        InitialParameters::Nominal { scale } => chain.nominal_parameters() * scale,
-    };
-    let gains = Gains {
-        k1: given.k1,
-        k2: given.k2,
-        kr: DVector::from_vec(kr),
-        gamma: given.gamma.per_parameter(n),
-    };
-    let controller =
-        TrackingController::new(chain, gains, spec.lambda, spec.ud_dot, spec.adapt, phi0);
-    Ok(match sub_task {
-        Some(task) => controller.with_sub_task(task),
-        None => controller,
-    })
+    let context = ControllerContext::for_scenario(scenario, chain, start)?;
+    scenario.controller.law.build(context)
 }

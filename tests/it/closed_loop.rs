@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
+use mjharness::control::kinds::adaptive::{AdaptiveGainChoice, AdaptiveSpec};
 use mjharness::control::{
     Gains, LambdaConvention, Objective, SubTask, TrackingController, UdDotMethod,
 };
@@ -10,9 +11,7 @@ use mjharness::models::{BUILTIN_PANDA, PANDA_MJCF, PANDA_URDF};
 use mjharness::mujoco::{Model, MujocoPlant};
 use mjharness::plant::Plant;
 use mjharness::robot::chain_from_urdf_str;
-use mjharness::scenario::{
-    AdaptiveGainChoice, AdaptiveSpec, ControlLaw, DEFAULT_SCENARIO, load_scenario_str,
-};
+use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::{Run, RunEnd, RunReport};
 use nalgebra::{DVector, Vector3};
 
@@ -115,10 +114,10 @@ fn the_lyapunov_probe_sees_unmodelled_coulomb_friction() {
 fn check_ud_dot(sub_task: Option<SubTask>) {
     let scenario = load_scenario_str("default", DEFAULT_SCENARIO, Path::new("")).expect("scenario");
     let chain = chain_from_urdf_str(BUILTIN_PANDA, PANDA_URDF, None).expect("chain");
-    let ControlLaw::Adaptive(AdaptiveSpec {
+    let Some(AdaptiveSpec {
         gains: AdaptiveGainChoice::Given(given),
         ..
-    }) = &scenario.controller.law
+    }) = scenario.controller.config::<AdaptiveSpec>()
     else {
         panic!("the default scenario runs the adaptive law with its own gains");
     };

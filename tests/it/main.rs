@@ -32,3 +32,4 @@ mod suite;
 mod trajectory;
 mod truth;
 mod urdf_plant;
+mod user_controller;

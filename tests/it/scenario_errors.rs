@@ -28,7 +28,7 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
             DEFAULT_SCENARIO.replace("adapt = true", "adapt = true\nadaptt = false"),
             "adaptt",
             "unknown field",
-            "",
+            "controller.adaptt",
         ),
         (
             DEFAULT_SCENARIO.replace("duration = 10.0\n", "duration = \"ten\"\n"),
@@ -76,7 +76,7 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
             DEFAULT_SCENARIO.replace(r#"lambda = "corrected""#, r#"lambda = "sideways""#),
             "sideways",
             "unknown variant",
-            "",
+            "controller.lambda",
         ),
     ];
     let friction = |body: &str| {
@@ -169,7 +169,7 @@ fn each_controller_kind_takes_its_own_keys_and_refuses_the_others() {
                 &format!("kind = \"adaptive\"\n{base}"),
                 "k2 = 10.0\nkr = 40.0",
             ),
-            "urdf =",
+            "[controller.gains]",
             "is required for kind = \"adaptive\"",
             "controller.gains.gamma",
         ),

@@ -43,6 +43,8 @@ pub struct TrackingController {
     last_tracking_energy: f64,
     pose: PoseErrorTracker,
     sub_task: Option<(SubTask, SubTaskWorkspace)>,
+    /// The gains' derivation, when they were derived (`gains = "auto"`).
+    derived_gains: Option<AutoGains>,
     /// What the last tick computed; every tick overwrites it in place, allocating nothing.
     geometry: Geometry,
     output: TickOutput,
@@ -101,6 +103,7 @@ impl TrackingController {
             last_tracking_energy: 0.0,
             pose: PoseErrorTracker::default(),
             sub_task: None,
+            derived_gains: None,
             geometry,
             output,
             signals: Signals {
@@ -122,6 +125,12 @@ impl TrackingController {
         let n = self.chain.dof();
         self.sub_task = Some((sub_task, SubTaskWorkspace::new(n)));
         self.output.sub_task = Some(SubTaskEvaluation::zeros(n));
+        self
+    }
+
+    /// Notes that the gains were derived so ([`derive_auto_gains`]), for the run's report.
+    pub fn with_derived_gains(mut self, derived: AutoGains) -> Self {
+        self.derived_gains = Some(derived);
         self
     }
 
@@ -413,6 +422,10 @@ impl Controller for TrackingController {
             phi_hat: &self.last_phi_hat,
             gamma_inverse: &self.gamma_inverse,
         })
+    }
+
+    fn derived_gains(&self) -> Option<&AutoGains> {
+        self.derived_gains.as_ref()
     }
 
     fn lyapunov_terms_at(

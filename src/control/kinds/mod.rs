@@ -1,0 +1,304 @@
+//! Controller kinds: what `[controller] kind = "…"` names. A kind checks its own keys of the
+//! `[controller]` table into a config ([`ControllerKind::check`]) and builds its controller from
+//! that config on the URDF chain ([`ControllerConfig::build`]). Kinds are registered in a
+//! [`crate::registry::Registry`]; the built-in ones (one file each here) are registered exactly
+//! as a user's are, and nothing in `sim/`, `cli/` or `scenario/` names one.
+//!
+//! A user's kind is usually a serde config type and a constructor, made a kind by
+//! [`controller_kind`]:
+//!
+//! ```ignore
+//! #[derive(Debug, serde::Deserialize)]
+//! #[serde(deny_unknown_fields)]
+//! struct MyConfig { gain: f64 }
+//!
+//! let kind = controller_kind("mine", |config: &MyConfig, context: ControllerContext<'_>| {
+//!     Ok(MyController::new(context.chain, config.gain))
+//! });
+//! ```
+
+pub mod adaptive;
+mod baseline;
+pub mod computed_torque;
+pub mod osc;
+pub mod pd_gravity;
+
+use std::any::Any;
+use std::fmt;
+use std::sync::Arc;
+
+use serde::de::DeserializeOwned;
+
+use super::{Controller, Objective, SubTask};
+use crate::robot::Chain;
+use crate::scenario::{KindTable, Scenario, ScenarioError, SubTaskKind};
+use crate::trajectory::Trajectory;
+
+/// A controller kind: its name and the check of its keys.
+pub trait ControllerKind: Send + Sync {
+    /// The name `[controller] kind` gives it (lower-case words joined by `-`).
+    fn name(&self) -> &str;
+
+    /// Checks the kind's own keys of `[controller]` (every key but the shared `kind`, `urdf`,
+    /// `tip`, `lock`, `rate`, `nominal_armature` and `base`), refusing any it does not take.
+    fn check(&self, table: &mut KindTable<'_>) -> Result<Arc<dyn ControllerConfig>, ScenarioError>;
+}
+
+/// A kind's checked keys: what a scenario holds of its controller until the run builds it.
+pub trait ControllerConfig: fmt::Debug + Send + Sync + Any {
+    /// The kind's name.
+    fn kind(&self) -> &str;
+
+    /// The controller, on `context.chain` (the URDF chain with the scenario's nominal armature)
+    /// with `context.sub_task` in its null space when there is one.
+    fn build(&self, context: ControllerContext<'_>) -> Result<Box<dyn Controller>, ScenarioError>;
+
+    /// Whether the law has a Lyapunov function the harness can probe
+    /// ([`Controller::lyapunov_terms`]): `[criteria] max_lyapunov_increase` needs one.
+    fn has_lyapunov_function(&self) -> bool {
+        false
+    }
+
+    /// This config with its gains left for the kind to derive at the start (`mjharness tune`);
+    /// `None` for a kind that derives none.
+    fn deriving_gains(&self) -> Option<Arc<dyn ControllerConfig>> {
+        None
+    }
+
+    /// For [`crate::scenario::ControllerSpec::config`].
+    fn as_any(&self) -> &dyn Any;
+}
+
+/// What a kind builds its controller from, besides its own config.
+pub struct ControllerContext<'a> {
+    /// The URDF chain, with `[controller] nominal_armature` in its nominal model.
+    pub chain: Chain,
+    /// The scenario's `[sub_task]` on that chain, when it has one.
+    pub sub_task: Option<SubTask>,
+    /// The control rate, Hz.
+    pub rate: f64,
+    /// The configuration the run starts from.
+    pub start: &'a [f64],
+    /// The desired trajectory, anchored where the run anchors it.
+    pub trajectory: &'a Trajectory,
+    /// The run's duration, s.
+    pub duration: f64,
+    scenario: &'a Scenario,
+}
+
+impl<'a> ControllerContext<'a> {
+    /// The context `scenario`'s controller is built in: `chain` with `[controller]
+    /// nominal_armature` in its nominal model and the `[sub_task]` on it; `start` is the
+    /// configuration the run starts from.
+    pub fn for_scenario(
+        scenario: &'a Scenario,
+        mut chain: Chain,
+        start: &'a [f64],
+    ) -> Result<Self, ScenarioError> {
+        if let Some(armature) = &scenario.controller.nominal_armature {
+            let armature = per_joint(
+                scenario,
+                chain.dof(),
+                "controller.nominal_armature",
+                armature,
+            )?;
+            chain.set_nominal_armature(&armature);
+        }
+        let sub_task = sub_task_of(scenario, &chain)?;
+        Ok(Self {
+            chain,
+            sub_task,
+            rate: scenario.controller.rate,
+            start,
+            trajectory: &scenario.trajectory,
+            duration: scenario.duration,
+            scenario,
+        })
+    }
+
+    /// An error for `key` of the scenario, at the line the key was read from (when the kind
+    /// kept it with [`KindTable::remember`]).
+    pub fn error(&self, key: &str, message: impl Into<String>) -> ScenarioError {
+        self.scenario.error_at(key, message)
+    }
+
+    /// `values` for every joint of the chain: one value for all, or one per joint.
+    pub fn per_joint(&self, key: &str, values: &[f64]) -> Result<Vec<f64>, ScenarioError> {
+        per_joint(self.scenario, self.chain.dof(), key, values)
+    }
+}
+
+/// `values` for `n` joints: one value for all, or one per joint.
+pub(crate) fn per_joint(
+    scenario: &Scenario,
+    n: usize,
+    key: &str,
+    values: &[f64],
+) -> Result<Vec<f64>, ScenarioError> {
+    match values.len() {
+        1 => Ok(vec![values[0]; n]),
+        len if len == n => Ok(values.to_vec()),
+        len => Err(scenario.error_at(key, format!("has {len} entries; the arm has {n} joints"))),
+    }
+}
+
+/// The scenario's `[sub_task]` on the controller's chain.
+fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, ScenarioError> {
+    let n = chain.dof();
+    Ok(match &scenario.sub_task {
+        None => None,
+        Some(spec) => Some(SubTask {
+            objective: match &spec.kind {
+                SubTaskKind::Manipulability => Objective::Manipulability,
+                SubTaskKind::JointLimits => Objective::JointLimits,
+                SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
+                    direction: *direction,
+                    nominal: chain.nominal_parameters(),
+                },
+                SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
+                    p_max: *p_max,
+                    nominal: chain.nominal_parameters(),
+                },
+                SubTaskKind::Posture { target } => {
+                    if target.len() != n {
+                        return Err(scenario.error_at(
+                            "sub_task.target",
+                            format!("has {} angles; the arm has {n} joints", target.len()),
+                        ));
+                    }
+                    Objective::Posture {
+                        target: target.clone(),
+                    }
+                }
+            },
+            alpha: spec.alpha,
+            gain: spec.gain,
+            delta_bar: spec.delta_bar,
+            delta_2: spec.delta_2,
+            active: spec.active,
+        }),
+    })
+}
+
+/// `gains = "auto"` or a `[controller.gains]` table of `T`, for a kind's config type.
+#[derive(Debug)]
+pub enum GainSetting<T> {
+    /// The kind derives its gains at the start.
+    Auto,
+    Table(T),
+}
+
+impl<'de, T: serde::Deserialize<'de>> serde::Deserialize<'de> for GainSetting<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Setting<T>(std::marker::PhantomData<T>);
+        impl<'de, T: serde::Deserialize<'de>> serde::de::Visitor<'de> for Setting<T> {
+            type Value = GainSetting<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("\"auto\" or a [controller.gains] table")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                if v == "auto" {
+                    Ok(GainSetting::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(GainSetting::Table)
+            }
+        }
+        deserializer.deserialize_any(Setting(std::marker::PhantomData))
+    }
+}
+
+/// A kind made of a serde config type `C` and a constructor: [`controller_kind`].
+pub struct TypedKind<C, F> {
+    name: &'static str,
+    build: Arc<F>,
+    config: std::marker::PhantomData<fn() -> C>,
+}
+
+/// The kind `name`, whose keys of `[controller]` deserialize into `C` and whose controller
+/// `build` makes from them.
+///
+/// # Panics
+/// When `C` takes keys it does not know (it needs `#[serde(deny_unknown_fields)]`: a misspelt
+/// gain must be refused, not ignored).
+pub fn controller_kind<C, K, F>(name: &'static str, build: F) -> TypedKind<C, F>
+where
+    C: DeserializeOwned + fmt::Debug + Send + Sync + 'static,
+    K: Controller + 'static,
+    F: Fn(&C, ControllerContext<'_>) -> Result<K, ScenarioError> + Send + Sync + 'static,
+{
+    let probe = toml::from_str::<C>("__mjharness_unknown_key_probe = 0");
+    let refuses_unknown = matches!(&probe, Err(e) if e.message().starts_with("unknown field"));
+    assert!(
+        refuses_unknown,
+        "controller kind {name:?}: its config type {} must refuse unknown keys \
+         (#[serde(deny_unknown_fields)])",
+        std::any::type_name::<C>()
+    );
+    TypedKind {
+        name,
+        build: Arc::new(build),
+        config: std::marker::PhantomData,
+    }
+}
+
+impl<C, K, F> ControllerKind for TypedKind<C, F>
+where
+    C: DeserializeOwned + fmt::Debug + Send + Sync + 'static,
+    K: Controller + 'static,
+    F: Fn(&C, ControllerContext<'_>) -> Result<K, ScenarioError> + Send + Sync + 'static,
+{
+    fn name(&self) -> &str {
+        self.name
+    }
+
+    fn check(&self, table: &mut KindTable<'_>) -> Result<Arc<dyn ControllerConfig>, ScenarioError> {
+        Ok(Arc::new(TypedConfig {
+            name: self.name,
+            config: table.parse::<C>()?,
+            build: Arc::clone(&self.build),
+        }))
+    }
+}
+
+/// A [`TypedKind`]'s checked config.
+struct TypedConfig<C, F> {
+    name: &'static str,
+    config: C,
+    build: Arc<F>,
+}
+
+impl<C: fmt::Debug, F> fmt::Debug for TypedConfig<C, F> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("TypedConfig")
+            .field("kind", &self.name)
+            .field("config", &self.config)
+            .finish()
+    }
+}
+
+impl<C, K, F> ControllerConfig for TypedConfig<C, F>
+where
+    C: fmt::Debug + Send + Sync + 'static,
+    K: Controller + 'static,
+    F: Fn(&C, ControllerContext<'_>) -> Result<K, ScenarioError> + Send + Sync + 'static,
+{
+    fn kind(&self) -> &str {
+        self.name
+    }
+
+    fn build(&self, context: ControllerContext<'_>) -> Result<Box<dyn Controller>, ScenarioError> {
+        Ok(Box::new((self.build)(&self.config, context)?))
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        &self.config
+    }
+}

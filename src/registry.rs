@@ -1,0 +1,89 @@
+//! The extensions a process knows: controller kinds by name. The built-in ones are registered
+//! in [`Registry::builtin`], one line each, exactly as a user's crate registers its own before
+//! handing the registry to [`crate::cli::main_with`]:
+//!
+//! ```ignore
+//! fn main() -> std::process::ExitCode {
+//!     mjharness::cli::main_with(Registry::builtin().with_controller(my_kind()))
+//! }
+//! ```
+//!
+//! Scenario loading reads the process's registry ([`Registry::current`]): the one installed by
+//! [`Registry::install`], else the built-in one.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, OnceLock};
+
+use crate::control::kinds::{self, ControllerKind};
+
+/// Controller kinds by name.
+#[derive(Clone)]
+pub struct Registry {
+    controllers: BTreeMap<String, Arc<dyn ControllerKind>>,
+}
+
+static INSTALLED: OnceLock<Registry> = OnceLock::new();
+
+impl Registry {
+    /// No kinds at all.
+    pub fn empty() -> Self {
+        Self {
+            controllers: BTreeMap::new(),
+        }
+    }
+
+    /// The kinds mjharness ships.
+    pub fn builtin() -> Self {
+        Self::empty()
+            .with_controller(kinds::adaptive::Adaptive)
+            .with_controller(kinds::osc::Osc)
+            .with_controller(kinds::computed_torque::ComputedTorque)
+            .with_controller(kinds::pd_gravity::PdGravity)
+    }
+
+    /// This registry with `kind` added.
+    ///
+    /// # Panics
+    /// When a kind of that name is registered already, or the name is not lower-case ASCII
+    /// words joined by `-` (it appears in run names, file names and reports).
+    pub fn with_controller(mut self, kind: impl ControllerKind + 'static) -> Self {
+        let name = kind.name().to_string();
+        let well_formed = !name.is_empty()
+            && name.split('-').all(|w| {
+                !w.is_empty()
+                    && w.bytes()
+                        .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
+            });
+        assert!(
+            well_formed,
+            "controller kind {name:?}: a name is lower-case words joined by '-'"
+        );
+        let previous = self.controllers.insert(name.clone(), Arc::new(kind));
+        assert!(
+            previous.is_none(),
+            "controller kind {name:?} is registered twice"
+        );
+        self
+    }
+
+    /// The controller kind of this name.
+    pub fn controller(&self, name: &str) -> Option<&dyn ControllerKind> {
+        self.controllers.get(name).map(|k| k.as_ref())
+    }
+
+    /// Every controller kind, by name.
+    pub fn controllers(&self) -> impl Iterator<Item = &dyn ControllerKind> {
+        self.controllers.values().map(|k| k.as_ref())
+    }
+
+    /// Makes this the process's registry. Fails (returning it) once a registry is in use: install
+    /// before loading any scenario.
+    pub fn install(self) -> Result<(), Self> {
+        INSTALLED.set(self)
+    }
+
+    /// The process's registry: the installed one, else (from then on) the built-in one.
+    pub fn current() -> &'static Registry {
+        INSTALLED.get_or_init(Registry::builtin)
+    }
+}

@@ -1,0 +1,212 @@
+//! A controller kind's own keys of `[controller]`, handed to the kind that checks them
+//! ([`crate::control::kinds::ControllerKind::check`]): deserialized with serde into the kind's
+//! own type, every error naming the file, the line and the key.
+
+use std::cell::RefCell;
+use std::ops::Range;
+
+use nalgebra::Vector3;
+use serde::de::DeserializeOwned;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use super::super::raw::ScalarOrList;
+use super::{Checker, ScenarioError, toml_message};
+
+/// The keys of `[controller]` that belong to its kind (everything but the keys every law shares:
+/// `kind`, `urdf`, `tip`, `lock`, `rate`, `nominal_armature`, `base`).
+pub struct KindTable<'a> {
+    checker: Checker<'a>,
+    kind: String,
+    table: Spanned<DeTable<'a>>,
+    has_sub_task: bool,
+    /// The key of the last unknown-field error [`Self::parse`] met, for telling the user which
+    /// other kind the key belongs to.
+    unknown_key: RefCell<Option<Vec<String>>>,
+}
+
+impl<'a> KindTable<'a> {
+    pub(super) fn new(
+        checker: Checker<'a>,
+        kind: String,
+        table: Spanned<DeTable<'a>>,
+        has_sub_task: bool,
+    ) -> Self {
+        Self {
+            checker,
+            kind,
+            table,
+            has_sub_task,
+            unknown_key: RefCell::new(None),
+        }
+    }
+
+    /// The kind's name, as `[controller] kind` gives it.
+    pub fn kind(&self) -> &str {
+        &self.kind
+    }
+
+    /// Whether the scenario has a `[sub_task]` (the controller is then built with one).
+    pub fn has_sub_task(&self) -> bool {
+        self.has_sub_task
+    }
+
+    /// The table's own keys as `T`: a type with `#[serde(deny_unknown_fields)]`, whose
+    /// `toml::Spanned` fields keep their lines for [`Self::error`]. A value of the wrong type or
+    /// a key `T` does not take is an error naming the line and the key. Every key's line is
+    /// kept, so that the kind's errors at build time
+    /// ([`crate::control::kinds::ControllerContext::error`]) name it too.
+    pub fn parse<T: DeserializeOwned>(&mut self) -> Result<T, ScenarioError> {
+        let mut keys = Vec::new();
+        key_spans(self.table.get_ref(), "controller", &mut keys);
+        for (key, span) in keys {
+            self.checker.remember(&key, &Spanned::new(span, ()));
+        }
+        let deserializer = toml::de::Deserializer::from(self.table.clone());
+        T::deserialize(deserializer).map_err(|e| {
+            let span = e.span().unwrap_or_else(|| self.table.span());
+            let path = key_path_at(self.table.get_ref(), span.start);
+            let key = if path.is_empty() {
+                "controller".to_string()
+            } else {
+                format!("controller.{}", path.join("."))
+            };
+            if e.message().starts_with("unknown field") {
+                *self.unknown_key.borrow_mut() = Some(path.clone());
+            }
+            self.checker.error(span, &key, toml_message(&e))
+        })
+    }
+
+    /// The span of `key`'s name (a sub-table's header), when the table has it; else the span
+    /// of the table itself.
+    pub fn key_span(&self, key: &str) -> Range<usize> {
+        self.table
+            .get_ref()
+            .iter()
+            .find(|(k, _)| k.get_ref() == key)
+            .map_or_else(|| self.table.span(), |(k, _)| k.span())
+    }
+
+    /// An error at `span` (a [`Spanned`] value's, or [`Self::key_span`]) for `key`.
+    pub fn error(
+        &self,
+        span: Range<usize>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> ScenarioError {
+        self.checker.error(span, key, message)
+    }
+
+    /// Keeps `key`'s line, for errors found once the models are loaded
+    /// ([`crate::scenario::Scenario::error_at`]).
+    pub fn remember<T>(&mut self, key: &str, value: &Spanned<T>) {
+        self.checker.remember(key, value);
+    }
+
+    /// A positive finite number.
+    pub fn positive(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        self.checker.positive(key, value)
+    }
+
+    /// A finite number ≥ 0.
+    pub fn non_negative(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
+        self.checker.non_negative(key, value)
+    }
+
+    /// One non-negative number for every joint, or one per joint (the length is checked against
+    /// the URDF when the run is built); its line is kept.
+    pub fn per_joint(
+        &mut self,
+        key: &str,
+        value: &Option<Spanned<ScalarOrList>>,
+    ) -> Result<Option<Vec<f64>>, ScenarioError> {
+        self.checker.per_joint(key, value)
+    }
+
+    /// One positive gain or three.
+    pub fn gain3(
+        &self,
+        key: &str,
+        value: &Spanned<ScalarOrList>,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        self.checker.gain3(key, value)
+    }
+
+    /// The table holding only the entry at `path` (for asking another kind whether it takes it).
+    pub(super) fn only(&self, path: &[String], kind: &str) -> Option<KindTable<'a>> {
+        let table = only_path(self.table.get_ref(), path)?;
+        Some(KindTable::new(
+            self.checker.fresh(),
+            kind.to_string(),
+            Spanned::new(self.table.span(), table),
+            self.has_sub_task,
+        ))
+    }
+
+    /// The key whose unknown-field error the last [`Self::parse`] met.
+    pub(super) fn unknown_key(&self) -> Option<Vec<String>> {
+        self.unknown_key.borrow().clone()
+    }
+
+    pub(super) fn into_checker(self) -> Checker<'a> {
+        self.checker
+    }
+}
+
+/// Every key of `table` under `prefix` (dotted), with its span, sub-tables' keys included.
+fn key_spans(table: &DeTable<'_>, prefix: &str, out: &mut Vec<(String, Range<usize>)>) {
+    for (key, value) in table.iter() {
+        let path = format!("{prefix}.{}", key.get_ref());
+        if let DeValue::Table(inner) = value.get_ref() {
+            key_spans(inner, &path, out);
+        }
+        out.push((path, key.span()));
+    }
+}
+
+/// The dotted path of keys leading to the entry of `table` whose key or value holds `offset`.
+fn key_path_at(table: &DeTable<'_>, offset: usize) -> Vec<String> {
+    for (key, value) in table.iter() {
+        let within =
+            |span: Range<usize>| span.start <= offset && offset < span.end.max(span.start + 1);
+        if within(key.span()) {
+            return vec![key.get_ref().to_string()];
+        }
+        if within(value.span()) {
+            let mut path = vec![key.get_ref().to_string()];
+            if let DeValue::Table(inner) = value.get_ref() {
+                path.extend(key_path_at(inner, offset));
+            }
+            return path;
+        }
+    }
+    // A `[controller.gains]` table's value span may not cover its keys: look inside.
+    for (key, value) in table.iter() {
+        if let DeValue::Table(inner) = value.get_ref() {
+            let inner_path = key_path_at(inner, offset);
+            if !inner_path.is_empty() {
+                let mut path = vec![key.get_ref().to_string()];
+                path.extend(inner_path);
+                return path;
+            }
+        }
+    }
+    Vec::new()
+}
+
+/// `table` cut down to the one entry at `path` (with the tables leading to it).
+fn only_path<'a>(table: &DeTable<'a>, path: &[String]) -> Option<DeTable<'a>> {
+    let (first, rest) = path.split_first()?;
+    let (key, value) = table.iter().find(|(k, _)| k.get_ref() == first)?;
+    let value = match (rest.is_empty(), value.get_ref()) {
+        (true, _) => value.clone(),
+        (false, DeValue::Table(inner)) => {
+            Spanned::new(value.span(), DeValue::Table(only_path(inner, rest)?))
+        }
+        (false, _) => return None,
+    };
+    let mut only = DeTable::new();
+    only.insert(key.clone(), value);
+    Some(only)
+}
