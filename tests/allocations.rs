@@ -8,7 +8,6 @@ use std::cell::Cell;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use mjharness::plant::Plant;
 use mjharness::scenario::load_scenario_file;
 use mjharness::sim::{Run, RunEnd};
 

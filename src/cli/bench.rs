@@ -54,7 +54,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let prepare = |s: &Scenario| Run::prepare(s.clone());
     let first = prepare(&scenario)?;
     super::check_work(&first, args.max_steps)?;
-    let steps_per_tick = (first.control_period() / crate::plant::Plant::timestep(&first.plant))
+    let steps_per_tick = (first.control_period() / first.plant.timestep())
         .round()
         .max(1.0);
     let traced = trace(first);
@@ -85,7 +85,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
         median(unrecorded),
         median(recorded),
     );
-    let real_time_factor = crate::plant::Plant::timestep(&prepare(&scenario)?.plant) / unrecorded;
+    let real_time_factor = prepare(&scenario)?.plant.timestep() / unrecorded;
     if args.json {
         let out = json!({
             "scenario": scenario.name,

@@ -251,7 +251,7 @@ fn check_work(run: &crate::sim::Run, max_steps: f64) -> Result<(), String> {
              --max-steps {max_steps:.0e}",
             run.scenario.source,
             run.scenario.duration,
-            crate::plant::Plant::timestep(&run.plant)
+            run.plant.timestep()
         ))
     } else {
         Ok(())

@@ -11,6 +11,8 @@ mod handlers;
 mod info;
 mod model;
 mod plant;
+mod scene;
+mod truth;
 mod urdf_plant;
 
 pub use arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
@@ -20,6 +22,7 @@ pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
 pub use model::{GeomShape, Integrator, Model, ObjectKind};
 pub use plant::{ActuatorMode, MujocoPlant, PlantOptions};
+pub use truth::{true_beta, true_parameters, world_inertia};
 pub use urdf_plant::URDF_PLANT_TIMESTEP;
 
 /// The MuJoCo library version linked at run time, e.g. "2.2.2" or "4.1.0".

@@ -4,14 +4,16 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use super::arm::{Arm, EndEffector, EndEffectorName, actuator_name, joint_name};
 use super::data::Data;
 use super::error::MujocoError;
 use super::ffi;
 use super::model::{Model, ObjectKind};
-use crate::plant::{Plant, PlantError, SaturatedJoints};
+use crate::control::Objective;
+use crate::plant::{BodyPose, Payload, Plant, PlantError, SaturatedJoints, Scene};
+use crate::robot::Chain;
 
 /// What drives the arm's joints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -330,17 +332,100 @@ impl Plant for MujocoPlant {
     /// The end-effector frame's pose after the first half of the next step ([`Data::begin_step`]),
     /// whose work the step then reuses: the truth costs no second pass of the kinematics.
     fn end_effector_pose(&mut self) -> Result<(Vector3<f64>, Matrix3<f64>), PlantError> {
-        let engine = |err: MujocoError, time: f64| PlantError::Engine {
-            time,
-            message: err.to_string(),
-        };
         let time = self.data.time();
-        self.data.begin_step().map_err(|e| engine(e, time))?;
+        self.data.begin_step().map_err(|e| engine_error(e, time))?;
         let (p, r) = self
             .data
             .frame_pose(&self.arm.end_effector)
-            .map_err(|e| engine(e, time))?;
+            .map_err(|e| engine_error(e, time))?;
         Ok((Vector3::from(p), Matrix3::from_row_slice(&r)))
+    }
+
+    fn set_state(&mut self, positions: &[f64], velocities: &[f64]) -> Result<(), PlantError> {
+        let time = self.data.time();
+        MujocoPlant::set_state(self, positions, velocities).map_err(|e| engine_error(e, time))
+    }
+
+    fn apply_joint_forces(&mut self, forces: &[f64]) {
+        MujocoPlant::apply_joint_forces(self, forces);
+    }
+
+    /// `xfrc_applied` of the end effector's body: the force, and the torque it makes about that
+    /// body's centre of mass, where MuJoCo applies it.
+    fn apply_end_effector_force(&mut self, force: Option<Vector3<f64>>) -> Result<(), PlantError> {
+        let time = self.data.time();
+        let frame = self.arm.end_effector;
+        let body = frame.body(self.data.model());
+        let wrench = match force {
+            None => [0.0; 6],
+            Some(f) => {
+                let (site, _) = self
+                    .data
+                    .frame_pose(&frame)
+                    .map_err(|e| engine_error(e, time))?;
+                let (com, _) = self
+                    .data
+                    .body_inertia_frame(body)
+                    .map_err(|e| engine_error(e, time))?;
+                let torque = (Vector3::from(site) - Vector3::from(com)).cross(&f);
+                [f.x, f.y, f.z, torque.x, torque.y, torque.z]
+            }
+        };
+        self.data.xfrc_applied_mut()[6 * body..6 * body + 6].copy_from_slice(&wrench);
+        Ok(())
+    }
+
+    /// Adds the payload's inertia to the end effector's body (`mj_setConst` moves the state,
+    /// which is kept). The model must be the plant's own (not shared).
+    fn attach_payload(&mut self, payload: &Payload) -> Result<(), PlantError> {
+        let time = self.data.time();
+        let model = self.data.model();
+        let body = self.arm.end_effector.body(model);
+        let (sp, sq) = self.arm.end_effector.pose_in_body(model);
+        let rotation = UnitQuaternion::from_quaternion(Quaternion::new(sq[0], sq[1], sq[2], sq[3]));
+        let com_body = Vector3::from(sp) + rotation * payload.com;
+        let (q, qd) = (self.positions.clone(), self.velocities.clone());
+        self.data
+            .attach_payload(body, payload.mass, com_body.into(), payload.inertia.into())
+            .and_then(|()| MujocoPlant::set_state(self, &q, &qd))
+            .map_err(|e| engine_error(e, time))
+    }
+
+    fn scene(&self) -> Scene {
+        super::scene::scene_of(self.model())
+    }
+
+    fn body_poses(&self, out: &mut Vec<BodyPose>) -> Result<(), PlantError> {
+        out.clear();
+        for body in 1..self.model().nbody() {
+            let pose = self
+                .data
+                .body_pose(body)
+                .map_err(|e| engine_error(e, self.data.time()))?;
+            out.push(pose);
+        }
+        Ok(())
+    }
+
+    fn true_parameters(&mut self, chain: &Chain) -> Result<DVector<f64>, PlantError> {
+        let time = self.data.time();
+        let (q, qd) = (self.positions.clone(), self.velocities.clone());
+        super::truth::true_parameters(self, chain)
+            .and_then(|phi| MujocoPlant::set_state(self, &q, &qd).map(|()| phi))
+            .map_err(|e| engine_error(e, time))
+    }
+
+    fn true_beta(&mut self, objective: &Objective, chain: &Chain) -> Result<f64, PlantError> {
+        let time = self.data.time();
+        super::truth::true_beta(self, objective, chain).map_err(|e| engine_error(e, time))
+    }
+}
+
+/// A MuJoCo failure at simulation time `time`, as the loop sees it.
+fn engine_error(err: MujocoError, time: f64) -> PlantError {
+    PlantError::Engine {
+        time,
+        message: err.to_string(),
     }
 }
 

@@ -1,8 +1,10 @@
 //! What a plant is, independent of any engine: the [`Plant`] trait the closed loop drives, its
-//! errors and saturation report, and the friction laws a scenario may apply to the plant only.
+//! errors and saturation report, what it shows for display ([`Scene`]), and the friction laws a scenario may apply to the plant only.
 //! `crate::mujoco` implements the trait without importing `crate::sim`, which drives it.
 
 pub mod friction;
+mod scene;
 mod traits;
 
-pub use traits::{Plant, PlantError, SaturatedJoints};
+pub use scene::{BodyPose, Scene, SceneBody, SceneGeom, SceneShape};
+pub use traits::{Payload, Plant, PlantError, SaturatedJoints};

@@ -1,8 +1,13 @@
 //! The `Plant` trait: the only way the closed loop touches the simulated robot.
 //!
-//! It knows nothing of MuJoCo; `crate::mujoco::MujocoPlant` implements it.
+//! It knows nothing of MuJoCo; `crate::mujoco::MujocoPlant` implements it, and so can any
+//! other simulator of a torque-controlled arm.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
+
+use super::scene::{BodyPose, Scene};
+use crate::control::Objective;
+use crate::robot::Chain;
 
 /// Joints whose commanded torque was clamped to its limit on the last `apply_torques`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -44,8 +49,23 @@ impl PlantError {
     }
 }
 
+/// A rigid payload welded to the end effector: its mass, its centre of mass in the end-effector
+/// frame, and its principal moments about that centre along the axes of the body carrying the
+/// frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Payload {
+    pub mass: f64,
+    pub com: Vector3<f64>,
+    pub inertia: Vector3<f64>,
+}
+
 /// A torque-controlled serial arm with `dof()` revolute joints.
-pub trait Plant {
+///
+/// The closed loop reads the state, applies torques and steps through it; the disturbances a
+/// scenario describes (payloads, end-effector forces, friction on the plant only) and the truth
+/// the verdict judges (the end-effector pose, the true parameters and β) are reached through it
+/// too. The last group is what only the harness may know: never shown to the controller.
+pub trait Plant: std::any::Any {
     /// Number of joints (= actuators).
     fn dof(&self) -> usize;
     /// Joint angles, rad.
@@ -65,7 +85,28 @@ pub trait Plant {
     fn timestep(&self) -> f64;
     /// Each joint's range [lower, upper] as the plant enforces it, rad (±∞ where unlimited).
     fn joint_limits(&self) -> &[[f64; 2]];
+    /// Sets the arm's joint angles and velocities.
+    fn set_state(&mut self, positions: &[f64], velocities: &[f64]) -> Result<(), PlantError>;
+    /// Joint torques acting besides the actuators' (plant-side friction), one per joint, held
+    /// until the next call.
+    fn apply_joint_forces(&mut self, forces: &[f64]);
+    /// An external force at the end-effector frame's origin (world axes, N), held until the next
+    /// call; `None` removes it.
+    fn apply_end_effector_force(&mut self, force: Option<Vector3<f64>>) -> Result<(), PlantError>;
+    /// Welds `payload` to the end effector from now on; the state is kept.
+    fn attach_payload(&mut self, payload: &Payload) -> Result<(), PlantError>;
+    /// The shapes of its bodies, for display (empty for a plant that shows none).
+    fn scene(&self) -> Scene;
+    /// The pose of each moving body of [`Plant::scene`] (bodies 1, 2, …) at the current state.
+    fn body_poses(&self, out: &mut Vec<BodyPose>) -> Result<(), PlantError>;
+
     /// The true end-effector pose at the current state, in the plant's world frame: what the arm
-    /// really did, which the verdict judges. Never shown to the controller.
+    /// really did, which the verdict judges.
     fn end_effector_pose(&mut self) -> Result<(Vector3<f64>, Matrix3<f64>), PlantError>;
+    /// The plant's true parameters in `chain`'s φ layout (the Lyapunov probe's φ̃ = φ − φ̂); the
+    /// state is kept.
+    fn true_parameters(&mut self, chain: &Chain) -> Result<DVector<f64>, PlantError>;
+    /// `objective`'s β as the plant's truth defines it at the current state (what the
+    /// controller's β, from its nominal model on `chain`, stands for).
+    fn true_beta(&mut self, objective: &Objective, chain: &Chain) -> Result<f64, PlantError>;
 }

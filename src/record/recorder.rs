@@ -10,7 +10,7 @@ use super::blueprint::{Contents, blueprint};
 use super::scene::{self, WORLD};
 use super::scene_columns::{Pose, SceneColumns};
 use super::series::{SeriesBuffer, TIMELINE};
-use crate::plant::Plant;
+use crate::plant::{BodyPose, Plant};
 use crate::robot::quaternion::{Quaternion, rotation_from_quaternion};
 use crate::sim::{Event, Observer, Run, RunReport, TickSample};
 
@@ -98,6 +98,8 @@ pub struct RerunRecorder {
     tick: usize,
     scene: SceneColumns,
     scene_handles: Option<SceneHandles>,
+    /// The plant's body poses of the last scene frame, in storage kept across frames.
+    body_poses: Vec<BodyPose>,
     last_tick: Option<LastTick>,
     error: Option<String>,
     /// δ̄ of the sub-task, logged beside ‖J_sN‖².
@@ -106,8 +108,8 @@ pub struct RerunRecorder {
 
 /// Handles of the scene's moving entities in [`SceneColumns`].
 struct SceneHandles {
-    /// (MuJoCo body index, handle) of every body but the world.
-    bodies: Vec<(usize, usize)>,
+    /// The handle of every body but the world, in the plant's order.
+    bodies: Vec<usize>,
     actual: usize,
     desired: usize,
     trail: usize,
@@ -172,6 +174,7 @@ impl RerunRecorder {
             tick: 0,
             scene: SceneColumns::default(),
             scene_handles: None,
+            body_poses: Vec::new(),
             last_tick: None,
             error: None,
             delta_bar: 0.0,
@@ -235,7 +238,8 @@ impl RerunRecorder {
         blueprint(contents)
             .send(rec, rerun::blueprint::BlueprintActivation::default())
             .map_err(err)?;
-        scene::log_geometry(rec, run.plant.model()).map_err(err)?;
+        let plant_scene = run.plant.scene();
+        scene::log_geometry(rec, &plant_scene).map_err(err)?;
         scene::log_desired_path(rec, &run.scenario.trajectory, run.scenario.duration)
             .map_err(err)?;
         scene::log_frame_axes(rec, &format!("{WORLD}/ee/actual")).map_err(err)?;
@@ -383,11 +387,10 @@ impl RerunRecorder {
             .map_or(1, |rate| ((1.0 / (rate * dt)).round() as usize).max(1));
         let trail_length =
             ((TRAIL_SECONDS * run.scenario.record.scene_rate).round() as usize).max(2);
-        let model = run.plant.model();
         let scene = &mut self.scene;
         self.scene_handles = Some(SceneHandles {
-            bodies: (1..model.nbody())
-                .map(|body| (body, scene.add_pose(scene::body_entity(model, body))))
+            bodies: (1..plant_scene.bodies.len())
+                .map(|body| scene.add_pose(scene::body_entity(&plant_scene, body)))
                 .collect(),
             actual: scene.add_pose(format!("{WORLD}/ee/actual")),
             desired: scene.add_pose(format!("{WORLD}/ee/desired")),
@@ -471,20 +474,17 @@ impl RerunRecorder {
         b.maybe_flush(&self.rec).map_err(|e| e.to_string())
     }
 
-    fn record_scene(
-        &mut self,
-        time: f64,
-        plant: &crate::mujoco::MujocoPlant,
-    ) -> Result<(), String> {
+    fn record_scene(&mut self, time: f64, plant: &dyn Plant) -> Result<(), String> {
         let Some(h) = &self.scene_handles else {
             return Ok(());
         };
-        let data = plant.data();
-        for &(body, handle) in &h.bodies {
-            let (p, r) = data.body_pose(body).map_err(|e| e.to_string())?;
+        plant
+            .body_poses(&mut self.body_poses)
+            .map_err(|e| e.to_string())?;
+        for (&handle, (p, r)) in h.bodies.iter().zip(&self.body_poses) {
             let translation = [p[0] as f32, p[1] as f32, p[2] as f32];
             self.scene
-                .pose(handle, time, (translation, scene::column_major(&r)));
+                .pose(handle, time, (translation, scene::column_major(r)));
         }
         if let Some(last) = &self.last_tick {
             let pose = |p: &Vector3<f64>, r: &Matrix3<f64>| -> Pose {
@@ -525,7 +525,7 @@ impl Observer for RerunRecorder {
         self.attempt(|s| s.record_tick(sample));
     }
 
-    fn scene(&mut self, time: f64, plant: &crate::mujoco::MujocoPlant) {
+    fn scene(&mut self, time: f64, plant: &dyn Plant) {
         self.attempt(|s| s.record_scene(time, plant));
     }
 

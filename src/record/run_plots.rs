@@ -4,7 +4,6 @@
 use std::path::Path;
 
 use super::plots::{Figure, FigureFiles, Line, write_figure};
-use crate::plant::Plant;
 use crate::sim::{Observer, Run, TickSample};
 
 /// Control ticks per kept sample (200 Hz at 1 kHz).

@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::run::{Observer, Run, TickSample};
-use crate::plant::{Plant, PlantError};
+use crate::plant::PlantError;
 use crate::trajectory::DesiredState;
 
 /// What one closed-loop pass saw at each tick: the controller's input and the torque applied.

@@ -14,7 +14,6 @@ mod run;
 pub mod sample;
 mod setup;
 pub mod sigma;
-mod truth;
 
 pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};
 pub use run::{Observer, Run, SetupError, TickSample};

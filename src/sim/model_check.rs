@@ -13,7 +13,7 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
-use super::truth::world_inertia;
+use crate::mujoco::world_inertia;
 use crate::mujoco::{
     Arm, Data, EndEffector, EndEffectorName, Model, MujocoError, ObjectKind, actuator_name,
 };

@@ -5,21 +5,20 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Vector3};
 
 use super::limits::LimitMonitor;
 use super::measurement::Measurement;
 use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::sigma::SigmaMonitor;
-use super::truth::{true_beta, true_parameters};
 use crate::control::subtask::joint_limit_margin;
 use crate::control::{
     AutoGains, Controller, LyapunovTerms, PoseErrorTracker, SampledDataCheck, TickOutput,
 };
-use crate::mujoco::{EndEffector, MujocoError, MujocoPlant};
+use crate::mujoco::MujocoError;
 use crate::plant::friction::FrictionLaw;
-use crate::plant::{Plant, PlantError};
+use crate::plant::{Payload, Plant, PlantError};
 use crate::robot::RobotModelError;
 use crate::scenario::{Disturbance, Scenario, ScenarioError};
 use crate::trajectory::DesiredState;
@@ -33,6 +32,8 @@ pub enum SetupError {
     Plant(#[from] MujocoError),
     #[error(transparent)]
     Robot(#[from] RobotModelError),
+    #[error("setting up the plant: {0}")]
+    PlantState(#[from] PlantError),
 }
 
 /// One control tick, as observers see it.
@@ -73,8 +74,8 @@ pub trait Observer {
     fn uses_sigma_min(&self) -> bool {
         false
     }
-    /// At the scene rate: the plant's state for 3D display.
-    fn scene(&mut self, _time: f64, _plant: &MujocoPlant) {}
+    /// At the scene rate: the plant, for 3D display ([`Plant::scene`], [`Plant::body_poses`]).
+    fn scene(&mut self, _time: f64, _plant: &dyn Plant) {}
     fn event(&mut self, _time: f64, _event: &Event) {}
     /// After the last tick.
     fn finish(&mut self, _report: &RunReport) {}
@@ -83,12 +84,10 @@ pub trait Observer {
 /// A scenario with its plant and controller built, ready to run.
 pub struct Run {
     pub scenario: Scenario,
-    pub plant: MujocoPlant,
+    pub plant: Box<dyn Plant>,
     pub controller: Box<dyn Controller>,
     /// The plant's true φ, for the Lyapunov probe only.
     pub true_phi: DVector<f64>,
-    /// The plant's end-effector frame (site or body; the true end-effector frame).
-    pub end_effector: EndEffector,
     /// Friction applied to the plant as joint torques, if the scenario has any.
     pub friction: Option<FrictionLaw>,
     /// The friction torque on each arm joint over the last physics step.
@@ -112,54 +111,11 @@ pub struct Run {
 }
 
 impl Run {
-    /// Welds a payload (centre of mass in the end-effector frame, principal moments along the axes
-    /// of the body carrying that frame) to that body, and updates the probe's true φ.
-    fn attach_payload(
-        &mut self,
-        mass: f64,
-        com: &Vector3<f64>,
-        inertia: &Vector3<f64>,
-    ) -> Result<(), MujocoError> {
-        let model = self.plant.model().clone();
-        let body = self.end_effector.body(&model);
-        let (sp, sq) = self.end_effector.pose_in_body(&model);
-        let rotation = UnitQuaternion::from_quaternion(Quaternion::new(sq[0], sq[1], sq[2], sq[3]));
-        let com_body = Vector3::from(sp) + rotation * com;
-        drop(model);
-        // mj_setConst and the truth computation both move the state: keep it.
-        let (q, qd) = (
-            self.plant.positions().to_vec(),
-            self.plant.velocities().to_vec(),
-        );
-        self.plant
-            .data_mut()
-            .attach_payload(body, mass, com_body.into(), (*inertia).into())?;
-        self.true_phi = true_parameters(&mut self.plant, self.controller.chain())?;
-        self.plant.set_state(&q, &qd)
-    }
-
-    /// Sets (or clears) the external force at the end-effector frame: force and the torque it
-    /// makes about that body's centre of mass, where MuJoCo applies `xfrc_applied`.
-    fn apply_pulse(&mut self, force: Option<Vector3<f64>>) {
-        let body = self.end_effector.body(self.plant.model());
-        let frame = self.end_effector;
-        let data = self.plant.data_mut();
-        let wrench = match force {
-            None => [0.0; 6],
-            Some(f) => {
-                let site = data
-                    .frame_pose(&frame)
-                    .map(|(p, _)| Vector3::from(p))
-                    .unwrap_or_default();
-                let com = data
-                    .body_inertia_frame(body)
-                    .map(|(c, _)| Vector3::from(c))
-                    .unwrap_or_default();
-                let torque = (site - com).cross(&f);
-                [f.x, f.y, f.z, torque.x, torque.y, torque.z]
-            }
-        };
-        data.xfrc_applied_mut()[6 * body..6 * body + 6].copy_from_slice(&wrench);
+    /// Welds a payload to the end effector and updates the probe's true φ.
+    fn attach_payload(&mut self, payload: &Payload) -> Result<(), PlantError> {
+        self.plant.attach_payload(payload)?;
+        self.true_phi = self.plant.true_parameters(self.controller.chain())?;
+        Ok(())
     }
 
     /// The force the pulses apply over the physics step [now, now + h): each pulse's force times
@@ -208,10 +164,18 @@ impl Run {
     /// where MuJoCo fails).
     fn true_beta(&mut self) -> f64 {
         match self.controller.sub_task() {
-            Some(task) => true_beta(&mut self.plant, &task.objective, self.controller.chain())
+            Some(task) => self
+                .plant
+                .true_beta(&task.objective, self.controller.chain())
                 .unwrap_or(f64::NAN),
             None => f64::NAN,
         }
+    }
+
+    /// The plant as its own type (`None` if it is another), for what only that engine offers
+    /// (a test reading MuJoCo's model, say).
+    pub fn plant_as<P: Plant>(&self) -> Option<&P> {
+        (self.plant.as_ref() as &dyn std::any::Any).downcast_ref::<P>()
     }
 
     /// The physics steps the run takes to its end: its work, before it starts.
@@ -371,7 +335,12 @@ impl Run {
                     && !payload_attached[i]
                 {
                     payload_attached[i] = true;
-                    if let Err(err) = self.attach_payload(*mass, com, inertia) {
+                    let payload = Payload {
+                        mass: *mass,
+                        com: *com,
+                        inertia: *inertia,
+                    };
+                    if let Err(err) = self.attach_payload(&payload) {
                         end = RunEnd::Diverged {
                             time: t,
                             reason: format!("payload: {err}"),
@@ -522,7 +491,7 @@ impl Run {
                 }
                 o.tick(&sample);
                 if k.is_multiple_of(scene_every) {
-                    o.scene(t, &self.plant);
+                    o.scene(t, self.plant.as_ref());
                 }
             }
             for step in 0..self.steps_per_tick {
@@ -535,7 +504,10 @@ impl Run {
                 }
                 let now = self.plant.time();
                 let force = self.pulse_force(now, &mut pulse_started, observers);
-                self.apply_pulse(force);
+                if let Err(err) = self.plant.apply_end_effector_force(force) {
+                    end = plant_end(t, err);
+                    break 'ticks;
+                }
                 if let Some(law) = &self.friction {
                     law.applied(self.plant.velocities(), &mut self.friction_torque);
                     self.plant.apply_joint_forces(&self.friction_torque);
@@ -548,7 +520,7 @@ impl Run {
         }
         if end == RunEnd::Completed {
             for o in observers.iter_mut() {
-                o.scene(self.plant.time(), &self.plant);
+                o.scene(self.plant.time(), self.plant.as_ref());
             }
         }
         let wall_time = wall.elapsed().as_secs_f64();

@@ -6,283 +6,40 @@ use super::measurement::Measurement;
 use super::model_check::{arm_deviation, random_configurations};
 use super::run::{Run, SetupError};
 use super::sample::{SampleParameters, perturb_model, perturb_scenario};
-use super::truth::true_parameters;
 use crate::control::kinds::{ControllerContext, per_joint};
 use crate::control::{Controller, PoseErrorTracker};
 use crate::models::{ModelSource, PANDA_URDF};
 use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
+use crate::plant::Plant;
 use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{Disturbance, Scenario, ScenarioError, TorqueLimitSource, TrajectoryOrigin};
 
 impl Run {
     /// Loads the models, applies the plant overrides, places the arm and builds the controller.
     pub fn prepare(mut scenario: Scenario) -> Result<Self, SetupError> {
-        // Loading errors name the scenario's key and line as well as the model file.
-        let chain = scenario
-            .controller
-            .urdf
-            .load_urdf(
-                scenario.controller.tip.as_deref(),
-                &scenario.controller.lock,
-            )
-            .map_err(|e| {
-                let key = match e {
-                    RobotModelError::Lock { .. } => "controller.lock",
-                    _ => "controller.urdf",
-                };
-                scenario.error_at(key, e.to_string())
-            })?;
-        let mut chain = chain;
-        if let Some((rotation, translation)) = &scenario.controller.base {
-            chain.place_base(rotation, translation);
-        }
-        let n = chain.dof();
+        let chain = controller_chain(&scenario)?;
         // A campaign's sample: its draws, applied to the scenario now and to the model below.
         let mut sample_parameters = SampleParameters::new();
         let sample = scenario.randomize.clone().zip(scenario.sample);
         if let Some((randomization, k)) = &sample {
-            perturb_scenario(&mut scenario, randomization, *k, n, &mut sample_parameters)?;
+            perturb_scenario(
+                &mut scenario,
+                randomization,
+                *k,
+                chain.dof(),
+                &mut sample_parameters,
+            )?;
         }
         let scenario = scenario;
-        let each_joint = |key: &str, values: &[f64]| per_joint(&scenario, n, key, values);
-
-        let source = &scenario.plant.model;
-        let mut model = match scenario.plant.integrator {
-            None => source.load_mjcf(),
-            Some(integrator) => source.load_mjcf_with_integrator(integrator),
-        }
-        .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
-        let plant_notes: Vec<String> = model
-            .notes()
-            .iter()
-            .map(|note| format!("plant {}: {note}", model.source_name()))
-            .collect();
-        let ee_key = match scenario.plant.end_effector {
-            EndEffectorName::Body(_) => "plant.body",
-            _ => "plant.site",
-        };
-        let arm = EndEffector::resolve(&model, &scenario.plant.end_effector)
-            .and_then(|ee| Arm::of(&model, ee))
-            .map_err(|why| scenario.error_at(ee_key, format!("{}: {why}", model.source_name())))?;
-        if arm.dof() != n {
-            return Err(scenario
-                .error_at(
-                    "plant.model",
-                    format!(
-                        "{} has {} arm joints from the world to its {}; the URDF chain has {n}",
-                        model.source_name(),
-                        arm.dof(),
-                        arm.end_effector.describe(&model)
-                    ),
-                )
-                .into());
-        }
-        if let Some(timestep) = scenario.plant.timestep {
-            model.set_timestep(timestep);
-        }
-        let overrides = &scenario.plant.overrides;
-        for (key, values, target) in [
-            ("plant.damping", &overrides.damping, DofArray::Damping),
-            (
-                "plant.frictionloss",
-                &overrides.frictionloss,
-                DofArray::Frictionloss,
-            ),
-            ("plant.armature", &overrides.armature, DofArray::Armature),
-        ] {
-            if let Some(v) = values {
-                let values = each_joint(key, v)?;
-                let all = match target {
-                    DofArray::Damping => model.dof_damping_mut(),
-                    DofArray::Frictionloss => model.dof_frictionloss_mut(),
-                    DofArray::Armature => model.dof_armature_mut(),
-                };
-                for (&dof, &x) in arm.dofs.iter().zip(&values) {
-                    all[dof] = x;
-                }
-            }
-        }
-        let inertias_changed = match &sample {
-            Some((randomization, k)) => {
-                perturb_model(&mut model, &arm, randomization, *k, &mut sample_parameters)
-            }
-            None => false,
-        };
-        let friction = scenario.plant.friction.clone();
-        if let Some(law) = &friction {
-            law.check_size(n)
-                .map_err(|why| scenario.error_at("plant.friction", why))?;
-        }
-        // At most one measurement disturbance (the scenario loader checks); its bias per joint.
-        let measurement = scenario
-            .disturbances
-            .iter()
-            .enumerate()
-            .find_map(|(i, d)| match d {
-                Disturbance::Measurement {
-                    noise_q,
-                    noise_qd,
-                    bias_q,
-                    delay_ticks,
-                    seed,
-                } => Some((i, *noise_q, *noise_qd, bias_q, *delay_ticks, *seed)),
-                _ => None,
-            })
-            .map(|(i, noise_q, noise_qd, bias, delay_ticks, seed)| {
-                let bias = match bias {
-                    Some(b) => each_joint(&format!("disturbance[{i}]"), b)?,
-                    None => vec![0.0; n],
-                };
-                Ok::<_, ScenarioError>(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
-            })
-            .transpose()?;
-        let timestep = model.timestep();
-        let torque_limits = match &scenario.plant.torque_limits {
-            None => None,
-            Some(TorqueLimitSource::Urdf) => {
-                let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
-                if let Some(j) = efforts.iter().position(|e| !e.is_finite()) {
-                    return Err(scenario
-                        .error_at(
-                            "plant.torque_limits",
-                            format!(
-                                "the URDF gives joint {} no effort limit; give the limits in N·m",
-                                chain.joints()[j].name
-                            ),
-                        )
-                        .into());
-                }
-                Some(efforts)
-            }
-            Some(TorqueLimitSource::Values(values)) => {
-                Some(each_joint("plant.torque_limits", values)?)
-            }
-        };
-        let options = PlantOptions {
-            end_effector: scenario.plant.end_effector.clone(),
-            actuators: scenario.plant.actuators,
-            torque_limits,
-        };
-        let mut plant = MujocoPlant::with_options(model, &options)?;
-        if inertias_changed {
-            plant.data_mut().recompute_constants()?;
-        }
-        let end_effector = plant.arm().end_effector;
-        if let Some(key) = &scenario.initial.keyframe {
-            plant
-                .reset_to_keyframe(key)
-                .map_err(|e| scenario.error_at("initial.keyframe", e.to_string()))?;
-        }
-        for (actuator, &value) in &scenario.plant.ctrl {
-            plant
-                .set_other_control(actuator, value)
-                .map_err(|e| scenario.error_at("plant.ctrl", e.to_string()))?;
-        }
-
-        let ratio = 1.0 / (scenario.controller.rate * timestep);
-        let steps_per_tick = ratio.round() as usize;
-        if steps_per_tick == 0 || (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(scenario
-                .error_at(
-                    "controller.rate",
-                    format!(
-                        "the control period {:.6} s must be a whole number of physics steps (the \
-                         plant's timestep is {timestep} s): set [plant] timestep to a divisor of \
-                         it (e.g. {:.6}), or another rate",
-                        1.0 / scenario.controller.rate,
-                        1.0 / scenario.controller.rate
-                    ),
-                )
-                .into());
-        }
-
-        // Place the arm: from initial.q, else from the keyframe's arm angles.
-        let initial = &scenario.initial;
-        let (seed, seed_key) = match (&initial.q, &initial.keyframe) {
-            (Some(q), _) => (q.clone(), "initial.q"),
-            (None, Some(key)) => (
-                plant.keyframe_arm_positions(key).unwrap_or_default(),
-                "initial.keyframe",
-            ),
-            (None, None) => return Err(scenario.error_at("initial.q", "is required").into()),
-        };
-        if seed.len() != n {
-            return Err(scenario
-                .error_at(
-                    seed_key,
-                    format!("has {} angles; the arm has {n} joints", seed.len()),
-                )
-                .into());
-        }
-        let qd0 = initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
-        if qd0.len() != n {
-            return Err(scenario
-                .error_at(
-                    "initial.qd",
-                    format!("has {} velocities; the arm has {n} joints", qd0.len()),
-                )
-                .into());
-        }
-        // A trajectory written from the start pose is anchored at the start configuration's
-        // end-effector pose, before anything samples it.
-        let trajectory = match scenario.trajectory_origin {
-            TrajectoryOrigin::World => scenario.trajectory.clone(),
-            TrajectoryOrigin::Start => {
-                let at_start = chain.kinematics(&seed);
-                scenario
-                    .trajectory
-                    .clone()
-                    .from_origin(at_start.tip_position, at_start.tip_rotation)
-            }
-        };
-        let start = trajectory.sample(0.0);
-        let q0 = match &initial.offset {
-            None => seed.clone(),
-            Some(offset) => {
-                let target_p = start.position + offset.position;
-                let target_r = offset.rotation * start.rotation;
-                let (q, ep, er) = solve_pose(&chain, &seed, &target_p, &target_r);
-                if !(ep <= 1e-6 && er <= 1e-6) {
-                    return Err(scenario
-                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from {seed_key} (IK left {ep:.2e} m, {er:.2e} rad)"))
-                        .into());
-                }
-                q
-            }
-        };
-        for (j, (&q, joint)) in q0.iter().zip(chain.joints()).enumerate() {
-            if q < joint.lower || q > joint.upper {
-                return Err(scenario
-                    .error_at(
-                        seed_key,
-                        format!(
-                            "joint {} starts at {q:.4} rad, outside [{}, {}]",
-                            j + 1,
-                            joint.lower,
-                            joint.upper
-                        ),
-                    )
-                    .into());
-            }
-        }
-        let kin = chain.kinematics(&q0);
-        let initial_position_error = (start.position - kin.tip_position).norm();
-        let initial_orientation_error = nalgebra::Rotation3::from_matrix_unchecked(
-            start.rotation.transpose() * kin.tip_rotation,
-        )
-        .angle();
-
-        check_pair(&scenario, &mut plant, &chain, &q0)?;
-        let true_phi = true_parameters(&mut plant, &chain)?;
-        plant.set_state(&q0, &qd0)?;
-        let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
-        let mut scenario = scenario;
-        scenario.trajectory = trajectory;
-        let controller = build_controller(&scenario, chain, &q0)?;
-        let auto_gains = controller.derived_gains().cloned();
-        let period = steps_per_tick as f64 * timestep;
-        let sampled_data = controller.sampled_data(&q0, period);
-        let mut warnings = plant_notes;
+        let (mut plant, mut warnings) =
+            mujoco_plant(&scenario, &chain, sample.as_ref(), &mut sample_parameters)?;
+        let keyframe_seed = scenario
+            .initial
+            .keyframe
+            .as_ref()
+            .map(|key| plant.keyframe_arm_positions(key).unwrap_or_default());
+        let start = StartPose::solve(&scenario, &chain, keyframe_seed, Plant::timestep(&plant))?;
+        check_pair(&scenario, &mut plant, &chain, &start.q)?;
         if same_urdf(&scenario.plant.model, &scenario.controller.urdf) {
             warnings.push(
                 "the plant is compiled from the controller's own URDF: it differs from the \
@@ -291,6 +48,71 @@ impl Run {
                     .to_string(),
             );
         }
+        Self::assemble(
+            scenario,
+            Box::new(plant),
+            chain,
+            start,
+            sample_parameters,
+            warnings,
+        )
+    }
+
+    /// The run of `scenario` on a plant of the caller's (any [`Plant`]). The plant is taken as
+    /// it is: `[plant]` keys and `[randomize]` draws are MuJoCo's ([`Run::prepare`]) and do not
+    /// apply; the controller, the start, the trajectory, the disturbances and the criteria are
+    /// the scenario's.
+    pub fn on_plant(scenario: Scenario, plant: Box<dyn Plant>) -> Result<Self, SetupError> {
+        let chain = controller_chain(&scenario)?;
+        if plant.dof() != chain.dof() {
+            return Err(scenario
+                .error_at(
+                    "controller.urdf",
+                    format!(
+                        "the plant has {} joints; the URDF chain has {}",
+                        plant.dof(),
+                        chain.dof()
+                    ),
+                )
+                .into());
+        }
+        let start = StartPose::solve(&scenario, &chain, None, plant.timestep())?;
+        Self::assemble(
+            scenario,
+            plant,
+            chain,
+            start,
+            SampleParameters::new(),
+            Vec::new(),
+        )
+    }
+
+    /// The plant-free rest of the set-up: the disturbances checked against the arm, the plant
+    /// placed at the start with its truth read, and the controller built and checked against
+    /// the rate.
+    fn assemble(
+        mut scenario: Scenario,
+        mut plant: Box<dyn Plant>,
+        chain: Chain,
+        start: StartPose,
+        sample_parameters: SampleParameters,
+        mut warnings: Vec<String>,
+    ) -> Result<Self, SetupError> {
+        let n = chain.dof();
+        let friction = scenario.plant.friction.clone();
+        if let Some(law) = &friction {
+            law.check_size(n)
+                .map_err(|why| scenario.error_at("plant.friction", why))?;
+        }
+        let measurement = measurement(&scenario, n)?;
+        let true_phi = plant.true_parameters(&chain)?;
+        plant.set_state(&start.q, &start.qd)?;
+        let velocity_limits = chain.joints().iter().map(|j| j.velocity_limit).collect();
+        scenario.trajectory = start.trajectory;
+        let controller = build_controller(&scenario, chain, &start.q)?;
+        let auto_gains = controller.derived_gains().cloned();
+        let period = start.steps_per_tick as f64 * plant.timestep();
+        let sampled_data = controller.sampled_data(&start.q, period);
         if let Some(check) = sampled_data.as_ref().filter(|c| !c.passes()) {
             let text = check.describe(scenario.controller.rate);
             if !scenario.force {
@@ -308,19 +130,300 @@ impl Run {
             plant,
             controller,
             true_phi,
-            end_effector,
             friction,
             friction_torque: vec![0.0; n],
             sample_parameters,
             truth: PoseErrorTracker::default(),
             measurement,
-            steps_per_tick,
+            steps_per_tick: start.steps_per_tick,
             velocity_limits,
-            initial_position_error,
-            initial_orientation_error,
+            initial_position_error: start.position_error,
+            initial_orientation_error: start.orientation_error,
             sampled_data,
             auto_gains,
             warnings,
+        })
+    }
+}
+
+/// The controller's URDF chain, placed at `[controller] base`; loading errors name the
+/// scenario's key and line as well as the model file.
+fn controller_chain(scenario: &Scenario) -> Result<Chain, SetupError> {
+    let mut chain = scenario
+        .controller
+        .urdf
+        .load_urdf(
+            scenario.controller.tip.as_deref(),
+            &scenario.controller.lock,
+        )
+        .map_err(|e| {
+            let key = match e {
+                RobotModelError::Lock { .. } => "controller.lock",
+                _ => "controller.urdf",
+            };
+            scenario.error_at(key, e.to_string())
+        })?;
+    if let Some((rotation, translation)) = &scenario.controller.base {
+        chain.place_base(rotation, translation);
+    }
+    Ok(chain)
+}
+
+/// The MuJoCo plant of `[plant]`: the MJCF with its overrides and a campaign sample's draws,
+/// placed at its keyframe, with what loading it noted.
+fn mujoco_plant(
+    scenario: &Scenario,
+    chain: &Chain,
+    sample: Option<&(crate::scenario::Randomization, usize)>,
+    sample_parameters: &mut SampleParameters,
+) -> Result<(MujocoPlant, Vec<String>), SetupError> {
+    let n = chain.dof();
+    let each_joint = |key: &str, values: &[f64]| per_joint(scenario, n, key, values);
+    let source = &scenario.plant.model;
+    let mut model = match scenario.plant.integrator {
+        None => source.load_mjcf(),
+        Some(integrator) => source.load_mjcf_with_integrator(integrator),
+    }
+    .map_err(|e| scenario.error_at("plant.model", e.to_string()))?;
+    let notes: Vec<String> = model
+        .notes()
+        .iter()
+        .map(|note| format!("plant {}: {note}", model.source_name()))
+        .collect();
+    let ee_key = match scenario.plant.end_effector {
+        EndEffectorName::Body(_) => "plant.body",
+        _ => "plant.site",
+    };
+    let arm = EndEffector::resolve(&model, &scenario.plant.end_effector)
+        .and_then(|ee| Arm::of(&model, ee))
+        .map_err(|why| scenario.error_at(ee_key, format!("{}: {why}", model.source_name())))?;
+    if arm.dof() != n {
+        return Err(scenario
+            .error_at(
+                "plant.model",
+                format!(
+                    "{} has {} arm joints from the world to its {}; the URDF chain has {n}",
+                    model.source_name(),
+                    arm.dof(),
+                    arm.end_effector.describe(&model)
+                ),
+            )
+            .into());
+    }
+    if let Some(timestep) = scenario.plant.timestep {
+        model.set_timestep(timestep);
+    }
+    let overrides = &scenario.plant.overrides;
+    for (key, values, target) in [
+        ("plant.damping", &overrides.damping, DofArray::Damping),
+        (
+            "plant.frictionloss",
+            &overrides.frictionloss,
+            DofArray::Frictionloss,
+        ),
+        ("plant.armature", &overrides.armature, DofArray::Armature),
+    ] {
+        if let Some(v) = values {
+            let values = each_joint(key, v)?;
+            let all = match target {
+                DofArray::Damping => model.dof_damping_mut(),
+                DofArray::Frictionloss => model.dof_frictionloss_mut(),
+                DofArray::Armature => model.dof_armature_mut(),
+            };
+            for (&dof, &x) in arm.dofs.iter().zip(&values) {
+                all[dof] = x;
+            }
+        }
+    }
+    let inertias_changed = match sample {
+        Some((randomization, k)) => {
+            perturb_model(&mut model, &arm, randomization, *k, sample_parameters)
+        }
+        None => false,
+    };
+    let torque_limits = match &scenario.plant.torque_limits {
+        None => None,
+        Some(TorqueLimitSource::Urdf) => {
+            let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
+            if let Some(j) = efforts.iter().position(|e| !e.is_finite()) {
+                return Err(scenario
+                    .error_at(
+                        "plant.torque_limits",
+                        format!(
+                            "the URDF gives joint {} no effort limit; give the limits in N·m",
+                            chain.joints()[j].name
+                        ),
+                    )
+                    .into());
+            }
+            Some(efforts)
+        }
+        Some(TorqueLimitSource::Values(values)) => Some(each_joint("plant.torque_limits", values)?),
+    };
+    let options = PlantOptions {
+        end_effector: scenario.plant.end_effector.clone(),
+        actuators: scenario.plant.actuators,
+        torque_limits,
+    };
+    let mut plant = MujocoPlant::with_options(model, &options)?;
+    if inertias_changed {
+        plant.data_mut().recompute_constants()?;
+    }
+    if let Some(key) = &scenario.initial.keyframe {
+        plant
+            .reset_to_keyframe(key)
+            .map_err(|e| scenario.error_at("initial.keyframe", e.to_string()))?;
+    }
+    for (actuator, &value) in &scenario.plant.ctrl {
+        plant
+            .set_other_control(actuator, value)
+            .map_err(|e| scenario.error_at("plant.ctrl", e.to_string()))?;
+    }
+    Ok((plant, notes))
+}
+
+/// At most one measurement disturbance (the scenario loader checks), with its bias per joint.
+fn measurement(scenario: &Scenario, n: usize) -> Result<Option<Measurement>, ScenarioError> {
+    scenario
+        .disturbances
+        .iter()
+        .enumerate()
+        .find_map(|(i, d)| match d {
+            Disturbance::Measurement {
+                noise_q,
+                noise_qd,
+                bias_q,
+                delay_ticks,
+                seed,
+            } => Some((i, *noise_q, *noise_qd, bias_q, *delay_ticks, *seed)),
+            _ => None,
+        })
+        .map(|(i, noise_q, noise_qd, bias, delay_ticks, seed)| {
+            let bias = match bias {
+                Some(b) => per_joint(scenario, n, &format!("disturbance[{i}]"), b)?,
+                None => vec![0.0; n],
+            };
+            Ok(Measurement::new(noise_q, noise_qd, bias, delay_ticks, seed))
+        })
+        .transpose()
+}
+
+/// Where and how the run starts, from `[initial]` and the trajectory: plant-free.
+struct StartPose {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// The trajectory, anchored at the start pose when its origin is the start.
+    trajectory: crate::trajectory::Trajectory,
+    steps_per_tick: usize,
+    position_error: f64,
+    orientation_error: f64,
+}
+
+impl StartPose {
+    /// `[initial] q` (else `keyframe_seed`, the keyframe's arm angles), moved onto the offset
+    /// start pose by inverse kinematics when `[initial]` gives an offset; the control period in
+    /// physics steps of `timestep`.
+    fn solve(
+        scenario: &Scenario,
+        chain: &Chain,
+        keyframe_seed: Option<Vec<f64>>,
+        timestep: f64,
+    ) -> Result<Self, SetupError> {
+        let n = chain.dof();
+        let ratio = 1.0 / (scenario.controller.rate * timestep);
+        let steps_per_tick = ratio.round() as usize;
+        if steps_per_tick == 0 || (ratio - ratio.round()).abs() > 1e-6 {
+            return Err(scenario
+                .error_at(
+                    "controller.rate",
+                    format!(
+                        "the control period {:.6} s must be a whole number of physics steps (the \
+                         plant's timestep is {timestep} s): set [plant] timestep to a divisor of \
+                         it (e.g. {:.6}), or another rate",
+                        1.0 / scenario.controller.rate,
+                        1.0 / scenario.controller.rate
+                    ),
+                )
+                .into());
+        }
+        let initial = &scenario.initial;
+        let (seed, seed_key) = match (&initial.q, keyframe_seed) {
+            (Some(q), _) => (q.clone(), "initial.q"),
+            (None, Some(seed)) => (seed, "initial.keyframe"),
+            (None, None) => return Err(scenario.error_at("initial.q", "is required").into()),
+        };
+        if seed.len() != n {
+            return Err(scenario
+                .error_at(
+                    seed_key,
+                    format!("has {} angles; the arm has {n} joints", seed.len()),
+                )
+                .into());
+        }
+        let qd = initial.qd.clone().unwrap_or_else(|| vec![0.0; n]);
+        if qd.len() != n {
+            return Err(scenario
+                .error_at(
+                    "initial.qd",
+                    format!("has {} velocities; the arm has {n} joints", qd.len()),
+                )
+                .into());
+        }
+        // A trajectory written from the start pose is anchored at the start configuration's
+        // end-effector pose, before anything samples it.
+        let trajectory = match scenario.trajectory_origin {
+            TrajectoryOrigin::World => scenario.trajectory.clone(),
+            TrajectoryOrigin::Start => {
+                let at_start = chain.kinematics(&seed);
+                scenario
+                    .trajectory
+                    .clone()
+                    .from_origin(at_start.tip_position, at_start.tip_rotation)
+            }
+        };
+        let desired = trajectory.sample(0.0);
+        let q = match &initial.offset {
+            None => seed.clone(),
+            Some(offset) => {
+                let target_p = desired.position + offset.position;
+                let target_r = offset.rotation * desired.rotation;
+                let (q, ep, er) = solve_pose(chain, &seed, &target_p, &target_r);
+                if !(ep <= 1e-6 && er <= 1e-6) {
+                    return Err(scenario
+                        .error_at("initial.offset_position", format!("the offset start pose is out of reach from {seed_key} (IK left {ep:.2e} m, {er:.2e} rad)"))
+                        .into());
+                }
+                q
+            }
+        };
+        for (j, (&angle, joint)) in q.iter().zip(chain.joints()).enumerate() {
+            if angle < joint.lower || angle > joint.upper {
+                return Err(scenario
+                    .error_at(
+                        seed_key,
+                        format!(
+                            "joint {} starts at {angle:.4} rad, outside [{}, {}]",
+                            j + 1,
+                            joint.lower,
+                            joint.upper
+                        ),
+                    )
+                    .into());
+            }
+        }
+        let kin = chain.kinematics(&q);
+        let position_error = (desired.position - kin.tip_position).norm();
+        let orientation_error = nalgebra::Rotation3::from_matrix_unchecked(
+            desired.rotation.transpose() * kin.tip_rotation,
+        )
+        .angle();
+        Ok(Self {
+            q,
+            qd,
+            trajectory,
+            steps_per_tick,
+            position_error,
+            orientation_error,
         })
     }
 }

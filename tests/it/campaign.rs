@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use mjharness::campaign::stats::{clopper_pearson, incomplete_beta, quantile};
+use mjharness::mujoco::MujocoPlant;
 use mjharness::scenario::{Distribution, Quantity, load_scenario_str};
 use mjharness::sim::Run;
 
@@ -128,8 +129,14 @@ fn a_samples_draws_depend_on_seed_and_index_only_and_reach_the_plant() {
             "link {j}: {m} vs {m0} × {f}"
         );
     }
-    let loss = five.plant.model().dof_frictionloss().to_vec();
-    let loss0 = nominal.plant.model().dof_frictionloss().to_vec();
+    let frictionloss = |run: &Run| {
+        run.plant_as::<MujocoPlant>()
+            .expect("a MuJoCo plant")
+            .model()
+            .dof_frictionloss()
+            .to_vec()
+    };
+    let (loss, loss0) = (frictionloss(&five), frictionloss(&nominal));
     for ((l, l0), f) in loss
         .iter()
         .zip(&loss0)

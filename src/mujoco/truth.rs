@@ -4,8 +4,8 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::{Data, MujocoError, MujocoPlant};
 use crate::control::Objective;
-use crate::mujoco::{Data, MujocoError, MujocoPlant};
 use crate::plant::Plant;
 use crate::robot::Chain;
 use crate::robot::parameters::{self, RigidInertia};
@@ -48,7 +48,7 @@ pub fn true_parameters(
 
 /// A MuJoCo body's inertia in the world frame, from the last kinematics pass: its mass, centre of
 /// mass, and principal moments turned by its principal axes.
-pub(super) fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, MujocoError> {
+pub fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, MujocoError> {
     let model = data.model();
     let (com, frame) = data.body_inertia_frame(body)?;
     let frame = Matrix3::from_row_slice(&frame);
