@@ -9,6 +9,7 @@ pub mod lyapunov;
 mod measurement;
 pub mod metrics;
 pub mod model_check;
+mod monitors;
 mod outcome;
 mod run;
 pub mod sample;

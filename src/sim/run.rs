@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use nalgebra::{DVector, Vector3};
 
-use super::limits::LimitMonitor;
 use super::measurement::Measurement;
 use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
+use super::monitors::{Monitor, TickView, monitors_for};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::sigma::SigmaMonitor;
 use crate::control::subtask::joint_limit_margin;
@@ -247,7 +247,8 @@ impl Run {
         })
     }
 
-    /// Runs to the scenario's duration, or until divergence, a singular Jacobian or `cancel`.
+    /// Runs to the scenario's duration, or until divergence, a singular Jacobian or `cancel`:
+    /// each control tick is sense → control → judge → actuate → observe → step.
     pub fn execute(
         mut self,
         observers: &mut [&mut dyn Observer],
@@ -256,9 +257,28 @@ impl Run {
         for o in observers.iter_mut() {
             o.start(&self);
         }
+        let mut state = self.begin(observers);
+        let wall = Instant::now();
+        let mut end = RunEnd::Completed;
+        for k in 0..state.ticks {
+            if let Err(stop) = self.tick(k, &mut state, observers, cancel) {
+                end = stop;
+                break;
+            }
+        }
+        if end == RunEnd::Completed {
+            for o in observers.iter_mut() {
+                o.scene(self.plant.time(), self.plant.as_ref());
+            }
+        }
+        let wall_time = wall.elapsed().as_secs_f64();
+        self.conclude(state, end, wall_time, observers)
+    }
+
+    /// The loop's state, before the first tick.
+    fn begin(&mut self, observers: &mut [&mut dyn Observer]) -> LoopState {
         let n = self.plant.dof();
         let dt = self.control_period();
-        let ticks = (self.scenario.duration / dt).round() as usize;
         let criteria = self.scenario.criteria;
         let redundancy = n.saturating_sub(6);
         let theorem2_window = self
@@ -270,7 +290,7 @@ impl Run {
                 (self.scenario.duration - criteria.final_window).max(0.0),
                 self.scenario.duration,
             ]);
-        let mut metrics = MetricsBuilder::new(
+        let metrics = MetricsBuilder::new(
             n,
             self.scenario.duration,
             &criteria,
@@ -283,253 +303,303 @@ impl Run {
                 o.event(0.0, &Event::NoRedundancy);
             }
         }
-        let initial_q = self.plant.positions().to_vec();
-        let beta_true_initial = self.true_beta();
-        let mut condition_46 = true;
-        let disturbances = self.scenario.disturbances.clone();
-        let mut payload_attached = vec![false; disturbances.len()];
-        let mut pulse_started = vec![false; disturbances.len()];
-        let scene_every = ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1);
-        let limits = self.plant.torque_limits().to_vec();
-        let mut was_saturated = vec![false; n];
-        // Per-tick buffers, allocated once.
-        let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
-        let mut saturated = vec![false; n];
-        let mut applied = vec![0.0; n];
-        let mut was_fast = vec![false; n];
-        let mut negative_e0 = false;
-        let mut low_sigma = false;
-        let mut sigma = SigmaMonitor::new(criteria.min_sigma);
-        let exact_sigma = observers.iter().any(|o| o.uses_sigma_min());
-        // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is an
-        // event, and the tick that first sees it is left out of the Lyapunov probe.
-        let jumps = self.scenario.trajectory.jumps(self.scenario.duration);
-        let mut next_jump = 0;
-        let wall = Instant::now();
-        let mut end = RunEnd::Completed;
+        let disturbances = self.scenario.disturbances.len();
+        LoopState {
+            ticks: (self.scenario.duration / dt).round() as usize,
+            dt,
+            scene_every: ((1.0 / (self.scenario.record.scene_rate * dt)).round() as usize).max(1),
+            initial_q: self.plant.positions().to_vec(),
+            beta_true_initial: self.true_beta(),
+            metrics,
+            sigma: SigmaMonitor::new(criteria.min_sigma),
+            exact_sigma: observers.iter().any(|o| o.uses_sigma_min()),
+            monitors: monitors_for(
+                self.controller.as_ref(),
+                self.plant.joint_limits(),
+                &self.velocity_limits,
+                criteria.min_sigma,
+            ),
+            // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is
+            // an event, and the tick that first sees it is left out of the Lyapunov probe.
+            jumps: self.scenario.trajectory.jumps(self.scenario.duration),
+            next_jump: 0,
+            payload_attached: vec![false; disturbances],
+            pulse_started: vec![false; disturbances],
+            torque_limits: self.plant.torque_limits().to_vec(),
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            saturated: vec![false; n],
+            applied: vec![0.0; n],
+            // Room for more events than one tick has in practice: pushing them allocates
+            // nothing.
+            events: Vec::with_capacity(8 * n + 8),
+        }
+    }
 
-        // Room for more events than one tick has in practice: pushing them allocates nothing.
-        let mut events: Vec<Event> = Vec::with_capacity(8 * n + 8);
-        let efforts: Vec<f64> = self
-            .controller
-            .chain()
-            .joints()
-            .iter()
-            .map(|j| j.effort_limit)
-            .collect();
-        let mut limits_monitor = LimitMonitor::new(self.plant.joint_limits(), &efforts);
-        'ticks: for k in 0..ticks {
-            let t = self.plant.time();
-            if cancel.load(Ordering::Relaxed) {
-                end = RunEnd::Interrupted { time: t };
-                break;
-            }
-            for (i, d) in disturbances.iter().enumerate() {
-                if let Disturbance::Payload {
-                    time,
-                    mass,
-                    com,
-                    inertia,
-                } = d
-                    && t >= *time
-                    && !payload_attached[i]
-                {
-                    payload_attached[i] = true;
-                    let payload = Payload {
-                        mass: *mass,
-                        com: *com,
-                        inertia: *inertia,
-                    };
-                    if let Err(err) = self.attach_payload(&payload) {
-                        end = RunEnd::Diverged {
-                            time: t,
-                            reason: format!("payload: {err}"),
-                        };
-                        break 'ticks;
-                    }
-                    for o in observers.iter_mut() {
-                        o.event(t, &Event::PayloadAttached { mass: *mass });
-                    }
-                }
-            }
-            q.copy_from_slice(self.plant.positions());
-            qd.copy_from_slice(self.plant.velocities());
-            let measured = self.measurement.as_mut().map(|m| m.observe(&q, &qd));
-            let (q_seen, qd_seen) = match &measured {
-                Some((q_seen, qd_seen)) => (q_seen.as_slice(), qd_seen.as_slice()),
-                None => (q.as_slice(), qd.as_slice()),
+    /// One control tick; `Err` ends the run.
+    fn tick(
+        &mut self,
+        k: usize,
+        state: &mut LoopState,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<(), RunEnd> {
+        let t = self.plant.time();
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RunEnd::Interrupted { time: t });
+        }
+        self.attach_due_payloads(t, state, observers)?;
+        let desired = self.scenario.trajectory.sample(t);
+        let measured = self.sense(t, state);
+        self.control(t, &desired, state, measured.as_ref())?;
+        let judged = self.judge(t, &desired, state)?;
+        self.actuate(t, state)?;
+        self.observe(k, t, &desired, &judged, state, observers);
+        self.step(t, state, observers, cancel)
+    }
+
+    /// The payloads due by `t`, welded on (each an event).
+    fn attach_due_payloads(
+        &mut self,
+        t: f64,
+        state: &mut LoopState,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<(), RunEnd> {
+        for i in 0..self.scenario.disturbances.len() {
+            let Disturbance::Payload {
+                time,
+                mass,
+                com,
+                inertia,
+            } = self.scenario.disturbances[i]
+            else {
+                continue;
             };
-            let desired = self.scenario.trajectory.sample(t);
-            // This tick's events, in storage kept across ticks.
-            events.clear();
-            events.extend(std::iter::from_fn(|| {
-                let jump = jumps.get(next_jump).filter(|j| j.time <= t + 1e-12)?;
-                next_jump += 1;
-                Some(Event::TrajectoryJump {
-                    quantity: jump.quantity,
-                    size: jump.size,
-                    segment: jump.segment,
-                })
-            }));
-            let trajectory_jump = !events.is_empty();
-            if let Err(err) = self.controller.tick(t, q_seen, qd_seen, &desired, dt) {
-                end = RunEnd::Singular {
+            if t < time || state.payload_attached[i] {
+                continue;
+            }
+            state.payload_attached[i] = true;
+            let payload = Payload { mass, com, inertia };
+            self.attach_payload(&payload)
+                .map_err(|err| RunEnd::Diverged {
                     time: t,
-                    reason: err.to_string(),
-                };
-                break;
+                    reason: format!("payload: {err}"),
+                })?;
+            for o in observers.iter_mut() {
+                o.event(t, &Event::PayloadAttached { mass });
             }
-            let lyapunov = self
-                .controller
-                .lyapunov_terms()
-                .map(|terms| self.lyapunov(&q, &terms));
-            let truth = match self.true_state(t, &q, &qd, &desired) {
-                Ok(sample) => sample,
-                Err(err) => {
-                    end = plant_end(t, err);
-                    break;
-                }
-            };
-            let out = self.controller.last_output();
-            let sigma_min = sigma.observe(&out.jacobian, exact_sigma);
-            let saturated_joints = match self.plant.apply_torques(out.torque.as_slice()) {
-                Ok(s) => s,
-                Err(err) => {
-                    end = plant_end(t, err);
-                    break;
-                }
-            };
-            for (j, s) in saturated.iter_mut().enumerate() {
-                *s = saturated_joints.contains(j);
-            }
-            for ((a, t), l) in applied.iter_mut().zip(out.torque.iter()).zip(&limits) {
-                *a = t.clamp(-l, *l);
-            }
-            let derived = metrics.add(&MetricSample {
-                time: t,
-                controller_position_error: out.errors.e_p.norm(),
-                controller_orientation_error: out.errors.e_v.norm(),
-                e0: out.errors.e0,
-                filtered_error: out.filtered_error,
-                saturated: &saturated,
-                velocities: &qd,
-                velocity_limits: &self.velocity_limits,
-                sigma_min,
-                phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
-                truth,
-                trajectory_jump,
-                lyapunov,
-                torque: &applied,
-                self_motion: out.self_motion.norm(),
-                joint_limit_margin: joint_limit_margin(self.controller.chain(), &q),
-                sub_task: out.sub_task.as_ref(),
+        }
+        Ok(())
+    }
+
+    /// The plant's true state into the loop's buffers, and what the controller measures of it
+    /// when the scenario disturbs the measurement; this tick's trajectory jumps as events.
+    fn sense(&mut self, t: f64, state: &mut LoopState) -> Option<(Vec<f64>, Vec<f64>)> {
+        state.q.copy_from_slice(self.plant.positions());
+        state.qd.copy_from_slice(self.plant.velocities());
+        let measured = self
+            .measurement
+            .as_mut()
+            .map(|m| m.observe(&state.q, &state.qd));
+        state.events.clear();
+        while let Some(jump) = state
+            .jumps
+            .get(state.next_jump)
+            .filter(|j| j.time <= t + 1e-12)
+        {
+            state.events.push(Event::TrajectoryJump {
+                quantity: jump.quantity,
+                size: jump.size,
+                segment: jump.segment,
             });
+            state.next_jump += 1;
+        }
+        measured
+    }
 
-            for j in 0..n {
-                if saturated[j] && !was_saturated[j] {
-                    events.push(Event::SaturationStarted { joint: j });
-                }
-                let fast = qd[j].abs() > self.velocity_limits[j];
-                if fast && !was_fast[j] {
-                    events.push(Event::VelocityLimitExceeded {
-                        joint: j,
-                        velocity: qd[j],
-                        limit: self.velocity_limits[j],
-                    });
-                }
-                was_fast[j] = fast;
-            }
-            was_saturated.copy_from_slice(&saturated);
-            limits_monitor.observe(t, &q, &applied, &mut events);
-            if out.errors.e0 < 0.0 && !negative_e0 {
-                events.push(Event::NegativeE0 { e0: out.errors.e0 });
-            }
-            negative_e0 = out.errors.e0 < 0.0;
-            if sigma_min < criteria.min_sigma && !low_sigma {
-                events.push(Event::LowManipulability {
-                    sigma_min,
-                    min_sigma: criteria.min_sigma,
-                });
-            }
-            low_sigma = sigma_min < criteria.min_sigma;
-            if let Some(st) = &out.sub_task
-                && redundancy > 0
-                && st.condition_46 != condition_46
-            {
-                events.push(if st.condition_46 {
-                    Event::Condition46Restored {
-                        js_n_norm_sq: st.js_n_norm_sq,
-                    }
-                } else {
-                    Event::Condition46Failed {
-                        js_n_norm_sq: st.js_n_norm_sq,
-                        delta_bar: self.controller.sub_task().map_or(0.0, |t| t.delta_bar),
-                    }
-                });
-                condition_46 = st.condition_46;
-            }
-
-            let sample = TickSample {
+    /// The controller's tick on what it measures.
+    fn control(
+        &mut self,
+        t: f64,
+        desired: &DesiredState,
+        state: &LoopState,
+        measured: Option<&(Vec<f64>, Vec<f64>)>,
+    ) -> Result<(), RunEnd> {
+        let (q_seen, qd_seen) = match measured {
+            Some((q_seen, qd_seen)) => (q_seen.as_slice(), qd_seen.as_slice()),
+            None => (state.q.as_slice(), state.qd.as_slice()),
+        };
+        self.controller
+            .tick(t, q_seen, qd_seen, desired, state.dt)
+            .map(|_| ())
+            .map_err(|err| RunEnd::Singular {
                 time: t,
-                q: &q,
-                qd: &qd,
-                desired: &desired,
-                output: out,
-                applied_torque: &applied,
-                saturated: &saturated,
-                phi_hat: self.controller.parameter_estimate(),
-                friction_torque: &self.friction_torque,
-                sigma_min,
-                lyapunov,
-                lyapunov_increase: derived.lyapunov_increase,
-                truth,
-                theorem2_margin: derived.theorem2_margin,
-            };
-            for o in observers.iter_mut() {
-                for e in &events {
-                    o.event(t, e);
-                }
-                o.tick(&sample);
-                if k.is_multiple_of(scene_every) {
-                    o.scene(t, self.plant.as_ref());
-                }
+                reason: err.to_string(),
+            })
+    }
+
+    /// What the verdict and the probes judge at this tick, before the torque acts: the plant's
+    /// true errors, V completed with the plant's truth, σ_min(J).
+    fn judge(
+        &mut self,
+        t: f64,
+        desired: &DesiredState,
+        state: &mut LoopState,
+    ) -> Result<Judged, RunEnd> {
+        let lyapunov = self
+            .controller
+            .lyapunov_terms()
+            .map(|terms| self.lyapunov(&state.q, &terms));
+        let truth = self
+            .true_state(t, &state.q, &state.qd, desired)
+            .map_err(|err| plant_end(t, err))?;
+        let sigma_min = state
+            .sigma
+            .observe(&self.controller.last_output().jacobian, state.exact_sigma);
+        Ok(Judged {
+            lyapunov,
+            truth,
+            sigma_min,
+        })
+    }
+
+    /// The controller's torque to the plant, clamped at its limits.
+    fn actuate(&mut self, t: f64, state: &mut LoopState) -> Result<(), RunEnd> {
+        let torque = &self.controller.last_output().torque;
+        let saturated = self
+            .plant
+            .apply_torques(torque.as_slice())
+            .map_err(|err| plant_end(t, err))?;
+        for (j, s) in state.saturated.iter_mut().enumerate() {
+            *s = saturated.contains(j);
+        }
+        for ((a, t), l) in state
+            .applied
+            .iter_mut()
+            .zip(torque.iter())
+            .zip(&state.torque_limits)
+        {
+            *a = t.clamp(-l, *l);
+        }
+        Ok(())
+    }
+
+    /// The tick into the metrics, the monitors' events, and the observers.
+    fn observe(
+        &mut self,
+        k: usize,
+        t: f64,
+        desired: &DesiredState,
+        judged: &Judged,
+        state: &mut LoopState,
+        observers: &mut [&mut dyn Observer],
+    ) {
+        let out = self.controller.last_output();
+        let derived = state.metrics.add(&MetricSample {
+            time: t,
+            controller_position_error: out.errors.e_p.norm(),
+            controller_orientation_error: out.errors.e_v.norm(),
+            e0: out.errors.e0,
+            filtered_error: out.filtered_error,
+            saturated: &state.saturated,
+            velocities: &state.qd,
+            velocity_limits: &self.velocity_limits,
+            sigma_min: judged.sigma_min,
+            phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
+            truth: judged.truth,
+            trajectory_jump: !state.events.is_empty(),
+            lyapunov: judged.lyapunov,
+            torque: &state.applied,
+            self_motion: out.self_motion.norm(),
+            joint_limit_margin: joint_limit_margin(self.controller.chain(), &state.q),
+            sub_task: out.sub_task.as_ref(),
+        });
+        let view = TickView {
+            time: t,
+            q: &state.q,
+            qd: &state.qd,
+            applied: &state.applied,
+            saturated: &state.saturated,
+            output: out,
+            sigma_min: judged.sigma_min,
+        };
+        for monitor in &mut state.monitors {
+            monitor.observe(&view, &mut state.events);
+        }
+        let sample = TickSample {
+            time: t,
+            q: &state.q,
+            qd: &state.qd,
+            desired,
+            output: out,
+            applied_torque: &state.applied,
+            saturated: &state.saturated,
+            phi_hat: self.controller.parameter_estimate(),
+            friction_torque: &self.friction_torque,
+            sigma_min: judged.sigma_min,
+            lyapunov: judged.lyapunov,
+            lyapunov_increase: derived.lyapunov_increase,
+            truth: judged.truth,
+            theorem2_margin: derived.theorem2_margin,
+        };
+        for o in observers.iter_mut() {
+            for e in &state.events {
+                o.event(t, e);
             }
-            for step in 0..self.steps_per_tick {
-                // A long tick (a tiny timestep) still answers an interrupt within ~1000 steps.
-                if step % 1024 == 1023 && cancel.load(Ordering::Relaxed) {
-                    end = RunEnd::Interrupted {
-                        time: self.plant.time(),
-                    };
-                    break 'ticks;
-                }
-                let now = self.plant.time();
-                let force = self.pulse_force(now, &mut pulse_started, observers);
-                if let Err(err) = self.plant.apply_end_effector_force(force) {
-                    end = plant_end(t, err);
-                    break 'ticks;
-                }
-                if let Some(law) = &self.friction {
-                    law.applied(self.plant.velocities(), &mut self.friction_torque);
-                    self.plant.apply_joint_forces(&self.friction_torque);
-                }
-                if let Err(err) = self.plant.step() {
-                    end = plant_end(t, err);
-                    break 'ticks;
-                }
+            o.tick(&sample);
+            if k.is_multiple_of(state.scene_every) {
+                o.scene(t, self.plant.as_ref());
             }
         }
-        if end == RunEnd::Completed {
-            for o in observers.iter_mut() {
-                o.scene(self.plant.time(), self.plant.as_ref());
+    }
+
+    /// The physics over one control period, with the end-effector pulses and the plant-side
+    /// friction applied at each step.
+    fn step(
+        &mut self,
+        t: f64,
+        state: &mut LoopState,
+        observers: &mut [&mut dyn Observer],
+        cancel: &AtomicBool,
+    ) -> Result<(), RunEnd> {
+        for step in 0..self.steps_per_tick {
+            // A long tick (a tiny timestep) still answers an interrupt within ~1000 steps.
+            if step % 1024 == 1023 && cancel.load(Ordering::Relaxed) {
+                return Err(RunEnd::Interrupted {
+                    time: self.plant.time(),
+                });
             }
+            let now = self.plant.time();
+            let force = self.pulse_force(now, &mut state.pulse_started, observers);
+            self.plant
+                .apply_end_effector_force(force)
+                .map_err(|err| plant_end(t, err))?;
+            if let Some(law) = &self.friction {
+                law.applied(self.plant.velocities(), &mut self.friction_torque);
+                self.plant.apply_joint_forces(&self.friction_torque);
+            }
+            self.plant.step().map_err(|err| plant_end(t, err))?;
         }
-        let wall_time = wall.elapsed().as_secs_f64();
-        let mut metrics = metrics.finish();
-        metrics.sigma_exact_evaluations = sigma.exact_evaluations();
-        (metrics.joint_limits, metrics.effort) = limits_monitor.finish();
+        Ok(())
+    }
+
+    /// The metrics, the verdict and the report, after the last tick.
+    fn conclude(
+        mut self,
+        state: LoopState,
+        end: RunEnd,
+        wall_time: f64,
+        observers: &mut [&mut dyn Observer],
+    ) -> RunReport {
+        let criteria = self.scenario.criteria;
+        let mut metrics = state.metrics.finish();
+        metrics.sigma_exact_evaluations = state.sigma.exact_evaluations();
+        for monitor in &state.monitors {
+            monitor.finish(&mut metrics);
+        }
         let beta_true_final = self.true_beta();
         if let Some(st) = metrics.sub_task.as_mut() {
-            st.beta_true = BetaTrue::new(beta_true_initial, beta_true_final);
+            st.beta_true = BetaTrue::new(state.beta_true_initial, beta_true_final);
         }
         let results = evaluate(
             &criteria,
@@ -554,7 +624,7 @@ impl Run {
                 .parameter_estimate()
                 .map(|phi| phi.as_slice().to_vec()),
             true_phi: self.true_phi.as_slice().to_vec(),
-            initial_q,
+            initial_q: state.initial_q,
             final_q: self.plant.positions().to_vec(),
             sampled_data: self.sampled_data.clone(),
             auto_gains: self.auto_gains.clone(),
@@ -565,6 +635,42 @@ impl Run {
         }
         report
     }
+}
+
+/// What the loop keeps across ticks, allocated once before the first.
+struct LoopState {
+    ticks: usize,
+    /// The control period, s.
+    dt: f64,
+    /// Observers see the scene every this many ticks.
+    scene_every: usize,
+    initial_q: Vec<f64>,
+    beta_true_initial: f64,
+    metrics: MetricsBuilder,
+    sigma: SigmaMonitor,
+    /// Whether σ_min is evaluated exactly at every tick (an observer plots it).
+    exact_sigma: bool,
+    monitors: Vec<Box<dyn Monitor>>,
+    jumps: Vec<crate::trajectory::Jump>,
+    next_jump: usize,
+    payload_attached: Vec<bool>,
+    pulse_started: Vec<bool>,
+    torque_limits: Vec<f64>,
+    /// The plant's true θ, θ̇ at this tick.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    saturated: Vec<bool>,
+    /// τ as the plant applied it (clamped).
+    applied: Vec<f64>,
+    /// This tick's events.
+    events: Vec<Event>,
+}
+
+/// What [`Run::judge`] found at a tick.
+struct Judged {
+    lyapunov: Option<f64>,
+    truth: TrueStateSample,
+    sigma_min: f64,
 }
 
 /// How a plant failure ends the run, at the simulation time the failure itself reports (MuJoCo
