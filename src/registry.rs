@@ -1,4 +1,4 @@
-//! The extensions a process knows: controller kinds by name. The built-in ones are registered
+//! The extensions a process knows: controller kinds and plant-side friction laws, by name. The built-in ones are registered
 //! in [`Registry::builtin`], one line each, exactly as a user's crate registers its own before
 //! handing the registry to [`crate::cli::main_with`]:
 //!
@@ -15,11 +15,13 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, OnceLock};
 
 use crate::control::kinds::{self, ControllerKind};
+use crate::plant::friction::{self, FrictionKind};
 
-/// Controller kinds by name.
+/// Controller kinds and plant-side friction laws, by name.
 #[derive(Clone)]
 pub struct Registry {
     controllers: BTreeMap<String, Arc<dyn ControllerKind>>,
+    frictions: BTreeMap<String, Arc<dyn FrictionKind>>,
 }
 
 static INSTALLED: OnceLock<Registry> = OnceLock::new();
@@ -29,6 +31,7 @@ impl Registry {
     pub fn empty() -> Self {
         Self {
             controllers: BTreeMap::new(),
+            frictions: BTreeMap::new(),
         }
     }
 
@@ -39,6 +42,8 @@ impl Registry {
             .with_controller(kinds::osc::Osc)
             .with_controller(kinds::computed_torque::ComputedTorque)
             .with_controller(kinds::pd_gravity::PdGravity)
+            .with_friction(friction::gaz::GazKind)
+            .with_friction(friction::stribeck::StribeckKind)
     }
 
     /// This registry with `kind` added.
@@ -47,23 +52,37 @@ impl Registry {
     /// When a kind of that name is registered already, or the name is not lower-case ASCII
     /// words joined by `-` (it appears in run names, file names and reports).
     pub fn with_controller(mut self, kind: impl ControllerKind + 'static) -> Self {
-        let name = kind.name().to_string();
-        let well_formed = !name.is_empty()
-            && name.split('-').all(|w| {
-                !w.is_empty()
-                    && w.bytes()
-                        .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
-            });
-        assert!(
-            well_formed,
-            "controller kind {name:?}: a name is lower-case words joined by '-'"
-        );
+        let name = checked_name("controller kind", kind.name());
         let previous = self.controllers.insert(name.clone(), Arc::new(kind));
         assert!(
             previous.is_none(),
             "controller kind {name:?} is registered twice"
         );
         self
+    }
+
+    /// This registry with the friction law `law` added.
+    ///
+    /// # Panics
+    /// As [`Registry::with_controller`].
+    pub fn with_friction(mut self, law: impl FrictionKind + 'static) -> Self {
+        let name = checked_name("friction law", law.name());
+        let previous = self.frictions.insert(name.clone(), Arc::new(law));
+        assert!(
+            previous.is_none(),
+            "friction law {name:?} is registered twice"
+        );
+        self
+    }
+
+    /// The friction law of this name.
+    pub fn friction(&self, name: &str) -> Option<&dyn FrictionKind> {
+        self.frictions.get(name).map(|k| k.as_ref())
+    }
+
+    /// Every friction law, by name.
+    pub fn frictions(&self) -> impl Iterator<Item = &dyn FrictionKind> {
+        self.frictions.values().map(|k| k.as_ref())
     }
 
     /// The controller kind of this name.
@@ -86,4 +105,20 @@ impl Registry {
     pub fn current() -> &'static Registry {
         INSTALLED.get_or_init(Registry::builtin)
     }
+}
+
+/// `name`, which must be lower-case words joined by `-` (it appears in run names, file names and
+/// reports).
+fn checked_name(what: &str, name: &str) -> String {
+    let well_formed = !name.is_empty()
+        && name.split('-').all(|w| {
+            !w.is_empty()
+                && w.bytes()
+                    .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
+        });
+    assert!(
+        well_formed,
+        "{what} {name:?}: a name is lower-case words joined by '-'"
+    );
+    name.to_string()
 }

@@ -12,7 +12,6 @@ use toml::de::{DeTable, DeValue};
 
 use super::raw::*;
 use super::*;
-use crate::plant::friction::{FrictionLaw, PANDA_GAZ};
 use crate::scenario::{Disturbance, SubTaskKind, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
@@ -106,8 +105,20 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
         ScenarioError::new(file, line, "", toml_message(&e))
     };
     let mut document = DeTable::parse(text).map_err(parse_error)?;
-    // `[controller]` splits into the keys every kind shares and the kind's own.
-    let own = split_controller(document.get_mut());
+    // `[controller]` and `[plant.friction]` split into the keys every extension of theirs
+    // shares and the extension's own.
+    let own = OwnKeys {
+        controller: split_table(
+            document.get_mut(),
+            &["controller"],
+            &RawController::SHARED_KEYS,
+        ),
+        friction: split_table(
+            document.get_mut(),
+            &["plant", "friction"],
+            &RawFriction::SHARED_KEYS,
+        ),
+    };
     let raw: RawScenario =
         RawScenario::deserialize(toml::de::Deserializer::from(document)).map_err(parse_error)?;
     Checker {
@@ -119,24 +130,40 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
     .scenario(raw, own)
 }
 
-/// Takes the kind's own keys out of the document's `[controller]` table (empty when there is no
-/// such table: deserializing the rest then says what is missing).
-fn split_controller<'a>(document: &mut DeTable<'a>) -> Spanned<DeTable<'a>> {
-    let Some(controller) = document
+/// The keys of extension tables that belong to the extension their selector names.
+struct OwnKeys<'a> {
+    controller: Spanned<DeTable<'a>>,
+    friction: Spanned<DeTable<'a>>,
+}
+
+/// Takes the keys other than `shared` out of the table at `path` (empty when there is no such
+/// table: deserializing the rest then says what is missing).
+fn split_table<'a>(
+    document: &mut DeTable<'a>,
+    path: &[&str],
+    shared: &[&str],
+) -> Spanned<DeTable<'a>> {
+    let Some((first, rest)) = path.split_first() else {
+        return Spanned::new(0..0, DeTable::new());
+    };
+    let Some(value) = document
         .iter_mut()
-        .find(|(k, _)| k.get_ref() == "controller")
+        .find(|(k, _)| k.get_ref() == first)
         .map(|(_, v)| v)
     else {
         return Spanned::new(0..0, DeTable::new());
     };
-    let span = controller.span();
-    let DeValue::Table(table) = controller.get_mut() else {
+    let span = value.span();
+    let DeValue::Table(table) = value.get_mut() else {
         return Spanned::new(span, DeTable::new());
     };
-    let (shared, own): (DeTable<'a>, DeTable<'a>) = std::mem::take(table)
+    if !rest.is_empty() {
+        return split_table(table, rest, shared);
+    }
+    let (kept, own): (DeTable<'a>, DeTable<'a>) = std::mem::take(table)
         .into_iter()
-        .partition(|(k, _)| RawController::SHARED_KEYS.contains(&k.get_ref().as_ref()));
-    *table = shared;
+        .partition(|(k, _)| shared.contains(&k.get_ref().as_ref()));
+    *table = kept;
     Spanned::new(span, own)
 }
 
@@ -240,15 +267,11 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn scenario(
-        mut self,
-        raw: RawScenario,
-        own_controller_keys: Spanned<DeTable<'a>>,
-    ) -> Result<Scenario, ScenarioError> {
+    fn scenario(mut self, raw: RawScenario, own: OwnKeys<'a>) -> Result<Scenario, ScenarioError> {
         let duration = self.positive("duration", &raw.duration)?;
-        let plant = self.plant(&raw.plant)?;
+        let plant = self.plant(&raw.plant, own.friction)?;
         let controller =
-            self.controller(&raw.controller, own_controller_keys, raw.sub_task.is_some())?;
+            self.controller(&raw.controller, own.controller, raw.sub_task.is_some())?;
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
         let trajectory_origin = self.trajectory_origin(&raw.trajectory)?;
@@ -447,7 +470,11 @@ impl<'a> Checker<'a> {
         Ok(Some(list))
     }
 
-    fn plant(&mut self, raw: &RawPlant) -> Result<PlantSpec, ScenarioError> {
+    fn plant(
+        &mut self,
+        raw: &RawPlant,
+        own_friction_keys: Spanned<DeTable<'a>>,
+    ) -> Result<PlantSpec, ScenarioError> {
         self.remember("plant.model", &raw.model);
         let end_effector = match (&raw.site, &raw.body) {
             (Some(site), None) => {
@@ -522,7 +549,7 @@ impl<'a> Checker<'a> {
         let friction = raw
             .friction
             .as_ref()
-            .map(|f| self.friction(f))
+            .map(|f| self.friction(f, own_friction_keys))
             .transpose()?;
         let torque_limits = raw
             .torque_limits

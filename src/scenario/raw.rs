@@ -127,29 +127,20 @@ pub enum RawActuators {
     Torque,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawFrictionLaw {
-    Gaz,
-    Stribeck,
-}
-
+/// The keys of `[plant.friction]` every law shares; the rest belong to the law
+/// ([`super::KindTable`]).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawFriction {
-    pub law: Spanned<RawFrictionLaw>,
+    /// Which law, as registered.
+    pub law: Spanned<String>,
+    /// Multiplies the law (default 1).
     pub scale: Option<Spanned<f64>>,
-    /// gaz: per-joint φ1, φ2, φ3 (default: Gaz et al.'s identified Panda values).
-    pub phi1: Option<Spanned<Vec<f64>>>,
-    pub phi2: Option<Spanned<Vec<f64>>>,
-    pub phi3: Option<Spanned<Vec<f64>>>,
-    /// stribeck: Coulomb level F_c, static level F_s (N·m), Stribeck velocity v_s (rad/s),
-    /// viscous F_v (N·m·s/rad), regularisation ε (rad/s).
-    pub coulomb: Option<Spanned<ScalarOrList>>,
-    pub stiction: Option<Spanned<ScalarOrList>>,
-    pub stribeck_velocity: Option<Spanned<f64>>,
-    pub viscous: Option<Spanned<ScalarOrList>>,
-    pub regularisation: Option<Spanned<f64>>,
+}
+
+impl RawFriction {
+    /// The keys above, as the TOML names them.
+    pub const SHARED_KEYS: [&'static str; 2] = ["law", "scale"];
 }
 
 /// The keys of `[controller]` every kind shares; the rest belong to the kind

@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use crate::common::panda_model_edited;
 use mjharness::mujoco::MujocoPlant;
 use mjharness::plant::Plant;
-use mjharness::plant::friction::{FrictionLaw, PANDA_GAZ};
+use mjharness::plant::friction::{FrictionLaw, Gaz, PANDA_GAZ, Stribeck};
 use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::Run;
 
@@ -31,18 +31,18 @@ fn bare_plant() -> MujocoPlant {
 
 #[test]
 fn each_law_applies_its_formula_and_mujoco_feels_it() {
-    let gaz_law = FrictionLaw::Gaz {
+    let gaz_law = FrictionLaw::new(Gaz {
         coefficients: PANDA_GAZ.to_vec(),
         scale: 2.0,
-    };
-    let stribeck = FrictionLaw::Stribeck {
+    });
+    let stribeck = FrictionLaw::new(Stribeck {
         coulomb: vec![0.3; 7],
         stiction: vec![0.5; 7],
         stribeck_velocity: 0.1,
         viscous: vec![0.2; 7],
         regularisation: 0.01,
         scale: 1.5,
-    };
+    });
     let velocities = [0.8, -0.3, 0.05, -1.2, 0.02, 0.6, -0.01];
     for v in velocities {
         for (j, &phi) in PANDA_GAZ.iter().enumerate() {

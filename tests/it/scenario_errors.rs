@@ -97,7 +97,7 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
             (
                 friction("law = \"gaz\"\ncoulomb = 0.3"),
                 "coulomb = 0.3",
-                "does not apply",
+                "applies to law = \"stribeck\", not to law = \"gaz\"",
                 "plant.friction.coulomb",
             ),
             (
@@ -105,6 +105,18 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
                 "scale = -1.0",
                 "zero or positive",
                 "plant.friction.scale",
+            ),
+            (
+                friction("law = \"lugre\""),
+                "law = \"lugre\"",
+                "no law \"lugre\" is registered; the laws are \"gaz\", \"stribeck\"",
+                "plant.friction.law",
+            ),
+            (
+                friction("law = \"stribeck\"\ncoulomb = 0.3\nstribeck_speed = 0.1"),
+                "stribeck_speed",
+                "unknown field `stribeck_speed`",
+                "plant.friction.stribeck_speed",
             ),
         ])
         .collect();

@@ -79,51 +79,21 @@ impl<'a> Checker<'a> {
                 ),
             ));
         };
-        let mut table = KindTable::new(self.fresh(), name.to_string(), own_keys, has_sub_task);
+        let selector = (name.to_string(), raw.kind.as_ref().map(Spanned::span));
+        let mut table =
+            KindTable::new(self.fresh(), "controller", selector, own_keys, has_sub_task);
         match kind.check(&mut table) {
             Ok(config) => {
                 self.lines.0.extend(table.into_checker().lines.0);
                 Ok(config)
             }
-            Err(error) => Err(match table.unknown_key() {
-                Some(path) => self.foreign(&table, &path, error),
-                None => error,
-            }),
-        }
-    }
-
-    /// `error` (an unknown key at `path`) naming the other kinds that take the key, if any do:
-    /// each is asked to check a table holding that key alone.
-    fn foreign(
-        &self,
-        table: &KindTable<'a>,
-        path: &[String],
-        error: ScenarioError,
-    ) -> ScenarioError {
-        let owners: Vec<String> = Registry::current()
-            .controllers()
-            .filter(|other| other.name() != table.kind())
-            .filter(|other| {
-                table.only(path, other.name()).is_some_and(|mut alone| {
-                    other.check(&mut alone).is_ok() || alone.unknown_key().is_none()
-                })
-            })
-            .map(|other| format!("\"{}\"", other.name()))
-            .collect();
-        let Some((last, rest)) = owners.split_last() else {
-            return error;
-        };
-        let owners = if rest.is_empty() {
-            last.clone()
-        } else {
-            format!("{} or {last}", rest.join(", "))
-        };
-        ScenarioError {
-            message: format!(
-                "applies to kind = {owners}, not to kind = \"{}\"",
-                table.kind()
-            ),
-            ..error
+            Err(error) => Err(table.foreign_key(
+                error,
+                "kind",
+                registry
+                    .controllers()
+                    .map(|k| (k.name(), move |t: &mut KindTable<'a>| k.check(t).is_ok())),
+            )),
         }
     }
 

@@ -1,6 +1,7 @@
-//! A controller kind's own keys of `[controller]`, handed to the kind that checks them
-//! ([`crate::control::kinds::ControllerKind::check`]): deserialized with serde into the kind's
-//! own type, every error naming the file, the line and the key.
+//! An extension's own keys of its table, handed to the extension that checks them: a controller
+//! kind's of `[controller]` ([`crate::control::kinds::ControllerKind::check`]), a friction law's
+//! of `[plant.friction]` ([`crate::plant::friction::FrictionKind::check`]). Deserialized with
+//! serde into the extension's own type, every error naming the file, the line and the key.
 
 use std::cell::RefCell;
 use std::ops::Range;
@@ -13,11 +14,16 @@ use toml::de::{DeTable, DeValue};
 use super::super::raw::ScalarOrList;
 use super::{Checker, ScenarioError, toml_message};
 
-/// The keys of `[controller]` that belong to its kind (everything but the keys every law shares:
-/// `kind`, `urdf`, `tip`, `lock`, `rate`, `nominal_armature`, `base`).
+/// The keys of a table that belong to the extension its selector names: of `[controller]`
+/// everything but `kind`, `urdf`, `tip`, `lock`, `rate`, `nominal_armature` and `base`; of
+/// `[plant.friction]` everything but `law` and `scale`.
 pub struct KindTable<'a> {
     checker: Checker<'a>,
+    /// The table's key path: "controller", "plant.friction".
+    prefix: &'static str,
     kind: String,
+    /// Where the selector (`kind = …`, `law = …`) is written, when it is.
+    selector: Option<Range<usize>>,
     table: Spanned<DeTable<'a>>,
     has_sub_task: bool,
     /// The key of the last unknown-field error [`Self::parse`] met, for telling the user which
@@ -28,22 +34,31 @@ pub struct KindTable<'a> {
 impl<'a> KindTable<'a> {
     pub(super) fn new(
         checker: Checker<'a>,
-        kind: String,
+        prefix: &'static str,
+        (kind, selector): (String, Option<Range<usize>>),
         table: Spanned<DeTable<'a>>,
         has_sub_task: bool,
     ) -> Self {
         Self {
             checker,
+            prefix,
             kind,
+            selector,
             table,
             has_sub_task,
             unknown_key: RefCell::new(None),
         }
     }
 
-    /// The kind's name, as `[controller] kind` gives it.
+    /// The extension's name, as the table's selector (`kind`, `law`) gives it.
     pub fn kind(&self) -> &str {
         &self.kind
+    }
+
+    /// The span of the selector's value (of the table when the selector is left at its
+    /// default), for errors about the table as a whole.
+    pub fn selector_span(&self) -> Range<usize> {
+        self.selector.clone().unwrap_or_else(|| self.table.span())
     }
 
     /// Whether the scenario has a `[sub_task]` (the controller is then built with one).
@@ -58,7 +73,7 @@ impl<'a> KindTable<'a> {
     /// ([`crate::control::kinds::ControllerContext::error`]) name it too.
     pub fn parse<T: DeserializeOwned>(&mut self) -> Result<T, ScenarioError> {
         let mut keys = Vec::new();
-        key_spans(self.table.get_ref(), "controller", &mut keys);
+        key_spans(self.table.get_ref(), self.prefix, &mut keys);
         for (key, span) in keys {
             self.checker.remember(&key, &Spanned::new(span, ()));
         }
@@ -67,9 +82,9 @@ impl<'a> KindTable<'a> {
             let span = e.span().unwrap_or_else(|| self.table.span());
             let path = key_path_at(self.table.get_ref(), span.start);
             let key = if path.is_empty() {
-                "controller".to_string()
+                self.prefix.to_string()
             } else {
-                format!("controller.{}", path.join("."))
+                format!("{}.{}", self.prefix, path.join("."))
             };
             if e.message().starts_with("unknown field") {
                 *self.unknown_key.borrow_mut() = Some(path.clone());
@@ -138,10 +153,49 @@ impl<'a> KindTable<'a> {
         let table = only_path(self.table.get_ref(), path)?;
         Some(KindTable::new(
             self.checker.fresh(),
-            kind.to_string(),
+            self.prefix,
+            (kind.to_string(), self.selector.clone()),
             Spanned::new(self.table.span(), table),
             self.has_sub_task,
         ))
+    }
+
+    /// `error`, met by [`Self::parse`] at an unknown key, renamed to say which of the `others`
+    /// take that key (each is asked to check a table holding it alone); `error` itself when none
+    /// does. `selector` is the table's selector key (`kind`, `law`).
+    pub(super) fn foreign_key<'n, F: Fn(&mut KindTable<'a>) -> bool>(
+        &self,
+        error: ScenarioError,
+        selector: &str,
+        others: impl IntoIterator<Item = (&'n str, F)>,
+    ) -> ScenarioError {
+        let Some(path) = self.unknown_key() else {
+            return error;
+        };
+        let owners: Vec<String> = others
+            .into_iter()
+            .filter(|(name, _)| *name != self.kind())
+            .filter(|(name, takes)| {
+                self.only(&path, name)
+                    .is_some_and(|mut alone| takes(&mut alone) || alone.unknown_key().is_none())
+            })
+            .map(|(name, _)| format!("\"{name}\""))
+            .collect();
+        let Some((last, rest)) = owners.split_last() else {
+            return error;
+        };
+        let owners = if rest.is_empty() {
+            last.clone()
+        } else {
+            format!("{} or {last}", rest.join(", "))
+        };
+        ScenarioError {
+            message: format!(
+                "applies to {selector} = {owners}, not to {selector} = \"{}\"",
+                self.kind()
+            ),
+            ..error
+        }
     }
 
     /// The key whose unknown-field error the last [`Self::parse`] met.
