@@ -4,7 +4,7 @@ use serde::Serialize;
 
 use super::limits::{EffortMetrics, JointLimitMetrics};
 use super::lyapunov::{LyapunovAccumulator, LyapunovMetrics};
-use crate::control::subtask::theorem2::{Theorem2Monitor, Theorem2Report};
+use crate::control::subtask::theorem2::Theorem2Report;
 use crate::control::{SubTask, SubTaskEvaluation};
 use crate::scenario::Criteria;
 
@@ -169,7 +169,7 @@ impl BetaTrue {
 }
 
 impl SubTaskMetrics {
-    fn new(task: &SubTask, redundancy: usize, theorem2: &Theorem2Monitor) -> Self {
+    fn new(task: &SubTask, redundancy: usize, theorem2: Theorem2Report) -> Self {
         Self {
             objective: task.objective.name().to_string(),
             active: task.active,
@@ -186,7 +186,7 @@ impl SubTaskMetrics {
             delta_bar: task.delta_bar,
             delta_2: task.delta_2,
             condition_47: task.condition_47(),
-            theorem2: theorem2.finish(),
+            theorem2,
             beta_true: BetaTrue::new(f64::NAN, f64::NAN),
         }
     }
@@ -239,7 +239,7 @@ pub struct MetricsBuilder {
     self_motion: Accumulator,
     min_margin: f64,
     last_margin: f64,
-    sub_task: Option<(Theorem2Monitor, SubTaskMetrics)>,
+    sub_task: Option<SubTaskMetrics>,
 }
 
 /// What the metrics derive from one tick, for the observers.
@@ -248,8 +248,6 @@ pub struct TickMetrics {
     /// The increase of V since the last tick, for a law with a V (and from the true state).
     pub lyapunov_increase: Option<f64>,
     pub lyapunov_true_increase: Option<f64>,
-    /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
-    pub theorem2_margin: Option<f64>,
 }
 
 /// The plant's true state at a tick: the true end-effector errors and, with disturbed
@@ -286,12 +284,13 @@ pub struct MetricSample<'a> {
 }
 
 impl MetricsBuilder {
-    /// `sub_task` with the arm's redundancy n − 6 and Theorem 2's window, when the run has one.
+    /// `sub_task` with the arm's redundancy n − 6 and Theorem 2's report before any tick (the
+    /// Theorem 2 monitor completes it), when the run has one.
     pub fn new(
         n: usize,
         duration: f64,
         criteria: &Criteria,
-        sub_task: Option<(&SubTask, usize, [f64; 2])>,
+        sub_task: Option<(&SubTask, usize, Theorem2Report)>,
     ) -> Self {
         Self {
             duration,
@@ -321,16 +320,14 @@ impl MetricsBuilder {
             self_motion: Accumulator::default(),
             min_margin: f64::INFINITY,
             last_margin: f64::NAN,
-            sub_task: sub_task.map(|(task, redundancy, window)| {
-                let monitor = Theorem2Monitor::new(task, redundancy, window);
-                let metrics = SubTaskMetrics::new(task, redundancy, &monitor);
-                (monitor, metrics)
+            sub_task: sub_task.map(|(task, redundancy, theorem2)| {
+                SubTaskMetrics::new(task, redundancy, theorem2)
             }),
         }
     }
 
     /// Adds a tick; returns the increase of V since the previous tick (0 for the first), when
-    /// the law has a V, and Theorem 2's margin, while it applies.
+    /// the law has a V.
     pub fn add(&mut self, s: &MetricSample<'_>) -> TickMetrics {
         let in_window = s.time >= self.window_start - 1e-12;
         self.position.add(s.truth.position_error, in_window);
@@ -368,13 +365,9 @@ impl MetricsBuilder {
         self.self_motion.add(s.self_motion, in_window);
         self.min_margin = self.min_margin.min(s.joint_limit_margin);
         self.last_margin = s.joint_limit_margin;
-        let theorem2_margin = match (self.sub_task.as_mut(), s.sub_task) {
-            (Some((monitor, m)), Some(e)) => {
-                m.add(e);
-                monitor.add(s.time, e)
-            }
-            _ => None,
-        };
+        if let (Some(m), Some(e)) = (self.sub_task.as_mut(), s.sub_task) {
+            m.add(e);
+        }
         self.min_sigma = self.min_sigma.min(s.sigma_min);
         if s.sigma_min < self.sigma_threshold && self.sigma_below_min_at.is_none() {
             self.sigma_below_min_at = Some(s.time);
@@ -397,7 +390,6 @@ impl MetricsBuilder {
         TickMetrics {
             lyapunov_increase,
             lyapunov_true_increase,
-            theorem2_margin,
         }
     }
 
@@ -450,10 +442,7 @@ impl MetricsBuilder {
             self_motion: self.self_motion.stats(),
             min_joint_limit_margin: self.min_margin,
             final_joint_limit_margin: self.last_margin,
-            sub_task: self.sub_task.as_ref().map(|(monitor, m)| SubTaskMetrics {
-                theorem2: monitor.finish(),
-                ..m.clone()
-            }),
+            sub_task: self.sub_task.clone(),
         }
     }
 }

@@ -5,6 +5,7 @@
 use super::limits::LimitMonitor;
 use super::metrics::Metrics;
 use super::outcome::Event;
+use crate::control::subtask::theorem2::Theorem2Monitor;
 use crate::control::{Controller, TickOutput};
 
 /// One control tick as the monitors see it: the plant's true state, the torque it applied, and
@@ -21,21 +22,29 @@ pub(super) struct TickView<'a> {
     pub sigma_min: f64,
 }
 
+/// What monitors derive from a tick for the observers to show.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct TickSignals {
+    /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
+    pub theorem2_margin: Option<f64>,
+}
+
 /// Watches ticks; pushes the events that start (or end) at this one.
 pub(super) trait Monitor {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>);
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, signals: &mut TickSignals);
 
     /// What the monitor adds to the run's metrics.
     fn finish(&self, _metrics: &mut Metrics) {}
 }
 
-/// The monitors of a run of `controller`: every run's, plus condition (46)'s when the controller
-/// runs a sub-task on a redundant arm.
+/// The monitors of a run of `controller`: every run's, plus Theorem 2's (`theorem2`) when the
+/// controller runs a sub-task, and condition (46)'s when it runs one on a redundant arm.
 pub(super) fn monitors_for(
     controller: &dyn Controller,
     joint_ranges: &[[f64; 2]],
     velocity_limits: &[f64],
     min_sigma: f64,
+    theorem2: Option<Theorem2Monitor>,
 ) -> Vec<Box<dyn Monitor>> {
     let chain = controller.chain();
     let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
@@ -56,7 +65,26 @@ pub(super) fn monitors_for(
             holds: true,
         }));
     }
+    if let Some(monitor) = theorem2 {
+        monitors.push(Box::new(monitor));
+    }
     monitors
+}
+
+/// Theorem 2 over its window, from the sub-task's evaluation the controller reports
+/// ([`Theorem2Monitor`]): the margin of (45) at each tick, the report at the end.
+impl Monitor for Theorem2Monitor {
+    fn observe(&mut self, tick: &TickView<'_>, _: &mut Vec<Event>, signals: &mut TickSignals) {
+        if let Some(evaluation) = &tick.output.sub_task {
+            signals.theorem2_margin = self.add(tick.time, evaluation);
+        }
+    }
+
+    fn finish(&self, metrics: &mut Metrics) {
+        if let Some(st) = metrics.sub_task.as_mut() {
+            st.theorem2 = Theorem2Monitor::finish(self);
+        }
+    }
 }
 
 /// Saturation starting on a joint, and a joint's speed exceeding the URDF's velocity limit
@@ -79,7 +107,7 @@ impl JointRates {
 }
 
 impl Monitor for JointRates {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>) {
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
         for j in 0..self.velocity_limits.len() {
             if tick.saturated[j] && !self.was_saturated[j] {
                 events.push(Event::SaturationStarted { joint: j });
@@ -99,7 +127,7 @@ impl Monitor for JointRates {
 }
 
 impl Monitor for LimitMonitor {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>) {
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
         LimitMonitor::observe(self, tick.time, tick.q, tick.applied, events);
     }
 
@@ -115,7 +143,7 @@ struct NegativeE0 {
 }
 
 impl Monitor for NegativeE0 {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>) {
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
         let e0 = tick.output.errors.e0;
         if e0 < 0.0 && !self.negative {
             events.push(Event::NegativeE0 { e0 });
@@ -131,7 +159,7 @@ struct LowManipulability {
 }
 
 impl Monitor for LowManipulability {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>) {
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
         let below = tick.sigma_min < self.min_sigma;
         if below && !self.below {
             events.push(Event::LowManipulability {
@@ -151,7 +179,7 @@ struct Condition46 {
 }
 
 impl Monitor for Condition46 {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>) {
+    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
         let Some(st) = &tick.output.sub_task else {
             return;
         };

@@ -9,10 +9,11 @@ use nalgebra::{DVector, Vector3};
 
 use super::measurement::Measurement;
 use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
-use super::monitors::{Monitor, TickView, monitors_for};
+use super::monitors::{Monitor, TickSignals, TickView, monitors_for};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
 use super::sigma::SigmaMonitor;
 use crate::control::subtask::joint_limit_margin;
+use crate::control::subtask::theorem2::Theorem2Monitor;
 use crate::control::{
     AutoGains, Controller, LyapunovTerms, PoseErrorTracker, SampledDataCheck, TickOutput,
 };
@@ -290,13 +291,18 @@ impl Run {
                 (self.scenario.duration - criteria.final_window).max(0.0),
                 self.scenario.duration,
             ]);
+        let theorem2 = self
+            .controller
+            .sub_task()
+            .map(|t| Theorem2Monitor::new(t, redundancy, theorem2_window));
         let metrics = MetricsBuilder::new(
             n,
             self.scenario.duration,
             &criteria,
             self.controller
                 .sub_task()
-                .map(|t| (t, redundancy, theorem2_window)),
+                .zip(theorem2.as_ref())
+                .map(|(t, monitor)| (t, redundancy, monitor.finish())),
         );
         if self.controller.sub_task().is_some() && redundancy == 0 {
             for o in observers.iter_mut() {
@@ -318,6 +324,7 @@ impl Run {
                 self.plant.joint_limits(),
                 &self.velocity_limits,
                 criteria.min_sigma,
+                theorem2,
             ),
             // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is
             // an event, and the tick that first sees it is left out of the Lyapunov probe.
@@ -523,8 +530,9 @@ impl Run {
             output: out,
             sigma_min: judged.sigma_min,
         };
+        let mut signals = TickSignals::default();
         for monitor in &mut state.monitors {
-            monitor.observe(&view, &mut state.events);
+            monitor.observe(&view, &mut state.events, &mut signals);
         }
         let sample = TickSample {
             time: t,
@@ -540,7 +548,7 @@ impl Run {
             lyapunov: judged.lyapunov,
             lyapunov_increase: derived.lyapunov_increase,
             truth: judged.truth,
-            theorem2_margin: derived.theorem2_margin,
+            theorem2_margin: signals.theorem2_margin,
         };
         for o in observers.iter_mut() {
             for e in &state.events {
