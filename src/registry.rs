@@ -26,6 +26,9 @@ pub struct Registry {
 
 static INSTALLED: OnceLock<Registry> = OnceLock::new();
 
+/// The kind a `[controller]` table without `kind` names: the paper's law.
+pub const DEFAULT_CONTROLLER_KIND: &str = "adaptive";
+
 impl Registry {
     /// No kinds at all.
     pub fn empty() -> Self {

@@ -11,11 +11,8 @@ use toml::de::DeTable;
 use super::super::raw::{RawBase, RawController};
 use super::{Checker, KindTable};
 use crate::control::kinds::ControllerConfig;
-use crate::registry::Registry;
+use crate::registry::{DEFAULT_CONTROLLER_KIND, Registry};
 use crate::scenario::{ControllerSpec, ScenarioError};
-
-/// The kind a `[controller]` table without `kind` names.
-const DEFAULT_KIND: &str = "adaptive";
 
 impl<'a> Checker<'a> {
     pub(super) fn controller(
@@ -64,7 +61,7 @@ impl<'a> Checker<'a> {
         let name = raw
             .kind
             .as_ref()
-            .map_or(DEFAULT_KIND, |k| k.get_ref().as_str());
+            .map_or(DEFAULT_CONTROLLER_KIND, |k| k.get_ref().as_str());
         let Some(kind) = registry.controller(name) else {
             let known: Vec<String> = registry
                 .controllers()

@@ -3,7 +3,6 @@
 //! of `[plant.friction]` ([`crate::plant::friction::FrictionKind::check`]). Deserialized with
 //! serde into the extension's own type, every error naming the file, the line and the key.
 
-use std::cell::RefCell;
 use std::ops::Range;
 
 use nalgebra::Vector3;
@@ -28,7 +27,7 @@ pub struct KindTable<'a> {
     has_sub_task: bool,
     /// The key of the last unknown-field error [`Self::parse`] met, for telling the user which
     /// other kind the key belongs to.
-    unknown_key: RefCell<Option<Vec<String>>>,
+    unknown_key: Option<Vec<String>>,
 }
 
 impl<'a> KindTable<'a> {
@@ -46,7 +45,7 @@ impl<'a> KindTable<'a> {
             selector,
             table,
             has_sub_task,
-            unknown_key: RefCell::new(None),
+            unknown_key: None,
         }
     }
 
@@ -78,19 +77,21 @@ impl<'a> KindTable<'a> {
             self.checker.remember(&key, &Spanned::new(span, ()));
         }
         let deserializer = toml::de::Deserializer::from(self.table.clone());
-        T::deserialize(deserializer).map_err(|e| {
-            let span = e.span().unwrap_or_else(|| self.table.span());
-            let path = key_path_at(self.table.get_ref(), span.start);
-            let key = if path.is_empty() {
-                self.prefix.to_string()
-            } else {
-                format!("{}.{}", self.prefix, path.join("."))
-            };
-            if e.message().starts_with("unknown field") {
-                *self.unknown_key.borrow_mut() = Some(path.clone());
-            }
-            self.checker.error(span, &key, toml_message(&e))
-        })
+        let e = match T::deserialize(deserializer) {
+            Ok(value) => return Ok(value),
+            Err(e) => e,
+        };
+        let span = e.span().unwrap_or_else(|| self.table.span());
+        let path = key_path_at(self.table.get_ref(), span.start);
+        let key = if path.is_empty() {
+            self.prefix.to_string()
+        } else {
+            format!("{}.{}", self.prefix, path.join("."))
+        };
+        if e.message().starts_with("unknown field") {
+            self.unknown_key = Some(path);
+        }
+        Err(self.checker.error(span, &key, toml_message(&e)))
     }
 
     /// The span of `key`'s name (a sub-table's header), when the table has it; else the span
@@ -172,6 +173,7 @@ impl<'a> KindTable<'a> {
         let Some(path) = self.unknown_key() else {
             return error;
         };
+        let path = path.to_vec();
         let owners: Vec<String> = others
             .into_iter()
             .filter(|(name, _)| *name != self.kind())
@@ -199,8 +201,8 @@ impl<'a> KindTable<'a> {
     }
 
     /// The key whose unknown-field error the last [`Self::parse`] met.
-    pub(super) fn unknown_key(&self) -> Option<Vec<String>> {
-        self.unknown_key.borrow().clone()
+    pub(super) fn unknown_key(&self) -> Option<&[String]> {
+        self.unknown_key.as_deref()
     }
 
     pub(super) fn into_checker(self) -> Checker<'a> {
