@@ -239,3 +239,63 @@ fn a_config_type_that_ignores_unknown_keys_cannot_be_registered() {
 fn a_kind_name_is_registered_once() {
     let _ = Registry::builtin().with_controller(mjharness::control::kinds::osc::Osc);
 }
+
+#[test]
+fn a_campaign_of_a_user_kind_runs_in_shards_and_merges_to_the_unsharded_result() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let campaign =
+        std::fs::read_to_string(crate_path("scenarios/campaign-default.toml")).expect("campaign");
+    let start = campaign.find("lambda = ").expect("adaptive keys");
+    let end = campaign.find("[initial]").expect("initial");
+    let campaign = format!("{}\n{}", &campaign[..start], &campaign[end..])
+        .replace(
+            "[controller]\n",
+            "[controller]\nkind = \"damped-least-squares\"\n",
+        )
+        .replace("samples = 40", "samples = 6");
+    // Six samples cannot show an 80 % pass rate with 95 % confidence: no gate.
+    let campaign: String = campaign
+        .lines()
+        .filter(|l| !l.starts_with("min_pass_rate"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.path().join("dls-campaign.toml"), campaign).expect("write");
+    let ok = |args: &[&str]| {
+        let result = user_mjharness(dir.path(), args);
+        assert_eq!(
+            result.status.code(),
+            Some(0),
+            "{args:?}: {}{}",
+            String::from_utf8_lossy(&result.stdout),
+            String::from_utf8_lossy(&result.stderr)
+        );
+    };
+    let common = ["--no-record", "--quiet"];
+    for (shard, out) in [("0/2", "p0"), ("1/2", "p1")] {
+        let mut args = vec!["suite", "dls-campaign.toml", "--shard", shard, "--out", out];
+        args.extend(common);
+        ok(&args);
+    }
+    ok(&["merge", "merged", "p0", "p1", "--no-record"]);
+    let mut args = vec!["suite", "dls-campaign.toml", "--out", "whole"];
+    args.extend(common);
+    ok(&args);
+    let campaign_of = |out: &str| -> serde_json::Value {
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(out).join("summary.json")).expect("summary"),
+        )
+        .expect("json");
+        summary["campaigns"][0]["summary"].clone()
+    };
+    let (merged, whole) = (campaign_of("merged"), campaign_of("whole"));
+    assert_eq!(merged["samples"], 6, "{merged}");
+    for key in [
+        "samples",
+        "passed",
+        "pass_rate",
+        "pass_rate_interval",
+        "metrics",
+    ] {
+        assert_eq!(merged[key], whole[key], "{key}: {merged} vs {whole}");
+    }
+}
