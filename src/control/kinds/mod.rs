@@ -116,8 +116,8 @@ impl<'a> ControllerContext<'a> {
         })
     }
 
-    /// An error for `key` of the scenario, at the line the key was read from (when the kind
-    /// kept it with [`KindTable::remember`]).
+    /// An error for `key` of the scenario, at the line the key was read from (every key of the
+    /// kind's table keeps its line: [`KindTable::parse`]).
     pub fn error(&self, key: &str, message: impl Into<String>) -> ScenarioError {
         self.scenario.error_at(key, message)
     }
