@@ -1,4 +1,5 @@
-//! The extensions a process knows: controller kinds and plant-side friction laws, by name. The built-in ones are registered
+//! The extensions a process knows: controller kinds, plant-side friction laws and randomized
+//! quantities, by name. The built-in ones are registered
 //! in [`Registry::builtin`], one line each, exactly as a user's crate registers its own before
 //! handing the registry to [`crate::cli::main_with`]:
 //!
@@ -16,12 +17,15 @@ use std::sync::{Arc, OnceLock};
 
 use crate::control::kinds::{self, ControllerKind};
 use crate::plant::friction::{self, FrictionKind};
+use crate::scenario::{Quantity, RandomizedQuantity};
+use crate::sim::sample;
 
-/// Controller kinds and plant-side friction laws, by name.
+/// Controller kinds, plant-side friction laws and randomized quantities, by name.
 #[derive(Clone)]
 pub struct Registry {
     controllers: BTreeMap<String, Arc<dyn ControllerKind>>,
     frictions: BTreeMap<String, Arc<dyn FrictionKind>>,
+    quantities: BTreeMap<String, Quantity>,
 }
 
 static INSTALLED: OnceLock<Registry> = OnceLock::new();
@@ -35,6 +39,7 @@ impl Registry {
         Self {
             controllers: BTreeMap::new(),
             frictions: BTreeMap::new(),
+            quantities: BTreeMap::new(),
         }
     }
 
@@ -47,6 +52,21 @@ impl Registry {
             .with_controller(kinds::pd_gravity::PdGravity)
             .with_friction(friction::gaz::GazKind)
             .with_friction(friction::stribeck::StribeckKind)
+            .with_quantity(sample::armature_scale::ArmatureScale)
+            .with_quantity(sample::damping_scale::DampingScale)
+            .with_quantity(sample::friction_coefficient_scale::FrictionCoefficientScale)
+            .with_quantity(sample::friction_scale::FrictionScale)
+            .with_quantity(sample::frictionloss_scale::FrictionlossScale)
+            .with_quantity(sample::initial_offset_direction::InitialOffsetDirection)
+            .with_quantity(sample::initial_offset_scale::InitialOffsetScale)
+            .with_quantity(sample::link_com_offset::LinkComOffset)
+            .with_quantity(sample::link_inertia_scale::LinkInertiaScale)
+            .with_quantity(sample::link_mass_scale::LinkMassScale)
+            .with_quantity(sample::measurement_bias_q::MeasurementBiasQ)
+            .with_quantity(sample::measurement_noise_q::MeasurementNoiseQ)
+            .with_quantity(sample::payload_com_offset::PayloadComOffset)
+            .with_quantity(sample::payload_mass::PayloadMass)
+            .with_quantity(sample::trajectory_phase::TrajectoryPhase)
     }
 
     /// This registry with `kind` added.
@@ -76,6 +96,45 @@ impl Registry {
             "friction law {name:?} is registered twice"
         );
         self
+    }
+
+    /// This registry with the randomized quantity `quantity` added (its key in `[randomize]`).
+    ///
+    /// # Panics
+    /// When a quantity of that key is registered already, or the key is not lower-case ASCII
+    /// words joined by `_` (or `samples`, `seed` or `worst`, which `[randomize]` itself takes).
+    pub fn with_quantity(mut self, quantity: impl RandomizedQuantity + 'static) -> Self {
+        let key = quantity.key();
+        let well_formed = !key.is_empty()
+            && key.split('_').all(|w| {
+                !w.is_empty()
+                    && w.bytes()
+                        .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit())
+            })
+            && !["samples", "seed", "worst"].contains(&key);
+        assert!(
+            well_formed,
+            "randomized quantity {key:?}: a key is lower-case words joined by '_', other than \
+             samples, seed and worst"
+        );
+        let previous = self
+            .quantities
+            .insert(key.to_string(), Quantity(Arc::new(quantity)));
+        assert!(
+            previous.is_none(),
+            "randomized quantity {key:?} is registered twice"
+        );
+        self
+    }
+
+    /// The randomized quantity of this key.
+    pub fn quantity(&self, key: &str) -> Option<&Quantity> {
+        self.quantities.get(key)
+    }
+
+    /// Every randomized quantity, by key (the order a sample's draws are applied in).
+    pub fn quantities(&self) -> impl Iterator<Item = &Quantity> {
+        self.quantities.values()
     }
 
     /// The friction law of this name.

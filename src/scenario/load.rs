@@ -118,6 +118,11 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
             &["plant", "friction"],
             &RawFriction::SHARED_KEYS,
         ),
+        randomize: split_table(
+            document.get_mut(),
+            &["randomize"],
+            &RawRandomize::SHARED_KEYS,
+        ),
     };
     let raw: RawScenario =
         RawScenario::deserialize(toml::de::Deserializer::from(document)).map_err(parse_error)?;
@@ -134,6 +139,8 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
 struct OwnKeys<'a> {
     controller: Spanned<DeTable<'a>>,
     friction: Spanned<DeTable<'a>>,
+    /// `[randomize]`'s quantities.
+    randomize: Spanned<DeTable<'a>>,
 }
 
 /// Takes the keys other than `shared` out of the table at `path` (empty when there is no such
@@ -373,7 +380,7 @@ impl<'a> Checker<'a> {
         let randomize = raw
             .randomize
             .as_ref()
-            .map(|r| self.randomize(r))
+            .map(|r| self.randomize(r, own.randomize))
             .transpose()?;
         if let Some(v) = &raw.criteria.min_pass_rate
             && randomize.is_none()
@@ -384,23 +391,24 @@ impl<'a> Checker<'a> {
                 "needs a [randomize] campaign",
             ));
         }
-        if let (Some(r), Some(raw_r)) = (&randomize, &raw.randomize) {
+        if let Some((r, spans)) = &randomize {
             self.campaign_fits(
-                raw_r,
                 r,
-                &randomize_table::CampaignContext {
+                spans,
+                &CampaignContext {
                     duration,
                     trajectory: &trajectory,
                     allow_jumps: raw.allow_jumps,
                     initial: &initial,
                     disturbances: &disturbances,
                     friction: plant.friction.is_some(),
-                    min_pass_rate: criteria
-                        .min_pass_rate
-                        .zip(raw.criteria.min_pass_rate.as_ref()),
                 },
+                criteria
+                    .min_pass_rate
+                    .zip(raw.criteria.min_pass_rate.as_ref()),
             )?;
         }
+        let randomize = randomize.map(|(r, _)| r);
         self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
         let name = match &raw.name {
             Some(name) => {

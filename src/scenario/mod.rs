@@ -24,7 +24,8 @@ pub use matrix::{
     expand_scenario_str_within,
 };
 pub use randomize::{
-    Distribution, Quantity, Randomization, Stream as RandomStream, stream as randomize_stream,
+    CampaignContext, Distribution, DrawRule, Draws, Quantity, Randomization, RandomizedQuantity,
+    SampleParameters, Stream as RandomStream, stream as randomize_stream,
     truncated_standard_normal,
 };
 pub use raw::ScalarOrList;

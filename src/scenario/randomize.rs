@@ -3,9 +3,17 @@
 //! in, on `--jobs`, on sharding, on the other quantities or on the `rand` crate's version. Everything perturbed is the plant's (or the run's): the controller
 //! still sees only its URDF.
 
+use std::collections::BTreeMap;
+use std::fmt;
+use std::sync::Arc;
+
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use sha2::{Digest, Sha256};
+
+use super::{Disturbance, InitialState, Scenario};
+use crate::mujoco::{Arm, Model};
+use crate::trajectory::Trajectory;
 
 /// A distribution of one perturbed quantity.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -30,94 +38,160 @@ pub enum Distribution {
     Sphere,
 }
 
-/// What a campaign may perturb.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Quantity {
-    /// Multiplies each arm-carried body's mass and its rotational inertia (a denser body of the
-    /// same shape), one draw per body.
-    LinkMassScale,
-    /// Added to each body's centre of mass, m, one draw per component.
-    LinkComOffset,
-    /// Multiplies each body's rotational inertia about its centre of mass.
-    LinkInertiaScale,
-    /// Multiply each arm joint's rotor inertia, viscous damping and Coulomb friction loss.
-    ArmatureScale,
-    DampingScale,
-    FrictionlossScale,
-    /// Multiplies `[plant.friction]`'s scale.
-    FrictionScale,
-    /// Multiplies each joint's friction-law level (Gaz φ₁, or the Stribeck Coulomb and stiction
-    /// levels), one draw per joint.
-    FrictionCoefficientScale,
-    /// Each payload disturbance's mass, kg.
-    PayloadMass,
-    /// Added to each payload's centre of mass (end-effector frame), m, per component.
-    PayloadComOffset,
-    /// The measurement disturbance's joint-angle noise (rad) and bias (rad, per joint).
-    MeasurementNoiseQ,
-    MeasurementBiasQ,
-    /// Multiplies the length of `[initial] offset_position`.
-    InitialOffsetScale,
-    /// Turns `[initial] offset_position` to a random direction, keeping its length.
-    InitialOffsetDirection,
-    /// Shifts the trajectory in time by this many seconds (its phase).
-    TrajectoryPhase,
+/// A quantity a campaign may perturb: `[randomize] <key> = { distribution = … }`. Each is one
+/// file of `crate::sim::sample`, registered in [`crate::registry::Registry::builtin`]; it says
+/// what its draws must be, what the scenario must have, and what a draw changes.
+pub trait RandomizedQuantity: Send + Sync {
+    /// Its key in `[randomize]`, which also seeds its random stream ([`stream`]).
+    fn key(&self) -> &'static str;
+
+    /// What its draws must be.
+    fn rule(&self) -> DrawRule {
+        DrawRule::Any
+    }
+
+    /// What the scenario lacks for the quantity to perturb (a description of it), if anything.
+    fn lacking(&self, _scenario: &CampaignContext<'_>) -> Option<&'static str> {
+        None
+    }
+
+    /// Further checks of its distribution against the scenario.
+    fn fits(
+        &self,
+        _distribution: &Distribution,
+        _scenario: &CampaignContext<'_>,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Applies a sample's draws to the scenario, before anything is built from it (`n` joints).
+    fn perturb_scenario(&self, _scenario: &mut Scenario, _n: usize, _draws: &mut Draws<'_>) {}
+
+    /// Applies a sample's draws to the compiled plant: `bodies` are the bodies with mass that an
+    /// arm joint moves. Returns whether body inertias changed.
+    fn perturb_model(
+        &self,
+        _model: &mut Model,
+        _arm: &Arm,
+        _bodies: &[usize],
+        _draws: &mut Draws<'_>,
+    ) -> bool {
+        false
+    }
 }
 
-impl Quantity {
-    pub const ALL: [Self; 15] = [
-        Self::LinkMassScale,
-        Self::LinkComOffset,
-        Self::LinkInertiaScale,
-        Self::ArmatureScale,
-        Self::DampingScale,
-        Self::FrictionlossScale,
-        Self::FrictionScale,
-        Self::FrictionCoefficientScale,
-        Self::PayloadMass,
-        Self::PayloadComOffset,
-        Self::MeasurementNoiseQ,
-        Self::MeasurementBiasQ,
-        Self::InitialOffsetScale,
-        Self::InitialOffsetDirection,
-        Self::TrajectoryPhase,
-    ];
+/// What a quantity's draws must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DrawRule {
+    Any,
+    /// A factor: positive.
+    Factor,
+    NonNegative,
+    /// A direction, from `distribution = "sphere"` (and only it).
+    Direction,
+}
 
-    /// The key in `[randomize]`.
-    pub fn key(self) -> &'static str {
-        match self {
-            Self::LinkMassScale => "link_mass_scale",
-            Self::LinkComOffset => "link_com_offset",
-            Self::LinkInertiaScale => "link_inertia_scale",
-            Self::ArmatureScale => "armature_scale",
-            Self::DampingScale => "damping_scale",
-            Self::FrictionlossScale => "frictionloss_scale",
-            Self::FrictionScale => "friction_scale",
-            Self::FrictionCoefficientScale => "friction_coefficient_scale",
-            Self::PayloadMass => "payload_mass",
-            Self::PayloadComOffset => "payload_com_offset",
-            Self::MeasurementNoiseQ => "measurement_noise_q",
-            Self::MeasurementBiasQ => "measurement_bias_q",
-            Self::InitialOffsetScale => "initial_offset_scale",
-            Self::InitialOffsetDirection => "initial_offset_direction",
-            Self::TrajectoryPhase => "trajectory_phase",
+/// The parts of a scenario a campaign perturbs or needs.
+pub struct CampaignContext<'a> {
+    pub duration: f64,
+    pub trajectory: &'a Trajectory,
+    pub allow_jumps: bool,
+    pub initial: &'a InitialState,
+    pub disturbances: &'a [Disturbance],
+    pub friction: bool,
+}
+
+impl<'a> CampaignContext<'a> {
+    /// A checked scenario's.
+    pub fn of(scenario: &'a Scenario) -> Self {
+        Self {
+            duration: scenario.duration,
+            trajectory: &scenario.trajectory,
+            allow_jumps: scenario.allow_jumps,
+            initial: &scenario.initial,
+            disturbances: &scenario.disturbances,
+            friction: scenario.plant.friction.is_some(),
         }
     }
 
-    /// Whether the quantity is a factor, which must stay positive.
-    pub fn is_scale(self) -> bool {
-        matches!(
-            self,
-            Self::LinkMassScale
-                | Self::LinkInertiaScale
-                | Self::ArmatureScale
-                | Self::DampingScale
-                | Self::FrictionlossScale
-                | Self::FrictionScale
-                | Self::FrictionCoefficientScale
-                | Self::InitialOffsetScale
-        )
+    pub fn has_payload(&self) -> bool {
+        self.disturbances
+            .iter()
+            .any(|d| matches!(d, Disturbance::Payload { .. }))
+    }
+
+    pub fn has_initial_offset(&self) -> bool {
+        self.initial.offset.is_some()
+    }
+
+    pub fn has_measurement(&self) -> bool {
+        self.disturbances
+            .iter()
+            .any(|d| matches!(d, Disturbance::Measurement { .. }))
+    }
+}
+
+/// A registered quantity, compared and written by its key.
+#[derive(Clone)]
+pub struct Quantity(pub Arc<dyn RandomizedQuantity>);
+
+impl Quantity {
+    pub fn key(&self) -> &'static str {
+        self.0.key()
+    }
+}
+
+impl fmt::Debug for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+impl PartialEq for Quantity {
+    fn eq(&self, other: &Self) -> bool {
+        self.key() == other.key()
+    }
+}
+
+impl serde::Serialize for Quantity {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.key())
+    }
+}
+
+/// The draws of one sample, by `[randomize]` key.
+pub type SampleParameters = BTreeMap<String, Vec<f64>>;
+
+/// One quantity's draws for one sample, recorded into the sample's parameters as they are taken.
+pub struct Draws<'a> {
+    randomization: &'a Randomization,
+    sample: usize,
+    key: &'static str,
+    drawn: &'a mut SampleParameters,
+}
+
+impl<'a> Draws<'a> {
+    pub fn new(
+        randomization: &'a Randomization,
+        sample: usize,
+        key: &'static str,
+        drawn: &'a mut SampleParameters,
+    ) -> Self {
+        Self {
+            randomization,
+            sample,
+            key,
+            drawn,
+        }
+    }
+
+    /// `count` draws (3 for a direction, whatever `count`), recorded.
+    pub fn take(&mut self, count: usize) -> Vec<f64> {
+        let values = self.randomization.draws(self.sample, self.key, count);
+        if !values.is_empty() {
+            self.drawn.insert(self.key.to_string(), values.clone());
+        }
+        values
     }
 }
 
@@ -128,6 +202,7 @@ pub struct Randomization {
     pub seed: u64,
     /// The k samples nearest to failing, re-run with recording.
     pub worst: usize,
+    /// In the registry's order (by key), which is the order they are applied in.
     pub quantities: Vec<(Quantity, Distribution)>,
 }
 
@@ -160,13 +235,13 @@ impl Stream {
     }
 }
 
-/// The random stream of quantity `quantity` in sample `sample` of a campaign seeded `seed`.
-pub fn stream(seed: u64, sample: usize, quantity: Quantity) -> Stream {
+/// The random stream of the quantity `key` in sample `sample` of a campaign seeded `seed`.
+pub fn stream(seed: u64, sample: usize, key: &str) -> Stream {
     let mut hash = Sha256::new();
     hash.update(b"mjharness randomize stream 2\0");
     hash.update(seed.to_le_bytes());
     hash.update((sample as u64).to_le_bytes());
-    hash.update(quantity.key().as_bytes());
+    hash.update(key.as_bytes());
     Stream(ChaCha20Rng::from_seed(hash.finalize().into()))
 }
 
@@ -278,20 +353,20 @@ impl Distribution {
 }
 
 impl Randomization {
-    /// The distribution of `quantity`, if the campaign perturbs it.
-    pub fn of(&self, quantity: Quantity) -> Option<&Distribution> {
+    /// The distribution of the quantity `key`, if the campaign perturbs it.
+    pub fn of(&self, key: &str) -> Option<&Distribution> {
         self.quantities
             .iter()
-            .find(|(q, _)| *q == quantity)
+            .find(|(q, _)| q.key() == key)
             .map(|(_, d)| d)
     }
 
-    /// `count` draws of `quantity` for sample `sample` (empty if it is not perturbed).
-    pub fn draws(&self, sample: usize, quantity: Quantity, count: usize) -> Vec<f64> {
-        let Some(distribution) = self.of(quantity) else {
+    /// `count` draws of the quantity `key` for sample `sample` (empty if it is not perturbed).
+    pub fn draws(&self, sample: usize, key: &str, count: usize) -> Vec<f64> {
+        let Some(distribution) = self.of(key) else {
             return Vec::new();
         };
-        let mut rng = stream(self.seed, sample, quantity);
+        let mut rng = stream(self.seed, sample, key);
         match distribution {
             Distribution::Sphere => Distribution::direction(&mut rng).to_vec(),
             d => (0..count).map(|_| d.draw(&mut rng)).collect(),

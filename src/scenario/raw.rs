@@ -38,7 +38,8 @@ pub struct RawScenario {
     pub randomize: Option<RawRandomize>,
 }
 
-/// `[randomize]`: samples, seed, and one distribution per perturbed quantity.
+/// `[randomize]`: samples, seed, worst; its other keys are the perturbed quantities, each a
+/// distribution (taken out by the loader, which looks each key up in the registry).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawRandomize {
@@ -46,21 +47,11 @@ pub struct RawRandomize {
     pub seed: Option<Spanned<i64>>,
     /// How many of the samples nearest to failing are re-run with recording (default 3).
     pub worst: Option<Spanned<i64>>,
-    pub link_mass_scale: Option<Spanned<RawDistribution>>,
-    pub link_com_offset: Option<Spanned<RawDistribution>>,
-    pub link_inertia_scale: Option<Spanned<RawDistribution>>,
-    pub armature_scale: Option<Spanned<RawDistribution>>,
-    pub damping_scale: Option<Spanned<RawDistribution>>,
-    pub frictionloss_scale: Option<Spanned<RawDistribution>>,
-    pub friction_scale: Option<Spanned<RawDistribution>>,
-    pub friction_coefficient_scale: Option<Spanned<RawDistribution>>,
-    pub payload_mass: Option<Spanned<RawDistribution>>,
-    pub payload_com_offset: Option<Spanned<RawDistribution>>,
-    pub measurement_noise_q: Option<Spanned<RawDistribution>>,
-    pub measurement_bias_q: Option<Spanned<RawDistribution>>,
-    pub initial_offset_scale: Option<Spanned<RawDistribution>>,
-    pub initial_offset_direction: Option<Spanned<RawDistribution>>,
-    pub trajectory_phase: Option<Spanned<RawDistribution>>,
+}
+
+impl RawRandomize {
+    /// The keys above, as the TOML names them.
+    pub const SHARED_KEYS: [&'static str; 3] = ["samples", "seed", "worst"];
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]

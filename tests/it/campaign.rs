@@ -5,7 +5,7 @@ use std::path::Path;
 
 use mjharness::campaign::stats::{clopper_pearson, incomplete_beta, quantile};
 use mjharness::mujoco::MujocoPlant;
-use mjharness::scenario::{Distribution, Quantity, load_scenario_str};
+use mjharness::scenario::{Distribution, load_scenario_str};
 use mjharness::sim::Run;
 
 use crate::common::{crate_path, mjharness};
@@ -113,7 +113,7 @@ fn a_samples_draws_depend_on_seed_and_index_only_and_reach_the_plant() {
     // The same draws come straight from the randomization, in any order of asking.
     assert_eq!(
         five.sample_parameters["link_mass_scale"],
-        randomization.draws(5, Quantity::LinkMassScale, 7)
+        randomization.draws(5, "link_mass_scale", 7)
     );
     let factors = &five.sample_parameters["link_mass_scale"];
     assert_eq!(
@@ -154,7 +154,7 @@ fn a_samples_draws_depend_on_seed_and_index_only_and_reach_the_plant() {
 
 #[test]
 fn distributions_stay_in_their_ranges_and_have_their_moments() {
-    let mut rng = mjharness::scenario::randomize_stream(1, 0, Quantity::LinkMassScale);
+    let mut rng = mjharness::scenario::randomize_stream(1, 0, "link_mass_scale");
     let draws =
         |d: Distribution, rng: &mut _| (0..20_000).map(|_| d.draw(rng)).collect::<Vec<f64>>();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
@@ -342,6 +342,19 @@ fn randomize_keys_are_checked_naming_their_line() {
             base.replace("[randomize]", "[randomise]"),
             "",
             "unknown field",
+        ),
+        (
+            base.replace("link_mass_scale = {", "link_mas_scale = {"),
+            "randomize.link_mas_scale",
+            "is not a quantity a campaign can perturb; they are armature_scale, damping_scale,",
+        ),
+        (
+            base.replace(
+                "initial_offset_direction = { distribution = \"sphere\" }",
+                "initial_offset_direction = \"sphere\"",
+            ),
+            "randomize.initial_offset_direction",
+            "a distribution table",
         ),
     ];
     for (text, key, message) in cases {

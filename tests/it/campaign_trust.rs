@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use mjharness::campaign::stats::clopper_pearson;
 use mjharness::campaign::{CampaignWriter, Limit, Provenance, SampleRow};
+use mjharness::registry::Registry;
 use mjharness::scenario::{
     Distribution, Quantity, Randomization, load_scenario_str, randomize_stream,
     truncated_standard_normal,
@@ -108,7 +109,7 @@ fn a_truncated_normal_follows_its_cdf_even_far_in_the_tail() {
             std,
             truncate: Some([lo, hi]),
         };
-        let mut rng = randomize_stream(7, 0, Quantity::FrictionScale);
+        let mut rng = randomize_stream(7, 0, "friction_scale");
         let draws: Vec<f64> = (0..n).map(|_| d.draw(&mut rng)).collect();
         assert!(draws.iter().all(|x| (lo..=hi).contains(x)));
         let at_end = draws.iter().filter(|&&x| x == lo || x == hi).count();
@@ -125,7 +126,7 @@ fn a_truncated_normal_follows_its_cdf_even_far_in_the_tail() {
         );
     }
     // The standard sampler directly, on an interval in the far upper tail.
-    let mut rng = randomize_stream(8, 0, Quantity::FrictionScale);
+    let mut rng = randomize_stream(8, 0, "friction_scale");
     let draws: Vec<f64> = (0..n)
         .map(|_| truncated_standard_normal(6.0, 9.0, &mut rng))
         .collect();
@@ -141,32 +142,36 @@ fn draws_are_pinned_and_keyed_by_the_quantitys_name() {
         low: 0.0,
         high: 1.0,
     };
-    let mut firsts = Vec::new();
-    for q in Quantity::ALL {
-        let mut rng = randomize_stream(2026, 3, q);
-        firsts.push((q.key(), uniform.draw(&mut rng), uniform.draw(&mut rng)));
+    let registry = Registry::builtin();
+    let keys: Vec<&str> = registry.quantities().map(Quantity::key).collect();
+    let mut pinned_keys: Vec<&str> = PINNED_FIRST_DRAWS.iter().map(|(k, _, _)| *k).collect();
+    pinned_keys.sort_unstable();
+    assert_eq!(
+        keys, pinned_keys,
+        "every registered quantity's stream is pinned"
+    );
+    for (key, pa, pb) in PINNED_FIRST_DRAWS {
+        let mut rng = randomize_stream(2026, 3, key);
+        let (a, b) = (uniform.draw(&mut rng), uniform.draw(&mut rng));
+        assert_eq!((a, b), (pa, pb), "{key}: the stream changed");
     }
-    let pinned: [(&str, f64, f64); 15] = PINNED_FIRST_DRAWS;
-    for ((key, a, b), (pkey, pa, pb)) in firsts.iter().zip(pinned) {
-        assert_eq!(*key, pkey);
-        assert_eq!((*a, *b), (pa, pb), "{key}: the stream changed");
-    }
+    let quantity = |key: &str| registry.quantity(key).expect("registered").clone();
     let spread = |quantities: Vec<(Quantity, Distribution)>| Randomization {
         samples: 10,
         seed: 2026,
         worst: 0,
         quantities,
     };
-    let alone = spread(vec![(Quantity::DampingScale, uniform)]);
+    let alone = spread(vec![(quantity("damping_scale"), uniform)]);
     let after_others = spread(vec![
-        (Quantity::LinkMassScale, uniform),
-        (Quantity::ArmatureScale, uniform),
-        (Quantity::DampingScale, uniform),
+        (quantity("armature_scale"), uniform),
+        (quantity("damping_scale"), uniform),
+        (quantity("link_mass_scale"), uniform),
     ]);
     for k in 0..10 {
         assert_eq!(
-            alone.draws(k, Quantity::DampingScale, 7),
-            after_others.draws(k, Quantity::DampingScale, 7)
+            alone.draws(k, "damping_scale", 7),
+            after_others.draws(k, "damping_scale", 7)
         );
     }
 }

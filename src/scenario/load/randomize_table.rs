@@ -1,108 +1,49 @@
 //! Checking `[randomize]`: the campaign's size, seed and distributions.
 
+use std::collections::BTreeMap;
+
 use super::*;
-use crate::scenario::{Distribution, Disturbance, InitialState, Quantity, Randomization};
-use crate::trajectory::Trajectory;
+use crate::registry::Registry;
+use crate::scenario::{CampaignContext, Distribution, DrawRule, Quantity, Randomization};
 
 /// Most samples a campaign may ask for (a [matrix] multiplies it, and `--max-runs` bounds that).
 pub const MAX_SAMPLES: i64 = 1_000_000;
-
-/// Each quantity with its entry of the raw table.
-fn entries(raw: &RawRandomize) -> [(Quantity, &Option<Spanned<RawDistribution>>); 15] {
-    [
-        (Quantity::LinkMassScale, &raw.link_mass_scale),
-        (Quantity::LinkComOffset, &raw.link_com_offset),
-        (Quantity::LinkInertiaScale, &raw.link_inertia_scale),
-        (Quantity::ArmatureScale, &raw.armature_scale),
-        (Quantity::DampingScale, &raw.damping_scale),
-        (Quantity::FrictionlossScale, &raw.frictionloss_scale),
-        (Quantity::FrictionScale, &raw.friction_scale),
-        (
-            Quantity::FrictionCoefficientScale,
-            &raw.friction_coefficient_scale,
-        ),
-        (Quantity::PayloadMass, &raw.payload_mass),
-        (Quantity::PayloadComOffset, &raw.payload_com_offset),
-        (Quantity::MeasurementNoiseQ, &raw.measurement_noise_q),
-        (Quantity::MeasurementBiasQ, &raw.measurement_bias_q),
-        (Quantity::InitialOffsetScale, &raw.initial_offset_scale),
-        (
-            Quantity::InitialOffsetDirection,
-            &raw.initial_offset_direction,
-        ),
-        (Quantity::TrajectoryPhase, &raw.trajectory_phase),
-    ]
-}
 
 /// The 95 % interval's lower end when all of `samples` pass: (α/2)^(1/n).
 fn best_lower_bound(samples: usize) -> f64 {
     (0.5 * (1.0 - crate::campaign::CONFIDENCE)).powf(1.0 / samples as f64)
 }
 
-/// The parts of the scenario a campaign perturbs or is judged by, for the checks made once the
-/// whole scenario is read.
-pub(super) struct CampaignContext<'a> {
-    pub duration: f64,
-    pub trajectory: &'a Trajectory,
-    pub allow_jumps: bool,
-    pub initial: &'a InitialState,
-    pub disturbances: &'a [Disturbance],
-    pub friction: bool,
-    pub min_pass_rate: Option<(f64, &'a Spanned<f64>)>,
-}
+/// The line of each quantity's entry in `[randomize]`, by key.
+pub(super) type QuantitySpans = BTreeMap<String, Range<usize>>;
 
-impl Checker<'_> {
-    /// The campaign's quantities must exist in the scenario, a random phase must keep the run on
-    /// the trajectory without a jump, and `min_pass_rate` must be a gate the samples can pass and
-    /// fail.
+impl<'a> Checker<'a> {
+    /// The campaign's quantities must find what they perturb in the scenario and fit it (a
+    /// random phase must keep the run on the trajectory without a jump), and `min_pass_rate`
+    /// must be a gate the samples can pass and fail.
     pub(super) fn campaign_fits(
         &self,
-        raw: &RawRandomize,
         randomization: &Randomization,
+        spans: &QuantitySpans,
         c: &CampaignContext<'_>,
+        min_pass_rate: Option<(f64, &Spanned<f64>)>,
     ) -> Result<(), ScenarioError> {
-        let has_payload = c
-            .disturbances
-            .iter()
-            .any(|d| matches!(d, Disturbance::Payload { .. }));
-        let has_measurement = c
-            .disturbances
-            .iter()
-            .any(|d| matches!(d, Disturbance::Measurement { .. }));
-        for (quantity, entry) in entries(raw) {
-            let Some(entry) = entry else { continue };
+        for (quantity, distribution) in &randomization.quantities {
             let key = format!("randomize.{}", quantity.key());
-            let lacking = match quantity {
-                Quantity::PayloadMass | Quantity::PayloadComOffset if !has_payload => {
-                    Some("a payload disturbance ([[disturbance]] kind = \"payload\")")
-                }
-                Quantity::MeasurementNoiseQ | Quantity::MeasurementBiasQ if !has_measurement => {
-                    Some("a measurement disturbance ([[disturbance]] kind = \"measurement\")")
-                }
-                Quantity::FrictionScale | Quantity::FrictionCoefficientScale if !c.friction => {
-                    Some("a [plant.friction] law")
-                }
-                Quantity::InitialOffsetScale | Quantity::InitialOffsetDirection
-                    if c.initial.offset.is_none() =>
-                {
-                    Some("an [initial] offset_position")
-                }
-                _ => None,
-            };
-            if let Some(what) = lacking {
+            let span = spans.get(quantity.key()).cloned().unwrap_or(0..0);
+            if let Some(what) = quantity.0.lacking(c) {
                 return Err(self.error(
-                    entry.span(),
+                    span,
                     &key,
                     format!("perturbs {what}, which the scenario does not have"),
                 ));
             }
-            if quantity == Quantity::TrajectoryPhase
-                && let Some(d) = randomization.of(quantity)
-            {
-                self.phase_fits(&key, entry, d, c)?;
-            }
+            quantity
+                .0
+                .fits(distribution, c)
+                .map_err(|why| self.error(span, &key, why))?;
         }
-        if let Some((rate, span)) = c.min_pass_rate {
+        if let Some((rate, span)) = min_pass_rate {
             let n = randomization.samples;
             if rate == 0.0 {
                 return Err(self.error(
@@ -142,53 +83,13 @@ impl Checker<'_> {
         Ok(())
     }
 
-    /// Every phase the distribution can draw keeps the run within the trajectory's span (or the
-    /// run's own length when the trajectory is shorter) and crosses no join the loader would
-    /// refuse.
-    fn phase_fits(
-        &self,
-        key: &str,
-        entry: &Spanned<RawDistribution>,
-        d: &Distribution,
-        c: &CampaignContext<'_>,
-    ) -> Result<(), ScenarioError> {
-        let [lo, hi] = d.range();
-        let span_end = c.trajectory.duration().max(c.duration);
-        let latest = span_end - c.duration;
-        if !(lo >= 0.0 && hi <= latest) {
-            return Err(self.error(
-                entry.span(),
-                key,
-                format!(
-                    "draws phases in [{lo}, {hi}] s, but the trajectory lasts {:.4} s and the run \
-                     {} s: only phases in [0, {latest:.4}] keep the run on the trajectory \
-                     (lengthen the trajectory, or narrow the distribution)",
-                    c.trajectory.duration(),
-                    c.duration
-                ),
-            ));
-        }
-        if !c.allow_jumps
-            && let Some(jump) = c
-                .trajectory
-                .jumps(f64::INFINITY)
-                .into_iter()
-                .find(|j| j.time > lo && j.time < hi + c.duration - 1e-12)
-        {
-            return Err(self.error(
-                entry.span(),
-                key,
-                format!(
-                    "draws phases up to {hi} s, which move the trajectory's {} jump of {:.3e} at \
-                     t = {:.4} s into the run (set allow_jumps = true to run it anyway)",
-                    jump.quantity, jump.size, jump.time
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    pub(super) fn randomize(&mut self, raw: &RawRandomize) -> Result<Randomization, ScenarioError> {
+    /// `[randomize]`: its size, seed and worst here; each other key a registered quantity with
+    /// its distribution, in the registry's order.
+    pub(super) fn randomize(
+        &mut self,
+        raw: &RawRandomize,
+        own_keys: Spanned<DeTable<'a>>,
+    ) -> Result<(Randomization, QuantitySpans), ScenarioError> {
         let samples = *raw.samples.get_ref();
         if !(1..=MAX_SAMPLES).contains(&samples) {
             return Err(self.error(
@@ -215,13 +116,48 @@ impl Checker<'_> {
                 ));
             }
         };
+        let registry = Registry::current();
+        if let Some((key, _)) = own_keys
+            .get_ref()
+            .iter()
+            .find(|(k, _)| registry.quantity(k.get_ref()).is_none())
+        {
+            let known: Vec<&str> = registry.quantities().map(Quantity::key).collect();
+            return Err(self.error(
+                key.span(),
+                &format!("randomize.{}", key.get_ref()),
+                format!(
+                    "is not a quantity a campaign can perturb; they are {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+        let key_at = |offset: usize| {
+            own_keys
+                .get_ref()
+                .iter()
+                .find(|(_, v)| v.span().contains(&offset))
+                .map_or_else(
+                    || "randomize".to_string(),
+                    |(k, _)| format!("randomize.{}", k.get_ref()),
+                )
+        };
+        let entries: BTreeMap<String, Spanned<RawDistribution>> =
+            BTreeMap::deserialize(toml::de::Deserializer::from(own_keys.clone())).map_err(|e| {
+                let span = e.span().unwrap_or(0..0);
+                self.error(span.clone(), &key_at(span.start), toml_message(&e))
+            })?;
         let mut quantities = Vec::new();
-        for (quantity, raw) in entries(raw) {
-            let Some(raw) = raw else { continue };
+        let mut spans = QuantitySpans::new();
+        for quantity in registry.quantities() {
+            let Some(raw) = entries.get(quantity.key()) else {
+                continue;
+            };
             let key = format!("randomize.{}", quantity.key());
             self.remember(&key, raw);
             let distribution = self.distribution(&key, quantity, raw)?;
-            quantities.push((quantity, distribution));
+            quantities.push((quantity.clone(), distribution));
+            spans.insert(quantity.key().to_string(), raw.span());
         }
         if quantities.is_empty() {
             return Err(self.error(
@@ -230,18 +166,21 @@ impl Checker<'_> {
                 "perturbs nothing: give at least one quantity's distribution",
             ));
         }
-        Ok(Randomization {
-            samples: samples as usize,
-            seed,
-            worst,
-            quantities,
-        })
+        Ok((
+            Randomization {
+                samples: samples as usize,
+                seed,
+                worst,
+                quantities,
+            },
+            spans,
+        ))
     }
 
     fn distribution(
         &self,
         key: &str,
-        quantity: Quantity,
+        quantity: &Quantity,
         raw: &Spanned<RawDistribution>,
     ) -> Result<Distribution, ScenarioError> {
         let span = raw.span();
@@ -341,27 +280,25 @@ impl Checker<'_> {
                 Distribution::Sphere
             }
         };
-        let is_direction = quantity == Quantity::InitialOffsetDirection;
+        let rule = quantity.0.rule();
+        let is_direction = rule == DrawRule::Direction;
         if is_direction != (distribution == Distribution::Sphere) {
             return Err(err(if is_direction {
                 "a direction is drawn from distribution = \"sphere\"".into()
             } else {
-                "distribution = \"sphere\" draws a direction: only for initial_offset_direction"
+                "distribution = \"sphere\" draws a direction: only for a direction such as \
+                 initial_offset_direction"
                     .into()
             }));
         }
-        if quantity.is_scale() && distribution.range()[0] <= 0.0 {
+        if rule == DrawRule::Factor && distribution.range()[0] <= 0.0 {
             return Err(err(
                 "is a factor: its draws must stay positive (a uniform or log-uniform with low > 0, \
                  or a normal truncated above 0)"
                     .into(),
             ));
         }
-        if matches!(
-            quantity,
-            Quantity::PayloadMass | Quantity::MeasurementNoiseQ
-        ) && distribution.range()[0] < 0.0
-        {
+        if rule == DrawRule::NonNegative && distribution.range()[0] < 0.0 {
             return Err(err(
                 "must not go negative (a uniform with low ≥ 0, or a truncated normal)".into(),
             ));
