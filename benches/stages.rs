@@ -12,6 +12,10 @@ use std::time::Duration;
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion};
 use mjharness::control::kinds::adaptive::{AdaptiveGainChoice, AdaptiveSpec};
+use mjharness::control::subtask::{
+    impact_force::ImpactForce, joint_limits::JointLimits, manipulability::Manipulability,
+    posture::Posture, potential_energy::PotentialEnergy,
+};
 use mjharness::control::{
     ComputedTorqueController, Controller, Gains, LambdaConvention, NullSpaceInput, Objective,
     OperationalSpaceController, PdGravityController, SubTask, TaskSpaceGains, TrackingController,
@@ -130,27 +134,27 @@ fn bench_controller_tick(group: &mut BenchmarkGroup<'_, WallTime>) {
     let nominal = base.nominal_parameters();
     let sub_tasks: [(&str, Option<Objective>); 6] = [
         ("tick", None),
-        ("tick_manipulability", Some(Objective::Manipulability)),
-        ("tick_joint_limits", Some(Objective::JointLimits)),
+        ("tick_manipulability", Some(Objective::new(Manipulability))),
+        ("tick_joint_limits", Some(Objective::new(JointLimits))),
         (
             "tick_impact_force",
-            Some(Objective::ImpactForce {
-                direction: Vector3::x(),
-                nominal: nominal.clone(),
-            }),
+            Some(Objective::new(ImpactForce::new(
+                Vector3::x(),
+                nominal.clone(),
+            ))),
         ),
         (
             "tick_potential_energy",
-            Some(Objective::PotentialEnergy {
+            Some(Objective::new(PotentialEnergy {
                 p_max: 100.0,
                 nominal: nominal.clone(),
-            }),
+            })),
         ),
         (
             "tick_posture",
-            Some(Objective::Posture {
+            Some(Objective::new(Posture {
                 target: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
-            }),
+            })),
         ),
     ];
     let Some(AdaptiveSpec {

@@ -1,5 +1,5 @@
-//! The extensions a process knows: controller kinds, plant-side friction laws and randomized
-//! quantities, by name. The built-in ones are registered
+//! The extensions a process knows: controller kinds, sub-task measures, plant-side friction laws
+//! and randomized quantities, by name. The built-in ones are registered
 //! in [`Registry::builtin`], one line each, exactly as a user's crate registers its own before
 //! handing the registry to [`crate::cli::main_with`]:
 //!
@@ -16,16 +16,19 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, OnceLock};
 
 use crate::control::kinds::{self, ControllerKind};
+use crate::control::subtask::{self, SubTaskKind};
 use crate::plant::friction::{self, FrictionKind};
 use crate::scenario::{Quantity, RandomizedQuantity};
 use crate::sim::sample;
 
-/// Controller kinds, plant-side friction laws and randomized quantities, by name.
+/// Controller kinds, sub-task measures, plant-side friction laws and randomized quantities, by
+/// name.
 #[derive(Clone)]
 pub struct Registry {
     controllers: BTreeMap<String, Arc<dyn ControllerKind>>,
     frictions: BTreeMap<String, Arc<dyn FrictionKind>>,
     quantities: BTreeMap<String, Quantity>,
+    sub_tasks: BTreeMap<String, Arc<dyn SubTaskKind>>,
 }
 
 static INSTALLED: OnceLock<Registry> = OnceLock::new();
@@ -40,6 +43,7 @@ impl Registry {
             controllers: BTreeMap::new(),
             frictions: BTreeMap::new(),
             quantities: BTreeMap::new(),
+            sub_tasks: BTreeMap::new(),
         }
     }
 
@@ -52,6 +56,11 @@ impl Registry {
             .with_controller(kinds::pd_gravity::PdGravity)
             .with_friction(friction::gaz::GazKind)
             .with_friction(friction::stribeck::StribeckKind)
+            .with_sub_task(subtask::impact_force::ImpactForceKind)
+            .with_sub_task(subtask::joint_limits::JointLimitsKind)
+            .with_sub_task(subtask::manipulability::ManipulabilityKind)
+            .with_sub_task(subtask::posture::PostureKind)
+            .with_sub_task(subtask::potential_energy::PotentialEnergyKind)
             .with_quantity(sample::armature_scale::ArmatureScale)
             .with_quantity(sample::damping_scale::DampingScale)
             .with_quantity(sample::friction_coefficient_scale::FrictionCoefficientScale)
@@ -135,6 +144,30 @@ impl Registry {
     /// Every randomized quantity, by key (the order a sample's draws are applied in).
     pub fn quantities(&self) -> impl Iterator<Item = &Quantity> {
         self.quantities.values()
+    }
+
+    /// This registry with the sub-task measure `kind` added.
+    ///
+    /// # Panics
+    /// As [`Registry::with_controller`].
+    pub fn with_sub_task(mut self, kind: impl SubTaskKind + 'static) -> Self {
+        let name = checked_name("sub-task kind", kind.name());
+        let previous = self.sub_tasks.insert(name.clone(), Arc::new(kind));
+        assert!(
+            previous.is_none(),
+            "sub-task kind {name:?} is registered twice"
+        );
+        self
+    }
+
+    /// The sub-task measure of this name.
+    pub fn sub_task(&self, name: &str) -> Option<&dyn SubTaskKind> {
+        self.sub_tasks.get(name).map(|k| k.as_ref())
+    }
+
+    /// Every sub-task measure, by name.
+    pub fn sub_tasks(&self) -> impl Iterator<Item = &dyn SubTaskKind> {
+        self.sub_tasks.values().map(|k| k.as_ref())
     }
 
     /// The friction law of this name.

@@ -6,6 +6,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{Data, MujocoError, MujocoPlant};
 use crate::control::Objective;
+use crate::control::subtask::TrueArm;
 use crate::plant::Plant;
 use crate::robot::Chain;
 use crate::robot::parameters::{self, RigidInertia};
@@ -61,17 +62,23 @@ pub fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, MujocoErr
 }
 
 /// The sub-task's β as the plant's truth defines it, at the plant's current state: what the
-/// controller's β (from its nominal URDF model) stands for. Impact force with MuJoCo's mass
-/// matrix of the arm's dofs (armature included; joints off the arm held) and its Jacobian;
-/// potential energy with the plant's masses and gravity (every body an arm joint moves);
-/// manipulability with MuJoCo's Jacobian; joint limits and posture with the plant's joint ranges.
-/// Runs `mj_forward` at the current state, which the next step recomputes anyway.
+/// controller's β (from its nominal URDF model) stands for, from the plant's [`TrueArm`]:
+/// MuJoCo's Jacobian of the end-effector frame, its mass matrix of the arm's dofs (armature
+/// included; joints off the arm held), the potential energy of every body an arm joint moves
+/// (the plant's masses and gravity), and the plant's joint ranges. Runs `mj_forward` at the
+/// current state, which the next step recomputes anyway.
 pub fn true_beta(
     plant: &mut MujocoPlant,
     objective: &Objective,
     chain: &Chain,
 ) -> Result<f64, MujocoError> {
+    Ok(objective.true_beta(&true_arm(plant)?, chain))
+}
+
+/// The plant's arm at its current state, for [`true_beta`].
+fn true_arm(plant: &mut MujocoPlant) -> Result<TrueArm, MujocoError> {
     let q = plant.positions().to_vec();
+    let ranges = plant.joint_limits().to_vec();
     let arm = plant.arm().clone();
     let model = plant.model().clone();
     let data = plant.data_mut();
@@ -87,36 +94,21 @@ pub fn true_beta(
             jr[(row - 3) * nv + dof]
         }
     });
-    Ok(match objective {
-        Objective::Manipulability => (&jacobian * jacobian.transpose())
-            .determinant()
-            .max(0.0)
-            .sqrt(),
-        Objective::ImpactForce { direction, .. } => {
-            let full = data.full_mass_matrix();
-            let mass = DMatrix::from_fn(n, n, |i, j| full[arm.dofs[i] * nv + arm.dofs[j]]);
-            let jtu = jacobian.rows(0, 3).tr_mul(direction);
-            match mass.cholesky() {
-                Some(c) => jtu.dot(&c.solve(&jtu)),
-                None => f64::NAN,
-            }
+    let full = data.full_mass_matrix();
+    let mass = DMatrix::from_fn(n, n, |i, j| full[arm.dofs[i] * nv + arm.dofs[j]]);
+    let gravity = Vector3::from(model.gravity());
+    let mut potential = 0.0;
+    for body in 1..model.nbody() {
+        if arm.joint_moving(&model, body).is_some() {
+            let inertia = world_inertia(data, body)?;
+            potential -= inertia.mass * gravity.dot(&inertia.com);
         }
-        Objective::PotentialEnergy { p_max, .. } => {
-            let gravity = Vector3::from(model.gravity());
-            let mut potential = 0.0;
-            for body in 1..model.nbody() {
-                if arm.joint_moving(&model, body).is_some() {
-                    let inertia = world_inertia(data, body)?;
-                    potential -= inertia.mass * gravity.dot(&inertia.com);
-                }
-            }
-            p_max - potential
-        }
-        Objective::JointLimits | Objective::Posture { .. } => {
-            let ranges = plant.joint_limits().to_vec();
-            let mut with_plant_ranges = chain.clone();
-            with_plant_ranges.set_position_limits(&ranges);
-            objective.beta(&with_plant_ranges, &q)
-        }
+    }
+    Ok(TrueArm {
+        q,
+        jacobian,
+        mass,
+        potential,
+        ranges,
     })
 }

@@ -12,12 +12,13 @@ use toml::de::{DeTable, DeValue};
 
 use super::raw::*;
 use super::*;
-use crate::scenario::{Disturbance, SubTaskKind, SubTaskSpec};
+use crate::scenario::{Disturbance, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
 mod controller_table;
 mod criteria_table;
 mod kind_table;
+use kind_table::ExtensionTable;
 pub use kind_table::KindTable;
 mod disturbance_table;
 mod plant_table;
@@ -123,6 +124,7 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
             &["randomize"],
             &RawRandomize::SHARED_KEYS,
         ),
+        sub_task: split_table(document.get_mut(), &["sub_task"], &RawSubTask::SHARED_KEYS),
     };
     let raw: RawScenario =
         RawScenario::deserialize(toml::de::Deserializer::from(document)).map_err(parse_error)?;
@@ -141,6 +143,7 @@ struct OwnKeys<'a> {
     friction: Spanned<DeTable<'a>>,
     /// `[randomize]`'s quantities.
     randomize: Spanned<DeTable<'a>>,
+    sub_task: Spanned<DeTable<'a>>,
 }
 
 /// Takes the keys other than `shared` out of the table at `path` (empty when there is no such
@@ -316,7 +319,7 @@ impl<'a> Checker<'a> {
         let sub_task = raw
             .sub_task
             .as_ref()
-            .map(|s| self.sub_task(s))
+            .map(|s| self.sub_task(s, own.sub_task))
             .transpose()?;
         let disturbances = raw
             .disturbance

@@ -89,26 +89,10 @@ pub struct PoseOffset {
 }
 
 /// Which β a sub-task raises, with its own parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SubTaskKind {
-    Manipulability,
-    JointLimits,
-    /// Unit direction u of the impact.
-    ImpactForce {
-        direction: Vector3<f64>,
-    },
-    PotentialEnergy {
-        p_max: f64,
-    },
-    /// The preferred configuration (its length is checked against the URDF).
-    Posture {
-        target: Vec<f64>,
-    },
-}
-
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SubTaskSpec {
-    pub kind: SubTaskKind,
+    /// `[sub_task] kind` with its own keys, checked by the kind.
+    pub kind: std::sync::Arc<dyn crate::control::subtask::SubTaskConfig>,
     /// false: monitor β only (h = 0).
     pub active: bool,
     pub alpha: f64,

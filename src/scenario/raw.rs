@@ -265,21 +265,11 @@ pub enum RawOrientation {
     },
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum RawSubTaskKind {
-    Manipulability,
-    JointLimits,
-    ImpactForce,
-    PotentialEnergy,
-    Posture,
-}
-
-/// The null-space sub-task (39)–(47).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSubTask {
-    pub kind: Spanned<RawSubTaskKind>,
+    /// Which measure, as registered.
+    pub kind: Spanned<String>,
     /// false: β is monitored but h = 0 (the comparison run).
     #[serde(default = "yes")]
     pub active: bool,
@@ -290,14 +280,21 @@ pub struct RawSubTask {
     pub delta_bar: Option<Spanned<f64>>,
     /// δ₂ of (47).
     pub delta_2: Option<Spanned<f64>>,
-    /// impact-force: the unit direction u (base frame).
-    pub direction: Option<Spanned<Vec<f64>>>,
-    /// potential-energy: P_max, J.
-    pub p_max: Option<Spanned<f64>>,
-    /// posture: the preferred configuration, rad.
-    pub target: Option<Spanned<Vec<f64>>>,
     /// [t₀, t₁] where Theorem 2's bound is checked (default: the criteria's final window).
     pub theorem2_window: Option<Spanned<Vec<f64>>>,
+}
+
+impl RawSubTask {
+    /// The keys above, as the TOML names them; the rest belong to the measure.
+    pub const SHARED_KEYS: [&'static str; 7] = [
+        "kind",
+        "active",
+        "alpha",
+        "gain",
+        "delta_bar",
+        "delta_2",
+        "theorem2_window",
+    ];
 }
 
 /// Plant-side disturbances and measurement imperfections, each timed.

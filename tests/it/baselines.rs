@@ -374,7 +374,12 @@ fn a_sub_task_raises_beta_through_each_baselines_null_space() {
         };
         let (without, chain) = run(&with_kind);
         let (with, _) = run(&format!("{with_kind}\n{manipulability}"));
-        let beta = |q: &[f64]| mjharness::control::Objective::Manipulability.beta(&chain, q);
+        let beta = |q: &[f64]| {
+            mjharness::control::Objective::new(
+                mjharness::control::subtask::manipulability::Manipulability,
+            )
+            .beta(&chain, q)
+        };
         let gained = beta(&with.final_q) - beta(&without.final_q);
         let st = with.metrics.sub_task.as_ref().expect("monitored");
         println!(

@@ -4,6 +4,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use mjharness::control::kinds::adaptive::{AdaptiveGainChoice, AdaptiveSpec};
+use mjharness::control::subtask::manipulability::Manipulability;
 use mjharness::control::{
     Gains, LambdaConvention, Objective, SubTask, TrackingController, UdDotMethod,
 };
@@ -190,7 +191,7 @@ fn exact_ud_dot_matches_a_central_difference_of_ud_along_the_trajectory() {
 #[test]
 fn exact_ud_dot_with_a_sub_task_matches_a_central_difference() {
     check_ud_dot(Some(SubTask {
-        objective: Objective::Manipulability,
+        objective: Objective::new(Manipulability),
         alpha: 10.0,
         gain: 20.0,
         delta_bar: 1e-4,

@@ -107,6 +107,27 @@ fn parse_and_range_errors_name_the_file_line_and_key() {
                 "plant.friction.scale",
             ),
             (
+                DEFAULT_SCENARIO.to_string()
+                    + "\n[sub_task]\nkind = \"manipulability\"\nalpha = 1.0\ngain = 1.0\ndirection = [1.0, 0.0, 0.0]\n",
+                "direction = [1.0",
+                "applies to kind = \"impact-force\", not to kind = \"manipulability\"",
+                "sub_task.direction",
+            ),
+            (
+                DEFAULT_SCENARIO.to_string()
+                    + "\n[sub_task]\nkind = \"potential-energy\"\nalpha = 1.0\ngain = 1.0\n",
+                "kind = \"potential-energy\"",
+                "is required for kind = \"potential-energy\"",
+                "sub_task.p_max",
+            ),
+            (
+                DEFAULT_SCENARIO.to_string()
+                    + "\n[sub_task]\nkind = \"dexterity\"\nalpha = 1.0\ngain = 1.0\n",
+                "kind = \"dexterity\"",
+                "no kind \"dexterity\" is registered; the kinds are \"impact-force\", \"joint-limits\", \"manipulability\", \"posture\", \"potential-energy\"",
+                "sub_task.kind",
+            ),
+            (
                 friction("law = \"lugre\""),
                 "law = \"lugre\"",
                 "no law \"lugre\" is registered; the laws are \"gaz\", \"stribeck\"",

@@ -7,6 +7,10 @@ use std::sync::atomic::AtomicBool;
 use crate::common::{Lcg, panda_chain, panda_model, random_configuration};
 use mjharness::control::kinds::adaptive::adaptive_controller;
 use mjharness::control::subtask::theorem2::{Theorem2Monitor, decay_rate, optimal_delta_2};
+use mjharness::control::subtask::{
+    impact_force::ImpactForce, joint_limits::JointLimits, manipulability::Manipulability,
+    posture::Posture, potential_energy::PotentialEnergy,
+};
 use mjharness::control::{Geometry, Objective, SubTask, SubTaskEvaluation};
 use mjharness::robot::Chain;
 use mjharness::scenario::load_scenario_str;
@@ -16,19 +20,19 @@ use num_dual::{Dual64, DualNum};
 
 fn objectives(chain: &Chain) -> Vec<Objective> {
     vec![
-        Objective::Manipulability,
-        Objective::JointLimits,
-        Objective::ImpactForce {
-            direction: Vector3::new(1.0, 0.5, -0.3).normalize(),
-            nominal: chain.nominal_parameters(),
-        },
-        Objective::PotentialEnergy {
+        Objective::new(Manipulability),
+        Objective::new(JointLimits),
+        Objective::new(ImpactForce::new(
+            Vector3::new(1.0, 0.5, -0.3).normalize(),
+            chain.nominal_parameters(),
+        )),
+        Objective::new(PotentialEnergy {
             p_max: 100.0,
             nominal: chain.nominal_parameters(),
-        },
-        Objective::Posture {
+        }),
+        Objective::new(Posture {
             target: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
-        },
+        }),
     ]
 }
 
@@ -96,15 +100,15 @@ fn gradients_and_hessian_products_match_central_differences() {
 fn the_derivative_shortcuts_match_hyper_dual_differentiation() {
     let chain = panda_chain();
     let objectives = [
-        Objective::PotentialEnergy {
+        Objective::new(PotentialEnergy {
             p_max: 100.0,
             nominal: chain.nominal_parameters(),
-        },
-        Objective::Manipulability,
-        Objective::ImpactForce {
-            direction: Vector3::new(0.3, -0.5, 0.8).normalize(),
-            nominal: chain.nominal_parameters(),
-        },
+        }),
+        Objective::new(Manipulability),
+        Objective::new(ImpactForce::new(
+            Vector3::new(0.3, -0.5, 0.8).normalize(),
+            chain.nominal_parameters(),
+        )),
     ];
     let mut rng = Lcg::new(22);
     for (objective, _) in objectives
@@ -561,7 +565,7 @@ fn evaluation(y_a: f64, js_n_norm_sq: f64, delta_bar: f64, disturbance: f64) -> 
 #[test]
 fn theorem_2s_bound_is_withheld_exactly_when_46_or_47_fails() {
     let base = SubTask {
-        objective: Objective::Manipulability,
+        objective: Objective::new(Manipulability),
         alpha: 1.0,
         gain: 10.0,
         delta_bar: 1e-3,

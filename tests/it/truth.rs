@@ -7,6 +7,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use mjharness::control::SAMPLED_DATA_LIMIT;
+use mjharness::control::subtask::impact_force::ImpactForce;
 use mjharness::mujoco::{Data, EndEffector, Model};
 use mjharness::plant::Plant;
 use mjharness::scenario::{DEFAULT_SCENARIO, Scenario, load_scenario_file, load_scenario_str};
@@ -607,13 +608,11 @@ fn the_sub_tasks_true_beta_is_mujocos_quantity() {
     let q0 = prepared.plant.positions().to_vec();
     let report = prepared.execute(&mut [], &AtomicBool::new(false));
     let st = report.metrics.sub_task.as_ref().expect("sub-task");
-    let mjharness::control::Objective::ImpactForce { direction, .. } = objective else {
-        panic!("impact force")
-    };
-    let with_truth = mjharness::control::Objective::ImpactForce {
-        direction,
-        nominal: true_phi,
-    };
+    let impact = objective
+        .measure::<ImpactForce>()
+        .expect("the impact-force measure");
+    let with_truth =
+        mjharness::control::Objective::new(ImpactForce::new(impact.direction, true_phi));
     let expected: f64 = with_truth.beta(&chain, &q0);
     assert!(
         (st.beta_true.initial - expected).abs() <= 1e-9 * expected,

@@ -29,9 +29,9 @@ use std::sync::Arc;
 
 use serde::de::DeserializeOwned;
 
-use super::{Controller, Objective, SubTask};
+use super::{Controller, SubTask};
 use crate::robot::Chain;
-use crate::scenario::{KindTable, Scenario, ScenarioError, SubTaskKind};
+use crate::scenario::{KindTable, Scenario, ScenarioError};
 use crate::trajectory::Trajectory;
 
 /// A controller kind: its name and the check of its keys.
@@ -144,33 +144,10 @@ pub(crate) fn per_joint(
 
 /// The scenario's `[sub_task]` on the controller's chain.
 fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, ScenarioError> {
-    let n = chain.dof();
     Ok(match &scenario.sub_task {
         None => None,
         Some(spec) => Some(SubTask {
-            objective: match &spec.kind {
-                SubTaskKind::Manipulability => Objective::Manipulability,
-                SubTaskKind::JointLimits => Objective::JointLimits,
-                SubTaskKind::ImpactForce { direction } => Objective::ImpactForce {
-                    direction: *direction,
-                    nominal: chain.nominal_parameters(),
-                },
-                SubTaskKind::PotentialEnergy { p_max } => Objective::PotentialEnergy {
-                    p_max: *p_max,
-                    nominal: chain.nominal_parameters(),
-                },
-                SubTaskKind::Posture { target } => {
-                    if target.len() != n {
-                        return Err(scenario.error_at(
-                            "sub_task.target",
-                            format!("has {} angles; the arm has {n} joints", target.len()),
-                        ));
-                    }
-                    Objective::Posture {
-                        target: target.clone(),
-                    }
-                }
-            },
+            objective: spec.kind.objective(chain, scenario)?,
             alpha: spec.alpha,
             gain: spec.gain,
             delta_bar: spec.delta_bar,

@@ -2,12 +2,127 @@
 //! effective mass the arm presents along u (Walker 1994; Khatib 1995). M₀ is the mass matrix of
 //! the URDF's nominal inertias: larger β, a lighter arm along u, a smaller impact force.
 
+use std::fmt;
+use std::sync::{Arc, Mutex};
+
 use nalgebra::{Cholesky, DMatrix, DVector, RealField, Vector3};
 use num_dual::Dual64;
+use serde::Deserialize;
+use toml::Spanned;
 
-use super::BetaDerivatives;
+use super::{BetaDerivatives, Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
 use crate::robot::spatial::lift_vector;
 use crate::robot::{Chain, Frames, PerJoint, per_joint};
+use crate::scenario::{KindTable, Scenario, ScenarioError};
+
+/// `[sub_task] kind = "impact-force"`, with `direction`: the unit direction u (base frame).
+pub struct ImpactForceKind;
+
+/// The checked direction, before the chain's nominal model is known.
+#[derive(Debug, Clone, PartialEq)]
+struct ImpactForceConfig {
+    direction: Vector3<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawImpactForce {
+    direction: Option<Spanned<Vec<f64>>>,
+}
+
+impl SubTaskKind for ImpactForceKind {
+    fn name(&self) -> &str {
+        "impact-force"
+    }
+
+    fn check(&self, table: &mut KindTable<'_>) -> Result<Arc<dyn SubTaskConfig>, ScenarioError> {
+        let raw: RawImpactForce = table.parse()?;
+        let Some(d) = raw.direction else {
+            return Err(table.error(
+                table.selector_span(),
+                "sub_task.direction",
+                "is required for kind = \"impact-force\"",
+            ));
+        };
+        let v = table.vector3("sub_task.direction", &d)?;
+        if v.norm() < 1e-9 {
+            return Err(table.error(d.span(), "sub_task.direction", "must be non-zero"));
+        }
+        Ok(Arc::new(ImpactForceConfig {
+            direction: v.normalize(),
+        }))
+    }
+}
+
+impl SubTaskConfig for ImpactForceConfig {
+    fn objective(&self, chain: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+        Ok(Objective::new(ImpactForce::new(
+            self.direction,
+            chain.nominal_parameters(),
+        )))
+    }
+}
+
+/// The measure: along `direction`, with the nominal φ `nominal`.
+pub struct ImpactForce {
+    pub direction: Vector3<f64>,
+    pub nominal: DVector<f64>,
+    /// The derivatives' storage, made at the first evaluation.
+    workspace: Mutex<Option<ImpactForceWorkspace>>,
+}
+
+impl ImpactForce {
+    pub fn new(direction: Vector3<f64>, nominal: DVector<f64>) -> Self {
+        Self {
+            direction,
+            nominal,
+            workspace: Mutex::new(None),
+        }
+    }
+}
+
+impl fmt::Debug for ImpactForce {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ImpactForce")
+            .field("direction", &self.direction)
+            .field("nominal", &self.nominal)
+            .finish()
+    }
+}
+
+impl Measure for ImpactForce {
+    fn name(&self) -> &str {
+        "impact-force"
+    }
+
+    crate::measure_beta!(|self, chain, q| beta(chain, &self.nominal, &self.direction, q));
+
+    fn derivatives_into(
+        &self,
+        chain: &Chain,
+        _: &Frames<f64>,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut BetaDerivatives,
+    ) -> bool {
+        let mut workspace = self
+            .workspace
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let workspace = workspace.get_or_insert_with(|| ImpactForceWorkspace::new(q.len()));
+        derivatives_into(chain, &self.nominal, &self.direction, q, qd, workspace, out)
+    }
+
+    /// uᵀJ_pM⁻¹J_pᵀu with MuJoCo's mass matrix of the arm's dofs (armature included) and its
+    /// Jacobian.
+    fn true_beta(&self, arm: &TrueArm, _: &Chain) -> f64 {
+        let jtu = arm.jacobian.rows(0, 3).tr_mul(&self.direction);
+        match arm.mass.clone().cholesky() {
+            Some(c) => jtu.dot(&c.solve(&jtu)),
+            None => f64::NAN,
+        }
+    }
+}
 
 pub fn beta<T: RealField + Copy>(
     chain: &Chain,

@@ -1,10 +1,58 @@
 //! Joint-limit avoidance: β = 1 − (1/n) Σ (2(θᵢ − θ̄ᵢ)/(θᵢ,max − θᵢ,min))², θ̄ the mid-range; 1 at
 //! mid-range, 1 − 1/n with one joint on a limit.
 
-use nalgebra::RealField;
+use std::sync::Arc;
 
+use nalgebra::RealField;
+use serde::Deserialize;
+
+use super::{Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
 use crate::robot::Chain;
 use crate::robot::spatial::lift;
+use crate::scenario::{KindTable, Scenario, ScenarioError};
+
+/// `[sub_task] kind = "joint-limits"` (no keys of its own).
+pub struct JointLimitsKind;
+
+/// The measure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoKeys {}
+
+impl SubTaskKind for JointLimitsKind {
+    fn name(&self) -> &str {
+        "joint-limits"
+    }
+
+    fn check(&self, table: &mut KindTable<'_>) -> Result<Arc<dyn SubTaskConfig>, ScenarioError> {
+        let NoKeys {} = table.parse()?;
+        Ok(Arc::new(JointLimits))
+    }
+}
+
+impl SubTaskConfig for JointLimits {
+    fn objective(&self, _: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+        Ok(Objective::new(*self))
+    }
+}
+
+impl Measure for JointLimits {
+    fn name(&self) -> &str {
+        "joint-limits"
+    }
+
+    crate::measure_beta!(|self, chain, q| beta(chain, q));
+
+    /// The same measure with the plant's joint ranges.
+    fn true_beta(&self, arm: &TrueArm, chain: &Chain) -> f64 {
+        let mut with_plant_ranges = chain.clone();
+        with_plant_ranges.set_position_limits(&arm.ranges);
+        beta(&with_plant_ranges, &arm.q)
+    }
+}
 
 pub fn beta<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {
     let n = q.len() as f64;

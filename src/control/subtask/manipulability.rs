@@ -3,8 +3,69 @@
 use nalgebra::{Matrix6, RealField, Vector3, Vector6};
 use num_dual::Dual64;
 
-use super::BetaDerivatives;
+use serde::Deserialize;
+
+use super::{BetaDerivatives, Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
 use crate::robot::{Chain, Frames, PerJoint};
+use crate::scenario::{KindTable, Scenario, ScenarioError};
+
+/// `[sub_task] kind = "manipulability"` (no keys of its own).
+pub struct ManipulabilityKind;
+
+/// The measure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Manipulability;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoKeys {}
+
+impl SubTaskKind for ManipulabilityKind {
+    fn name(&self) -> &str {
+        "manipulability"
+    }
+
+    fn check(
+        &self,
+        table: &mut KindTable<'_>,
+    ) -> Result<std::sync::Arc<dyn SubTaskConfig>, ScenarioError> {
+        let NoKeys {} = table.parse()?;
+        Ok(std::sync::Arc::new(Manipulability))
+    }
+}
+
+impl SubTaskConfig for Manipulability {
+    fn objective(&self, _: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+        Ok(Objective::new(*self))
+    }
+}
+
+impl Measure for Manipulability {
+    fn name(&self) -> &str {
+        "manipulability"
+    }
+
+    crate::measure_beta!(|self, chain, q| beta(chain, q));
+
+    fn derivatives_into(
+        &self,
+        chain: &Chain,
+        _: &Frames<f64>,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut BetaDerivatives,
+    ) -> bool {
+        derivatives_into(chain, q, qd, out)
+    }
+
+    /// √det(JJᵀ) with MuJoCo's Jacobian.
+    fn true_beta(&self, arm: &TrueArm, _: &Chain) -> f64 {
+        (&arm.jacobian * arm.jacobian.transpose())
+            .determinant()
+            .max(0.0)
+            .sqrt()
+    }
+}
 
 /// β = √det(JJᵀ) = Π Lᵢᵢ for the Cholesky factor L of JJᵀ (0 at a singularity).
 pub fn beta<T: RealField + Copy>(chain: &Chain, q: &[T]) -> T {

@@ -6,66 +6,181 @@
 //! so ∇β and the Hessian-vector product ∇²β θ̇ are computed exactly, with hyper-dual numbers
 //! (one evaluation of β per joint).
 
-mod impact_force;
-mod joint_limits;
-mod manipulability;
-mod posture;
-mod potential_energy;
+pub mod impact_force;
+pub mod joint_limits;
+pub mod manipulability;
+pub mod posture;
+pub mod potential_energy;
 pub mod theorem2;
 
-use nalgebra::{DVector, DVectorView, RealField, Vector3};
+use std::any::Any;
+use std::fmt;
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DVector, DVectorView};
 use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
 use crate::robot::{Chain, Frames, PerJoint};
+use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 pub use joint_limits::minimum_margin as joint_limit_margin;
 pub use potential_energy::potential as potential_energy;
 
+/// A sub-task's measure β(θ) of the controller's URDF model: one file each here, registered as
+/// a sub-task kind in [`crate::registry::Registry`]. β is evaluated in plain, dual and
+/// hyper-dual numbers (its derivatives come from the last); a measure with a cheaper exact form
+/// of ∇β and ∇²βθ̇ gives it in [`Measure::derivatives_into`].
+pub trait Measure: fmt::Debug + Send + Sync + Any {
+    /// The kind as scenarios name it.
+    fn name(&self) -> &str;
+
+    fn beta(&self, chain: &Chain, q: &[f64]) -> f64;
+    fn beta_dual(&self, chain: &Chain, q: &[Dual64]) -> Dual64;
+    fn beta_hyper_dual(&self, chain: &Chain, q: &[HyperDual64]) -> HyperDual64;
+
+    /// β, ∇β and ∇²βθ̇ into `out` by a cheaper exact form (`frames` are the joint frames at
+    /// `q`), allocating nothing in steady state; false: none applies here, and the hyper-dual
+    /// evaluation is used.
+    fn derivatives_into(
+        &self,
+        _chain: &Chain,
+        _frames: &Frames<f64>,
+        _q: &[f64],
+        _qd: &[f64],
+        _out: &mut BetaDerivatives,
+    ) -> bool {
+        false
+    }
+
+    /// β as the plant's truth defines it at its current state ([`TrueArm`]): what this β, from
+    /// the nominal URDF model on `chain`, stands for.
+    fn true_beta(&self, arm: &TrueArm, chain: &Chain) -> f64;
+
+    /// For downcasting to the measure's own type.
+    fn as_any(&self) -> &dyn Any;
+}
+
+/// Implements [`Measure`]'s three evaluations of β (and `as_any`) with one expression generic
+/// over the scalar.
+#[macro_export]
+macro_rules! measure_beta {
+    (|$self:ident, $chain:ident, $q:ident| $body:expr) => {
+        fn beta(&$self, $chain: &$crate::robot::Chain, $q: &[f64]) -> f64 {
+            $body
+        }
+        fn beta_dual(
+            &$self,
+            $chain: &$crate::robot::Chain,
+            $q: &[num_dual::Dual64],
+        ) -> num_dual::Dual64 {
+            $body
+        }
+        fn beta_hyper_dual(
+            &$self,
+            $chain: &$crate::robot::Chain,
+            $q: &[num_dual::HyperDual64],
+        ) -> num_dual::HyperDual64 {
+            $body
+        }
+        fn as_any(&self) -> &dyn std::any::Any {
+            self
+        }
+    };
+}
+
+/// A sub-task measure as `[sub_task] kind` names it, with the check of its own keys of
+/// `[sub_task]` (all but `kind`, `active`, `alpha`, `gain`, `delta_bar`, `delta_2` and
+/// `theorem2_window`).
+pub trait SubTaskKind: Send + Sync {
+    fn name(&self) -> &str;
+
+    fn check(&self, table: &mut KindTable<'_>) -> Result<Arc<dyn SubTaskConfig>, ScenarioError>;
+}
+
+/// A measure's checked keys, until the controller's chain is known.
+pub trait SubTaskConfig: fmt::Debug + Send + Sync {
+    /// The measure on `chain` (the URDF's, with the nominal armature), checked against it.
+    fn objective(&self, chain: &Chain, scenario: &Scenario) -> Result<Objective, ScenarioError>;
+}
+
+/// The plant's true arm at its current state, as a plant reports it for the true β: θ, the
+/// end-effector Jacobian, the mass matrix of the arm's joints, the potential energy of the
+/// bodies the arm moves, and the joint ranges.
+#[derive(Debug, Clone)]
+pub struct TrueArm {
+    pub q: Vec<f64>,
+    /// 6 × n, [linear; angular].
+    pub jacobian: DMatrix<f64>,
+    pub mass: DMatrix<f64>,
+    pub potential: f64,
+    pub ranges: Vec<[f64; 2]>,
+}
+
 /// The measure a sub-task raises.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Objective {
-    /// Singularity avoidance: √det(JJᵀ).
-    Manipulability,
-    /// Joint-limit avoidance: normalised distance from mid-range.
-    JointLimits,
-    /// Impact-force bounding along a unit direction: uᵀJ_pM₀⁻¹J_pᵀu with the nominal M₀.
-    ImpactForce {
-        direction: Vector3<f64>,
-        nominal: DVector<f64>,
-    },
-    /// Potential-energy bounding: P_max − P(θ) with the nominal masses (`nominal`, the URDF's φ).
-    PotentialEnergy { p_max: f64, nominal: DVector<f64> },
-    /// Posture preference: closeness to a preferred configuration.
-    Posture { target: Vec<f64> },
+#[derive(Clone)]
+pub struct Objective(Arc<dyn Measure>);
+
+impl fmt::Debug for Objective {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
 }
 
-impl Objective {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Manipulability => "manipulability",
-            Self::JointLimits => "joint-limits",
-            Self::ImpactForce { .. } => "impact-force",
-            Self::PotentialEnergy { .. } => "potential-energy",
-            Self::Posture { .. } => "posture",
-        }
+impl PartialEq for Objective {
+    /// The same measure with the same parameters.
+    fn eq(&self, other: &Self) -> bool {
+        format!("{:?}", self.0) == format!("{:?}", other.0)
     }
+}
 
-    /// β(θ), generic over the scalar so dual numbers give its derivatives.
-    pub fn beta<T: RealField + Copy>(&self, chain: &Chain, q: &[T]) -> T {
-        match self {
-            Self::Manipulability => manipulability::beta(chain, q),
-            Self::JointLimits => joint_limits::beta(chain, q),
-            Self::ImpactForce { direction, nominal } => {
-                impact_force::beta(chain, nominal, direction, q)
-            }
-            Self::PotentialEnergy { p_max, .. } => potential_energy::beta(chain, *p_max, q),
-            Self::Posture { target } => posture::beta(chain, target, q),
-        }
+/// The scalars β is evaluated in.
+pub trait BetaScalar: Copy {
+    fn beta(measure: &dyn Measure, chain: &Chain, q: &[Self]) -> Self;
+}
+
+impl BetaScalar for f64 {
+    fn beta(measure: &dyn Measure, chain: &Chain, q: &[Self]) -> Self {
+        measure.beta(chain, q)
+    }
+}
+
+impl BetaScalar for Dual64 {
+    fn beta(measure: &dyn Measure, chain: &Chain, q: &[Self]) -> Self {
+        measure.beta_dual(chain, q)
+    }
+}
+
+impl BetaScalar for HyperDual64 {
+    fn beta(measure: &dyn Measure, chain: &Chain, q: &[Self]) -> Self {
+        measure.beta_hyper_dual(chain, q)
     }
 }
 
 impl Objective {
+    pub fn new(measure: impl Measure + 'static) -> Self {
+        Self(Arc::new(measure))
+    }
+
+    pub fn name(&self) -> &str {
+        self.0.name()
+    }
+
+    /// β(θ), in plain, dual or hyper-dual numbers.
+    pub fn beta<T: BetaScalar>(&self, chain: &Chain, q: &[T]) -> T {
+        T::beta(self.0.as_ref(), chain, q)
+    }
+
+    /// β on the plant's truth.
+    pub fn true_beta(&self, arm: &TrueArm, chain: &Chain) -> f64 {
+        self.0.true_beta(arm, chain)
+    }
+
+    /// The measure as its own type (`None` for another).
+    pub fn measure<M: Measure>(&self) -> Option<&M> {
+        self.0.as_any().downcast_ref::<M>()
+    }
+
     /// β, ∇β and ∇²βθ̇ for any measure: β at θ + ε₁eᵢ + ε₂θ̇ with hyper-dual numbers, one
     /// evaluation per joint; ε₁ gives ∂ᵢβ and ε₁ε₂ gives (∇²βθ̇)ᵢ.
     pub fn hyper_dual_derivatives(&self, chain: &Chain, q: &[f64], qd: &[f64]) -> BetaDerivatives {
@@ -90,7 +205,7 @@ impl Objective {
             .collect();
         for i in 0..q.len() {
             point[i].eps1 = 1.0;
-            let b = self.beta(chain, &point);
+            let b = self.0.beta_hyper_dual(chain, &point);
             point[i].eps1 = 0.0;
             out.beta = b.re;
             out.gradient[i] = b.eps1;
@@ -134,7 +249,6 @@ pub struct SubTaskWorkspace {
     /// N∇β.
     projected: DVector<f64>,
     scratch: DVector<f64>,
-    impact_force: impact_force::ImpactForceWorkspace,
 }
 
 impl SubTaskWorkspace {
@@ -143,7 +257,6 @@ impl SubTaskWorkspace {
             derivatives: BetaDerivatives::zeros(n),
             projected: DVector::zeros(n),
             scratch: DVector::zeros(n),
-            impact_force: impact_force::ImpactForceWorkspace::new(n),
         }
     }
 }
@@ -210,30 +323,9 @@ impl SubTask {
         ws: &mut SubTaskWorkspace,
     ) {
         let out = &mut ws.derivatives;
-        match &self.objective {
-            Objective::Manipulability if manipulability::derivatives_into(chain, q, qd, out) => {}
-            Objective::ImpactForce { direction, nominal }
-                if impact_force::derivatives_into(
-                    chain,
-                    nominal,
-                    direction,
-                    q,
-                    qd,
-                    &mut ws.impact_force,
-                    out,
-                ) => {}
-            Objective::PotentialEnergy { p_max, nominal } => {
-                let along: PerJoint<Dual64> =
-                    q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-                let mut g = along.clone();
-                chain.gravity_torque_into(&along, nominal, &mut g);
-                out.beta = p_max - potential_energy::potential_at(chain, frames);
-                for (i, g) in g.iter().enumerate() {
-                    out.gradient[i] = -g.re;
-                    out.hessian_times_velocity[i] = -g.eps;
-                }
-            }
-            objective => objective.hyper_dual_derivatives_into(chain, q, qd, out),
+        if !self.objective.0.derivatives_into(chain, frames, q, qd, out) {
+            self.objective
+                .hyper_dual_derivatives_into(chain, q, qd, out);
         }
     }
 

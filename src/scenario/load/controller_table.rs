@@ -9,7 +9,7 @@ use toml::Spanned;
 use toml::de::DeTable;
 
 use super::super::raw::{RawBase, RawController};
-use super::{Checker, KindTable};
+use super::{Checker, ExtensionTable};
 use crate::control::kinds::ControllerConfig;
 use crate::registry::{DEFAULT_CONTROLLER_KIND, Registry};
 use crate::scenario::{ControllerSpec, ScenarioError};
@@ -58,40 +58,19 @@ impl<'a> Checker<'a> {
         has_sub_task: bool,
     ) -> Result<Arc<dyn ControllerConfig>, ScenarioError> {
         let registry = Registry::current();
-        let name = raw
-            .kind
-            .as_ref()
-            .map_or(DEFAULT_CONTROLLER_KIND, |k| k.get_ref().as_str());
-        let Some(kind) = registry.controller(name) else {
-            let known: Vec<String> = registry
-                .controllers()
-                .map(|k| format!("\"{}\"", k.name()))
-                .collect();
-            return Err(self.error(
-                raw.kind.as_ref().map_or(0..0, Spanned::span),
-                "controller.kind",
-                format!(
-                    "no kind \"{name}\" is registered; the kinds are {}",
-                    known.join(", ")
-                ),
-            ));
+        let kinds: Vec<_> = registry.controllers().map(|k| (k.name(), k)).collect();
+        let table = ExtensionTable {
+            prefix: "controller",
+            selector: ("kind", "kinds"),
+            name: raw
+                .kind
+                .as_ref()
+                .map_or(DEFAULT_CONTROLLER_KIND, |k| k.get_ref().as_str()),
+            span: raw.kind.as_ref().map(Spanned::span),
+            own_keys,
+            has_sub_task,
         };
-        let selector = (name.to_string(), raw.kind.as_ref().map(Spanned::span));
-        let mut table =
-            KindTable::new(self.fresh(), "controller", selector, own_keys, has_sub_task);
-        match kind.check(&mut table) {
-            Ok(config) => {
-                self.lines.0.extend(table.into_checker().lines.0);
-                Ok(config)
-            }
-            Err(error) => Err(table.foreign_key(
-                error,
-                "kind",
-                registry
-                    .controllers()
-                    .map(|k| (k.name(), move |t: &mut KindTable<'a>| k.check(t).is_ok())),
-            )),
-        }
+        self.extension(table, &kinds, |kind, t| kind.check(t))
     }
 
     /// `[controller] base`: xyz (m, default 0) and one of rpy (rad, URDF's fixed-axis roll,

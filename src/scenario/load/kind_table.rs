@@ -140,6 +140,15 @@ impl<'a> KindTable<'a> {
         self.checker.per_joint(key, value)
     }
 
+    /// Three finite numbers.
+    pub fn vector3(
+        &self,
+        key: &str,
+        value: &Spanned<Vec<f64>>,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        self.checker.vector3(key, value)
+    }
+
     /// One positive gain or three.
     pub fn gain3(
         &self,
@@ -207,6 +216,66 @@ impl<'a> KindTable<'a> {
 
     pub(super) fn into_checker(self) -> Checker<'a> {
         self.checker
+    }
+}
+
+/// Where an extension table is and what selects its extension.
+pub(super) struct ExtensionTable<'a, 's> {
+    /// The table's key path: "controller", "plant.friction", "sub_task".
+    pub prefix: &'static str,
+    /// The selector's key ("kind", "law") and its plural for messages ("kinds", "laws").
+    pub selector: (&'static str, &'static str),
+    /// The extension named, and where (`None`: the default).
+    pub name: &'s str,
+    pub span: Option<Range<usize>>,
+    /// The table's own keys.
+    pub own_keys: Spanned<DeTable<'a>>,
+    pub has_sub_task: bool,
+}
+
+impl<'a> Checker<'a> {
+    /// The extension `table` names, among the registered `kinds` (name and extension), checked
+    /// by `check` on the table's own keys: an unknown name lists the registered ones, and a key
+    /// the extension refuses but another takes names the others.
+    pub(super) fn extension<K: ?Sized, T>(
+        &mut self,
+        table: ExtensionTable<'a, '_>,
+        kinds: &[(&str, &K)],
+        check: impl Fn(&K, &mut KindTable<'a>) -> Result<T, ScenarioError>,
+    ) -> Result<T, ScenarioError> {
+        let (selector, plural) = table.selector;
+        let Some(&(_, kind)) = kinds.iter().find(|(name, _)| *name == table.name) else {
+            let known: Vec<String> = kinds.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            return Err(self.error(
+                table.span.unwrap_or(0..0),
+                &format!("{}.{selector}", table.prefix),
+                format!(
+                    "no {selector} \"{}\" is registered; the {plural} are {}",
+                    table.name,
+                    known.join(", ")
+                ),
+            ));
+        };
+        let mut own = KindTable::new(
+            self.fresh(),
+            table.prefix,
+            (table.name.to_string(), table.span),
+            table.own_keys,
+            table.has_sub_task,
+        );
+        match check(kind, &mut own) {
+            Ok(value) => {
+                self.lines.0.extend(own.into_checker().lines.0);
+                Ok(value)
+            }
+            Err(error) => Err(own.foreign_key(
+                error,
+                selector,
+                kinds
+                    .iter()
+                    .map(|&(name, k)| (name, |t: &mut KindTable<'a>| check(k, t).is_ok())),
+            )),
+        }
     }
 }
 

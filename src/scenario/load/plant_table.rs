@@ -46,37 +46,16 @@ impl<'a> Checker<'a> {
             None => 1.0,
         };
         let registry = Registry::current();
-        let name = raw.law.get_ref().as_str();
-        let Some(law) = registry.friction(name) else {
-            let known: Vec<String> = registry
-                .frictions()
-                .map(|k| format!("\"{}\"", k.name()))
-                .collect();
-            return Err(self.error(
-                raw.law.span(),
-                "plant.friction.law",
-                format!(
-                    "no law \"{name}\" is registered; the laws are {}",
-                    known.join(", ")
-                ),
-            ));
+        let laws: Vec<_> = registry.frictions().map(|k| (k.name(), k)).collect();
+        let table = ExtensionTable {
+            prefix: "plant.friction",
+            selector: ("law", "laws"),
+            name: raw.law.get_ref().as_str(),
+            span: Some(raw.law.span()),
+            own_keys,
+            has_sub_task: false,
         };
-        let selector = (name.to_string(), Some(raw.law.span()));
-        let mut table = KindTable::new(self.fresh(), "plant.friction", selector, own_keys, false);
-        match law.check(&mut table, scale) {
-            Ok(model) => {
-                self.lines.0.extend(table.into_checker().lines.0);
-                Ok(FrictionLaw::from(model))
-            }
-            Err(error) => Err(table.foreign_key(
-                error,
-                "law",
-                registry.frictions().map(|k| {
-                    (k.name(), move |t: &mut KindTable<'a>| {
-                        k.check(t, scale).is_ok()
-                    })
-                }),
-            )),
-        }
+        self.extension(table, &laws, |law, t| law.check(t, scale))
+            .map(FrictionLaw::from)
     }
 }
