@@ -1,7 +1,32 @@
 //! The Lyapunov probe's statistics: how often, and by how much relative to V, the law's
 //! Lyapunov function rose between ticks (Theorem 1 gives V̇ ≤ 0 without unmodelled effects).
 
+use nalgebra::DVector;
 use serde::Serialize;
+
+use crate::control::LyapunovTerms;
+use crate::robot::Chain;
+
+/// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃ at θ = `q`: the law's plant-free
+/// terms completed with the plant's true M (by `chain`'s kinematics with the true φ) and φ,
+/// which only the harness knows (the proof of Theorem 1).
+pub(super) fn complete(
+    chain: &Chain,
+    true_phi: &DVector<f64>,
+    q: &[f64],
+    terms: &LyapunovTerms<'_>,
+) -> f64 {
+    // ½rᵀMr is the kinetic energy at joint velocity r: one forward pass, no M.
+    let kinetic = chain.kinetic_energy(q, terms.r.as_slice(), true_phi);
+    let estimation: f64 = true_phi
+        .as_slice()
+        .iter()
+        .zip(terms.phi_hat.as_slice())
+        .zip(terms.gamma_inverse.as_slice())
+        .map(|((phi, phi_hat), g)| (phi - phi_hat) * (phi - phi_hat) * g)
+        .sum();
+    terms.tracking + kinetic + 0.5 * estimation
+}
 
 /// The Lyapunov probe over a run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

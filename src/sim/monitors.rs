@@ -2,9 +2,13 @@
 //! exposes into events (and, at the end, into the run's metrics). The loop runs whichever the
 //! run has, in order, without knowing what any of them watches.
 
+use nalgebra::DVector;
+
 use super::limits::LimitMonitor;
+use super::lyapunov;
 use super::metrics::Metrics;
 use super::outcome::Event;
+use super::sigma::SigmaMonitor;
 use crate::control::subtask::theorem2::Theorem2Monitor;
 use crate::control::{Controller, TickOutput};
 
@@ -18,13 +22,19 @@ pub(super) struct TickView<'a> {
     pub applied: &'a [f64],
     pub saturated: &'a [bool],
     pub output: &'a TickOutput,
-    /// σ_min(J) (exact at every crossing of the threshold: `sim::sigma`).
-    pub sigma_min: f64,
+    /// What the controller exposes beyond its output (its Lyapunov terms).
+    pub controller: &'a dyn Controller,
+    /// The plant's true φ (the Lyapunov probe's only knowledge of the plant's parameters).
+    pub true_phi: &'a DVector<f64>,
 }
 
-/// What monitors derive from a tick for the observers to show.
+/// What monitors derive from a tick, for the later monitors, the metrics and the observers.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct TickSignals {
+    /// σ_min(J) (Remark 1), from [`SigmaProbe`].
+    pub sigma_min: f64,
+    /// V completed with the plant's truth, from [`LyapunovProbe`], for a law that has one.
+    pub lyapunov: Option<f64>,
     /// Theorem 2's (45) bound minus |y_a|, while the theorem applies in its window.
     pub theorem2_margin: Option<f64>,
 }
@@ -37,18 +47,28 @@ pub(super) trait Monitor {
     fn finish(&self, _metrics: &mut Metrics) {}
 }
 
-/// The monitors of a run of `controller`: every run's, plus Theorem 2's (`theorem2`) when the
-/// controller runs a sub-task, and condition (46)'s when it runs one on a redundant arm.
+/// The monitors of a run of `controller`, in the order they see a tick (a monitor may read
+/// the signals of those before it): σ_min; the Lyapunov probe for a law that exposes its
+/// Lyapunov terms; every run's events; condition (46)'s for a sub-task on a redundant arm; and
+/// Theorem 2's (`theorem2`) for a sub-task. `exact_sigma`: σ_min exactly at every tick (an
+/// observer plots it).
 pub(super) fn monitors_for(
     controller: &dyn Controller,
     joint_ranges: &[[f64; 2]],
     velocity_limits: &[f64],
-    min_sigma: f64,
+    (min_sigma, exact_sigma): (f64, bool),
     theorem2: Option<Theorem2Monitor>,
 ) -> Vec<Box<dyn Monitor>> {
     let chain = controller.chain();
     let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
-    let mut monitors: Vec<Box<dyn Monitor>> = vec![
+    let mut monitors: Vec<Box<dyn Monitor>> = vec![Box::new(SigmaProbe {
+        sigma: SigmaMonitor::new(min_sigma),
+        exact: exact_sigma,
+    })];
+    if controller.lyapunov_terms().is_some() {
+        monitors.push(Box::new(LyapunovProbe));
+    }
+    monitors.extend::<[Box<dyn Monitor>; 4]>([
         Box::new(JointRates::new(velocity_limits)),
         Box::new(LimitMonitor::new(joint_ranges, &efforts)),
         Box::new(NegativeE0::default()),
@@ -56,7 +76,7 @@ pub(super) fn monitors_for(
             min_sigma,
             below: false,
         }),
-    ];
+    ]);
     if let Some(task) = controller.sub_task()
         && chain.dof() > 6
     {
@@ -159,15 +179,44 @@ struct LowManipulability {
 }
 
 impl Monitor for LowManipulability {
-    fn observe(&mut self, tick: &TickView<'_>, events: &mut Vec<Event>, _: &mut TickSignals) {
-        let below = tick.sigma_min < self.min_sigma;
+    fn observe(&mut self, _: &TickView<'_>, events: &mut Vec<Event>, signals: &mut TickSignals) {
+        let below = signals.sigma_min < self.min_sigma;
         if below && !self.below {
             events.push(Event::LowManipulability {
-                sigma_min: tick.sigma_min,
+                sigma_min: signals.sigma_min,
                 min_sigma: self.min_sigma,
             });
         }
         self.below = below;
+    }
+}
+
+/// Remark 1's σ_min(J) of the Jacobian the controller reports, without an eigen-solve at every
+/// tick where it provably stays above the running minimum and δ ([`SigmaMonitor`]).
+struct SigmaProbe {
+    sigma: SigmaMonitor,
+    exact: bool,
+}
+
+impl Monitor for SigmaProbe {
+    fn observe(&mut self, tick: &TickView<'_>, _: &mut Vec<Event>, signals: &mut TickSignals) {
+        signals.sigma_min = self.sigma.observe(&tick.output.jacobian, self.exact);
+    }
+
+    fn finish(&self, metrics: &mut Metrics) {
+        metrics.sigma_exact_evaluations = self.sigma.exact_evaluations();
+    }
+}
+
+/// The Lyapunov probe: the law's plant-free terms of V at this tick
+/// ([`Controller::lyapunov_terms`]) completed with the plant's true M and φ.
+struct LyapunovProbe;
+
+impl Monitor for LyapunovProbe {
+    fn observe(&mut self, tick: &TickView<'_>, _: &mut Vec<Event>, signals: &mut TickSignals) {
+        signals.lyapunov = tick.controller.lyapunov_terms().map(|terms| {
+            lyapunov::complete(tick.controller.chain(), tick.true_phi, tick.q, &terms)
+        });
     }
 }
 

@@ -7,11 +7,11 @@ use std::time::Instant;
 
 use nalgebra::{DVector, Vector3};
 
+use super::lyapunov;
 use super::measurement::Measurement;
 use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
 use super::monitors::{Monitor, TickSignals, TickView, monitors_for};
 use super::outcome::{Event, RunEnd, RunReport, evaluate};
-use super::sigma::SigmaMonitor;
 use crate::control::subtask::joint_limit_margin;
 use crate::control::subtask::theorem2::Theorem2Monitor;
 use crate::control::{
@@ -189,25 +189,6 @@ impl Run {
         self.steps_per_tick as f64 * self.plant.timestep()
     }
 
-    /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃, the law's terms completed with the
-    /// plant's true M (at the true θ) and φ, which only the harness knows.
-    fn lyapunov(&self, q: &[f64], terms: &LyapunovTerms<'_>) -> f64 {
-        // ½rᵀMr is the kinetic energy at joint velocity r: one forward pass, no M.
-        let kinetic = self
-            .controller
-            .chain()
-            .kinetic_energy(q, terms.r.as_slice(), &self.true_phi);
-        let estimation: f64 = self
-            .true_phi
-            .as_slice()
-            .iter()
-            .zip(terms.phi_hat.as_slice())
-            .zip(terms.gamma_inverse.as_slice())
-            .map(|((phi, phi_hat), g)| (phi - phi_hat) * (phi - phi_hat) * g)
-            .sum();
-        terms.tracking + kinetic + 0.5 * estimation
-    }
-
     /// The errors from the plant's true end-effector pose (MuJoCo's kinematics at the true state)
     /// against the desired pose, and, with disturbed measurements, V from the law's terms at the
     /// true θ, θ̇.
@@ -231,7 +212,9 @@ impl Run {
             self.controller.lyapunov_terms(),
             self.controller.lyapunov_terms_at(t, q, qd, desired),
         ) {
-            (Some(terms), Some(state)) => Some(self.lyapunov(
+            (Some(terms), Some(state)) => Some(lyapunov::complete(
+                self.controller.chain(),
+                &self.true_phi,
                 q,
                 &LyapunovTerms {
                     tracking: state.tracking,
@@ -317,13 +300,14 @@ impl Run {
             initial_q: self.plant.positions().to_vec(),
             beta_true_initial: self.true_beta(),
             metrics,
-            sigma: SigmaMonitor::new(criteria.min_sigma),
-            exact_sigma: observers.iter().any(|o| o.uses_sigma_min()),
             monitors: monitors_for(
                 self.controller.as_ref(),
                 self.plant.joint_limits(),
                 &self.velocity_limits,
-                criteria.min_sigma,
+                (
+                    criteria.min_sigma,
+                    observers.iter().any(|o| o.uses_sigma_min()),
+                ),
                 theorem2,
             ),
             // Jumps of the desired trajectory (only an `allow_jumps` scenario has any): each is
@@ -359,9 +343,9 @@ impl Run {
         let desired = self.scenario.trajectory.sample(t);
         let measured = self.sense(t, state);
         self.control(t, &desired, state, measured.as_ref())?;
-        let judged = self.judge(t, &desired, state)?;
+        let truth = self.judge(t, &desired, state)?;
         self.actuate(t, state)?;
-        self.observe(k, t, &desired, &judged, state, observers);
+        self.observe(k, t, &desired, truth, state, observers);
         self.step(t, state, observers, cancel)
     }
 
@@ -445,29 +429,16 @@ impl Run {
             })
     }
 
-    /// What the verdict and the probes judge at this tick, before the torque acts: the plant's
-    /// true errors, V completed with the plant's truth, σ_min(J).
+    /// What the verdict judges at this tick, before the torque acts: the plant's true errors
+    /// (and, with disturbed measurements, V at the true state).
     fn judge(
         &mut self,
         t: f64,
         desired: &DesiredState,
-        state: &mut LoopState,
-    ) -> Result<Judged, RunEnd> {
-        let lyapunov = self
-            .controller
-            .lyapunov_terms()
-            .map(|terms| self.lyapunov(&state.q, &terms));
-        let truth = self
-            .true_state(t, &state.q, &state.qd, desired)
-            .map_err(|err| plant_end(t, err))?;
-        let sigma_min = state
-            .sigma
-            .observe(&self.controller.last_output().jacobian, state.exact_sigma);
-        Ok(Judged {
-            lyapunov,
-            truth,
-            sigma_min,
-        })
+        state: &LoopState,
+    ) -> Result<TrueStateSample, RunEnd> {
+        self.true_state(t, &state.q, &state.qd, desired)
+            .map_err(|err| plant_end(t, err))
     }
 
     /// The controller's torque to the plant, clamped at its limits.
@@ -491,17 +462,33 @@ impl Run {
         Ok(())
     }
 
-    /// The tick into the metrics, the monitors' events, and the observers.
+    /// The tick to the monitors (events and signals), the metrics and the observers.
     fn observe(
         &mut self,
         k: usize,
         t: f64,
         desired: &DesiredState,
-        judged: &Judged,
+        truth: TrueStateSample,
         state: &mut LoopState,
         observers: &mut [&mut dyn Observer],
     ) {
         let out = self.controller.last_output();
+        // The events so far are the trajectory's jumps: V's change there is not an increase.
+        let trajectory_jump = !state.events.is_empty();
+        let view = TickView {
+            time: t,
+            q: &state.q,
+            qd: &state.qd,
+            applied: &state.applied,
+            saturated: &state.saturated,
+            output: out,
+            controller: self.controller.as_ref(),
+            true_phi: &self.true_phi,
+        };
+        let mut signals = TickSignals::default();
+        for monitor in &mut state.monitors {
+            monitor.observe(&view, &mut state.events, &mut signals);
+        }
         let derived = state.metrics.add(&MetricSample {
             time: t,
             controller_position_error: out.errors.e_p.norm(),
@@ -511,29 +498,16 @@ impl Run {
             saturated: &state.saturated,
             velocities: &state.qd,
             velocity_limits: &self.velocity_limits,
-            sigma_min: judged.sigma_min,
+            sigma_min: signals.sigma_min,
             phi_norm: self.controller.parameter_estimate().map(|phi| phi.norm()),
-            truth: judged.truth,
-            trajectory_jump: !state.events.is_empty(),
-            lyapunov: judged.lyapunov,
+            truth,
+            trajectory_jump,
+            lyapunov: signals.lyapunov,
             torque: &state.applied,
             self_motion: out.self_motion.norm(),
             joint_limit_margin: joint_limit_margin(self.controller.chain(), &state.q),
             sub_task: out.sub_task.as_ref(),
         });
-        let view = TickView {
-            time: t,
-            q: &state.q,
-            qd: &state.qd,
-            applied: &state.applied,
-            saturated: &state.saturated,
-            output: out,
-            sigma_min: judged.sigma_min,
-        };
-        let mut signals = TickSignals::default();
-        for monitor in &mut state.monitors {
-            monitor.observe(&view, &mut state.events, &mut signals);
-        }
         let sample = TickSample {
             time: t,
             q: &state.q,
@@ -544,10 +518,10 @@ impl Run {
             saturated: &state.saturated,
             phi_hat: self.controller.parameter_estimate(),
             friction_torque: &self.friction_torque,
-            sigma_min: judged.sigma_min,
-            lyapunov: judged.lyapunov,
+            sigma_min: signals.sigma_min,
+            lyapunov: signals.lyapunov,
             lyapunov_increase: derived.lyapunov_increase,
-            truth: judged.truth,
+            truth,
             theorem2_margin: signals.theorem2_margin,
         };
         for o in observers.iter_mut() {
@@ -601,7 +575,6 @@ impl Run {
     ) -> RunReport {
         let criteria = self.scenario.criteria;
         let mut metrics = state.metrics.finish();
-        metrics.sigma_exact_evaluations = state.sigma.exact_evaluations();
         for monitor in &state.monitors {
             monitor.finish(&mut metrics);
         }
@@ -655,9 +628,6 @@ struct LoopState {
     initial_q: Vec<f64>,
     beta_true_initial: f64,
     metrics: MetricsBuilder,
-    sigma: SigmaMonitor,
-    /// Whether σ_min is evaluated exactly at every tick (an observer plots it).
-    exact_sigma: bool,
     monitors: Vec<Box<dyn Monitor>>,
     jumps: Vec<crate::trajectory::Jump>,
     next_jump: usize,
@@ -672,13 +642,6 @@ struct LoopState {
     applied: Vec<f64>,
     /// This tick's events.
     events: Vec<Event>,
-}
-
-/// What [`Run::judge`] found at a tick.
-struct Judged {
-    lyapunov: Option<f64>,
-    truth: TrueStateSample,
-    sigma_min: f64,
 }
 
 /// How a plant failure ends the run, at the simulation time the failure itself reports (MuJoCo
