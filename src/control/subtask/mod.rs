@@ -18,7 +18,8 @@ use std::fmt;
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector, DVectorView};
-use num_dual::{Dual64, HyperDual64};
+/// The dual numbers β is evaluated in, for [`measure_beta!`](crate::measure_beta) in any crate.
+pub use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
 use crate::robot::{Chain, Frames, PerJoint};
@@ -72,15 +73,15 @@ macro_rules! measure_beta {
         fn beta_dual(
             &$self,
             $chain: &$crate::robot::Chain,
-            $q: &[num_dual::Dual64],
-        ) -> num_dual::Dual64 {
+            $q: &[$crate::control::subtask::Dual64],
+        ) -> $crate::control::subtask::Dual64 {
             $body
         }
         fn beta_hyper_dual(
             &$self,
             $chain: &$crate::robot::Chain,
-            $q: &[num_dual::HyperDual64],
-        ) -> num_dual::HyperDual64 {
+            $q: &[$crate::control::subtask::HyperDual64],
+        ) -> $crate::control::subtask::HyperDual64 {
             $body
         }
         fn as_any(&self) -> &dyn std::any::Any {
