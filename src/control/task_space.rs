@@ -22,7 +22,7 @@ pub struct TaskSpaceGains {
 
 /// What a baseline does with the self-motion: a joint-space vector w that its null-space term
 /// projects (as an acceleration for osc and computed-torque, as a torque for pd-gravity).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum NullSpaceInput {
     /// w = −k θ̇: damps the self-motion.
     Damping { gain: f64 },

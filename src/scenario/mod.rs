@@ -38,7 +38,7 @@ pub struct PlantOverrides {
     pub armature: Option<Vec<f64>>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct PlantSpec {
     pub model: ModelSource,
     /// `[plant] site` or `[plant] body`.

@@ -128,13 +128,6 @@ impl fmt::Debug for Objective {
     }
 }
 
-impl PartialEq for Objective {
-    /// The same measure with the same parameters.
-    fn eq(&self, other: &Self) -> bool {
-        format!("{:?}", self.0) == format!("{:?}", other.0)
-    }
-}
-
 /// The scalars β is evaluated in.
 pub trait BetaScalar: Copy {
     fn beta(measure: &dyn Measure, chain: &Chain, q: &[Self]) -> Self;
@@ -263,7 +256,7 @@ impl SubTaskWorkspace {
 }
 
 /// A sub-task: its measure and the constants of (39), (43), (46), (47).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SubTask {
     pub objective: Objective,
     /// α of (39).

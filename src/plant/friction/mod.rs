@@ -52,13 +52,6 @@ pub trait FrictionModel: fmt::Debug + Send + Sync {
 #[derive(Debug, Clone)]
 pub struct FrictionLaw(Arc<dyn FrictionModel>);
 
-impl PartialEq for FrictionLaw {
-    /// The same law with the same parameters.
-    fn eq(&self, other: &Self) -> bool {
-        format!("{:?}", self.0) == format!("{:?}", other.0)
-    }
-}
-
 impl FrictionLaw {
     pub fn new(model: impl FrictionModel + 'static) -> Self {
         Self(Arc::new(model))
