@@ -516,7 +516,15 @@ pub(super) fn report_text(report: &RunReport) -> String {
         100.0 * effort.fraction,
         effort.worst_ratio,
         match (effort.joint, effort.at) {
-            (Some(j), Some(t)) => format!(" (joint {}, t = {t:.3} s)", j + 1),
+            (Some(j), Some(t)) => format!(
+                " ({} (#{}), t = {t:.3} s)",
+                report
+                    .preflight
+                    .joints
+                    .get(j)
+                    .map_or("joint", |p| p.joint.as_str()),
+                j + 1
+            ),
             _ => String::new(),
         }
     );

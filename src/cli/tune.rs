@@ -68,7 +68,14 @@ pub(super) fn run(args: &Args) -> CommandResult {
         return Err(format!("{source}: no gains were derived").into());
     };
     say!("# {source} ({whose}) at {rate} Hz: {}", describe(auto));
-    say!("{}", table(auto));
+    let joints: Vec<&str> = run
+        .controller
+        .chain()
+        .joints()
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
+    say!("{}", table(auto, &joints));
     Ok(ExitCode::SUCCESS)
 }
 
@@ -104,14 +111,21 @@ pub(super) fn gains_line(auto: &AutoGains) -> String {
 }
 
 /// The `[controller.gains]` table of the derived gains, each number written so that it reads back
-/// exactly (a pasted table runs what `gains = "auto"` runs).
-fn table(auto: &AutoGains) -> String {
+/// exactly (a pasted table runs what `gains = "auto"` runs), K_r's entries named by `joints`.
+fn table(auto: &AutoGains, joints: &[&str]) -> String {
     let number = |x: f64| format!("{x:?}");
     let kr: Vec<String> = auto.kr.iter().map(|&k| number(k)).collect();
+    let named: Vec<String> = joints
+        .iter()
+        .enumerate()
+        .map(|(j, name)| format!("{name} (#{})", j + 1))
+        .collect();
     let g = &auto.gamma;
     format!(
-        "[controller.gains]\nk1 = {k}\nk2 = {k}\nkr = [{}]\n\n[controller.gains.gamma]\n\
-         mass = {}\nfirst_moment = {}\ninertia = {}\nviscous = {}\narmature = {}",
+        "[controller.gains]\nk1 = {k}\nk2 = {k}\n# kr by joint: {}\nkr = [{}]\n\n\
+         [controller.gains.gamma]\nmass = {}\nfirst_moment = {}\ninertia = {}\nviscous = {}\n\
+         armature = {}",
+        named.join(", "),
         kr.join(", "),
         number(g.mass),
         number(g.first_moment),

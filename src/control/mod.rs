@@ -122,6 +122,37 @@ pub struct LyapunovStateTerms {
     pub r: DVector<f64>,
 }
 
+/// How a law turns the task's rate ẋ into joint motion under perfect tracking, for the task
+/// pre-flight's kinematic roll-out: θ̇ = A ẋ + v + h, with A the law's inverse of J, v the
+/// self-motion a posture θ* drives, v̇ = (I − A J)(k_p(θ* − θ) − k_d v) (the null-space
+/// acceleration of a law that cancels its nominal M̂), and h the sub-task's motion of (43)
+/// ([`Controller::sub_task`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicResolution<'a> {
+    pub inverse: TaskInverse,
+    /// (θ*, k_p in 1/s², k_d in 1/s) of a posture.
+    pub posture: Option<(&'a [f64], f64, f64)>,
+}
+
+/// The inverse of J a law resolves the task with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskInverse {
+    /// J⁺, the pseudo-inverse: u_d of (32), and computed torque's resolved acceleration.
+    PseudoInverse,
+    /// J̄ = M̂⁻¹JᵀΛ_x on the law's nominal M̂: the operational-space law's.
+    DynamicallyConsistent,
+}
+
+impl Default for KinematicResolution<'_> {
+    /// The paper's u_d of (32): J⁺ and the sub-task's h alone.
+    fn default() -> Self {
+        Self {
+            inverse: TaskInverse::PseudoInverse,
+            posture: None,
+        }
+    }
+}
+
 /// A task-space tracking controller: one tick from (t, measured θ, θ̇, desired state) to τ, plus
 /// what it wants logged. Everything specific to a law (φ̂, its Lyapunov function, its sub-task)
 /// is reached through the optional methods, so the loop holds no law-specific branch.
@@ -187,6 +218,12 @@ pub trait Controller {
         _desired: &DesiredState,
     ) -> Option<LyapunovStateTerms> {
         None
+    }
+
+    /// How the law resolves the task into joint motion, for the kinematic pre-flight; the
+    /// default is the paper's u_d of (32).
+    fn kinematic_resolution(&self) -> KinematicResolution<'_> {
+        KinematicResolution::default()
     }
 
     /// The gains the controller derived for itself at the start (`gains = "auto"`), with the

@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector, Dyn, Matrix6, OMatrix, U6};
 
 use super::geometry::Geometry;
 use super::task_space::{Baseline, ClosedLoop, NominalModel, TaskSpaceLaw, TaskSpaceTick};
-use super::{ControlError, singular_at};
+use super::{ControlError, TaskInverse, singular_at};
 use crate::robot::{Jacobian, SingularJacobian};
 
 /// Λ_x = (J M⁻¹ Jᵀ)⁻¹, the operational-space inertia (Khatib 1987), from M⁻¹.
@@ -51,6 +51,7 @@ pub type OperationalSpaceController = Baseline<OperationalSpace>;
 
 impl TaskSpaceLaw for OperationalSpace {
     const KIND: &'static str = "osc";
+    const INVERSE: TaskInverse = TaskInverse::DynamicallyConsistent;
 
     fn torque(
         &self,

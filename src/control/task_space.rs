@@ -7,7 +7,7 @@ use super::geometry::Geometry;
 use super::pose_error::{PoseErrorTracker, PoseErrors};
 use super::sampled_data::{SampledDataCheck, general_second_order_figure};
 use super::subtask::{SubTask, SubTaskEvaluation};
-use super::{ControlError, Controller, TickOutput, singular_at};
+use super::{ControlError, Controller, KinematicResolution, TaskInverse, TickOutput, singular_at};
 use crate::robot::{Chain, Jacobian};
 use crate::trajectory::DesiredState;
 
@@ -62,6 +62,18 @@ impl NullSpaceInput {
                 let evaluation = task.evaluate(chain, geometry, q, qd);
                 ((&evaluation.h - qd_vec) * *damping, Some(evaluation))
             }
+        }
+    }
+
+    /// (θ*, k_p, k_d) of a posture.
+    pub fn posture(&self) -> Option<(&[f64], f64, f64)> {
+        match self {
+            Self::Posture {
+                target,
+                stiffness,
+                damping,
+            } => Some((target.as_slice(), *stiffness, *damping)),
+            _ => None,
         }
     }
 
@@ -212,6 +224,8 @@ pub struct NominalModel {
 pub trait TaskSpaceLaw {
     /// The kind as scenarios name it.
     const KIND: &'static str;
+    /// The inverse of J the law resolves the task with (the pre-flight rolls it out).
+    const INVERSE: TaskInverse = TaskInverse::PseudoInverse;
 
     fn torque(
         &self,
@@ -271,6 +285,13 @@ impl<L: TaskSpaceLaw> Controller for Baseline<L> {
 
     fn sub_task(&self) -> Option<&SubTask> {
         self.null_space.sub_task()
+    }
+
+    fn kinematic_resolution(&self) -> KinematicResolution<'_> {
+        KinematicResolution {
+            inverse: L::INVERSE,
+            posture: self.null_space.posture(),
+        }
     }
 
     fn tick(

@@ -600,6 +600,7 @@ impl<'a> Checker<'a> {
                 damping: self.per_joint("plant.damping", &raw.damping)?,
                 frictionloss: self.per_joint("plant.frictionloss", &raw.frictionloss)?,
                 armature: self.per_joint("plant.armature", &raw.armature)?,
+                exact_damping: false,
             },
         })
     }

@@ -7,6 +7,7 @@ mod load;
 mod matrix;
 mod randomize;
 mod raw;
+mod trajectory_toml;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -30,6 +31,7 @@ pub use randomize::{
     truncated_standard_normal,
 };
 pub use raw::ScalarOrList;
+pub use trajectory_toml::trajectory_toml;
 
 /// Per-joint plant parameters a scenario may override (scalar = every joint).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -37,6 +39,11 @@ pub struct PlantOverrides {
     pub damping: Option<Vec<f64>>,
     pub frictionloss: Option<Vec<f64>>,
     pub armature: Option<Vec<f64>>,
+    /// Whether `damping` holds as given after a campaign sample's draws (a counterfactual's:
+    /// the URDF's damping exactly), instead of being scaled by a `damping_scale` draw as a
+    /// scenario's `[plant] damping` is. No scenario key sets it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub exact_damping: bool,
 }
 
 #[derive(Debug, Clone)]

@@ -58,6 +58,12 @@ fn differs(a: f64, b: f64) -> bool {
 }
 
 impl Counterfactuals {
+    /// The effects found, each with the scenario that lacks it (the torque-limit one, decided
+    /// after the run, is not among them).
+    pub fn plans(&self) -> &[(String, Scenario)] {
+        &self.plans
+    }
+
     /// The unmodelled effects `run` (prepared, not yet executed) has, read from its plant's truth
     /// and its scenario.
     pub fn of(run: &Run) -> Self {
@@ -100,6 +106,8 @@ impl Counterfactuals {
                 "the viscous damping the URDF lacks (the plant's set to the URDF's)",
                 &|s| {
                     s.plant.overrides.damping = Some(urdf_viscous.clone());
+                    // A sample's damping_scale draw must not scale it back.
+                    s.plant.overrides.exact_damping = true;
                 },
             );
         }

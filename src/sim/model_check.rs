@@ -277,7 +277,13 @@ pub fn arm_deviation(
             let (anchor, axis) = data.joint_axis(arm.joints[j])?;
             let (anchor, axis) = (Vector3::from(anchor), Vector3::from(axis));
             let ours = kin.axes[j];
-            let joint = || format!("joint {} at configuration {k}", chain.joints()[j].name);
+            let joint = || {
+                format!(
+                    "joint {} (#{}) at configuration {k}",
+                    chain.joints()[j].name,
+                    j + 1
+                )
+            };
             note(
                 axis.cross(&ours).norm().atan2(axis.dot(&ours)),
                 &mut out.axis,
@@ -363,8 +369,11 @@ impl ModelCheckReport {
         check("tip orientation (rad)", self.orientation_deviation);
         check("joint axis direction (rad)", self.axis_deviation);
         check("joint axis location (m)", self.anchor_deviation);
-        for j in &self.joints {
-            check(&format!("{} limits (rad)", j.plant_name), j.limit_deviation);
+        for (k, j) in self.joints.iter().enumerate() {
+            check(
+                &format!("{} (#{}) limits (rad)", j.plant_name, k + 1),
+                j.limit_deviation,
+            );
         }
         out
     }

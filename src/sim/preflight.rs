@@ -2,10 +2,12 @@
 //! from the start configuration and checked on the plant, so that a task that cannot fit is
 //! refused in a second, not found by failing a whole run.
 //!
-//! The roll-out resolves the task as the paper's law does, u_d of (32) with perfect tracking:
-//! θ̇ = J⁺(ẋ_d + k e) + h, h the sub-task's null-space motion of (43) when the run has one (so a
-//! task that a joint-limit sub-task keeps off its limit is not refused), over the run's duration
-//! in steps of at most 5 ms. Along it the plant's own limits judge it: each joint's margin to
+//! The roll-out resolves the task as the run's law does with perfect tracking
+//! ([`KinematicResolution`]): θ̇ = A(ẋ_d + k e) + (I − A J)(k_θ(θ* − θ) + h), with A the law's
+//! inverse of J (J⁺ for u_d of (32) and computed torque, the dynamically consistent J̄ on the
+//! nominal M̂ for osc), the posture a baseline pulls its self-motion to, and h the sub-task's
+//! null-space motion of (43) when the run has one (so a task that a joint-limit sub-task keeps
+//! off its limit is not refused), over the run's duration in steps of 10 ms. Along it the plant's own limits judge it: each joint's margin to
 //! the range the plant enforces, σ_min(J), how far the roll-out falls behind the path (reach),
 //! and the torque the nominal inverse dynamics needs against the plant's torque limits.
 //! Reaching a joint limit refuses the run (`--force` runs it): the law drives the arm along this
@@ -17,8 +19,8 @@
 use nalgebra::{DVector, Vector6};
 use serde::Serialize;
 
-use crate::control::Geometry;
 use crate::control::subtask::{SubTask, SubTaskEvaluation, SubTaskWorkspace};
+use crate::control::{Geometry, KinematicResolution, TaskInverse};
 use crate::robot::Chain;
 use crate::robot::smallest_singular_value;
 use crate::trajectory::Trajectory;
@@ -61,17 +63,68 @@ pub struct Preflight {
     pub max_lag: f64,
 }
 
-/// Rolls `trajectory` out from `q0` over `duration` on `chain` (with `sub_task`'s null-space
-/// motion), judged against the plant's `joint_limits` and `torque_limits`, up to the end or the
-/// first singular Jacobian (`singular_at`).
-pub(super) fn roll_out(
+/// What a roll-out is run on: the controller's model and resolution, the start, the run's
+/// length, and the plant's joint and torque limits it is judged against.
+pub(super) struct RollOut<'a> {
+    pub chain: &'a Chain,
+    pub resolution: KinematicResolution<'a>,
+    pub sub_task: Option<&'a SubTask>,
+    pub q0: &'a [f64],
+    pub duration: f64,
+    pub joint_limits: &'a [[f64; 2]],
+    pub torque_limits: &'a [f64],
+}
+
+impl RollOut<'_> {
+    /// Rolls `trajectory` out from `q0` over `duration` on `chain` (with `sub_task`'s
+    /// null-space motion), judged against the plant's limits, up to the end or the first
+    /// singular Jacobian (`singular_at`).
+    pub fn run(&self, trajectory: &Trajectory) -> Preflight {
+        let Self {
+            chain,
+            resolution,
+            sub_task,
+            q0,
+            duration,
+            joint_limits,
+            torque_limits,
+        } = *self;
+        roll_out(
+            chain,
+            resolution,
+            sub_task,
+            q0,
+            trajectory,
+            duration,
+            (joint_limits, torque_limits),
+        )
+    }
+
+    /// The mirrored or turned variant of `trajectory` (`trajectory::variants`) that fits the
+    /// arm with the largest margin: no joint reaches the plant's limit and J⁺ meets no singular
+    /// Jacobian in its roll-out, ranked by the smallest margin of any joint. Its name, the
+    /// variant and its roll-out; `None` when no variant fits.
+    pub fn best_variant(&self, trajectory: &Trajectory) -> Option<(String, Trajectory, Preflight)> {
+        crate::trajectory::variants()
+            .into_iter()
+            .map(|(name, turn)| {
+                let variant = trajectory.turned(&turn);
+                let p = self.run(&variant);
+                (name, variant, p)
+            })
+            .filter(|(_, _, p)| p.singular_at.is_none() && p.refusal(self.joint_limits).is_none())
+            .max_by(|a, b| a.2.smallest_margin().total_cmp(&b.2.smallest_margin()))
+    }
+}
+
+fn roll_out(
     chain: &Chain,
+    resolution: KinematicResolution<'_>,
     sub_task: Option<&SubTask>,
     q0: &[f64],
     trajectory: &Trajectory,
     duration: f64,
-    joint_limits: &[[f64; 2]],
-    torque_limits: &[f64],
+    (joint_limits, torque_limits): (&[[f64; 2]], &[f64]),
 ) -> Preflight {
     let n = chain.dof();
     let steps = ((duration / STEP).ceil() as usize).clamp(1, MAX_STEPS);
@@ -91,11 +144,13 @@ pub(super) fn roll_out(
         })
         .collect();
     let (mut min_sigma, mut min_sigma_at, mut max_lag) = (f64::INFINITY, 0.0, 0.0_f64);
-    // Storage for every step, so that a long roll-out allocates no more than a short one.
+    // Storage for every step, so that a long roll-out allocates no more than a short one (but
+    // for osc's J̄, formed on M̂ at each step).
     let mut geometry = Geometry::for_chain(chain);
     let mut qd = DVector::zeros(n);
     let mut qdd = vec![0.0; n];
     let mut torque = vec![0.0; n];
+    let mut self_motion = DVector::zeros(n);
     let mut workspace = SubTaskWorkspace::new(n);
     let mut evaluation = SubTaskEvaluation::zeros(n);
     let mut singular_at = None;
@@ -126,7 +181,17 @@ pub(super) fn roll_out(
         x_dot
             .fixed_rows_mut::<3>(3)
             .copy_from(&(d.angular_velocity + e_r * TASK_RATE));
-        geometry.pinv.mul_to(&x_dot, &mut qd);
+        resolve(
+            chain,
+            resolution,
+            &geometry,
+            &nominal,
+            &q,
+            &x_dot,
+            step,
+            &mut self_motion,
+            &mut qd,
+        );
         if let Some(task) = sub_task {
             task.evaluate_into(
                 chain,
@@ -175,7 +240,58 @@ pub(super) fn roll_out(
     }
 }
 
+/// θ̇ = A ẋ + v into `qd`, and the posture's self-motion v advanced by `step` (the sub-task's h
+/// is added by the caller: it is already in J's null space), A = J⁺ or J̄ = M̂⁻¹Jᵀ(J M̂⁻¹Jᵀ)⁻¹
+/// on the nominal φ; a J̄ that cannot be formed (a singular J M̂⁻¹Jᵀ) falls back to J⁺.
+#[allow(clippy::too_many_arguments)]
+fn resolve(
+    chain: &Chain,
+    resolution: KinematicResolution<'_>,
+    geometry: &Geometry,
+    nominal: &DVector<f64>,
+    q: &[f64],
+    x_dot: &Vector6<f64>,
+    step: f64,
+    self_motion: &mut DVector<f64>,
+    qd: &mut DVector<f64>,
+) {
+    let jacobian = &geometry.kin.jacobian;
+    let dynamically_consistent = match resolution.inverse {
+        TaskInverse::PseudoInverse => None,
+        TaskInverse::DynamicallyConsistent => chain
+            .mass_matrix(q, nominal)
+            .cholesky()
+            .map(|m| m.inverse())
+            .and_then(|m_inv| {
+                let lambda =
+                    crate::control::osc::operational_space_inertia(jacobian, &m_inv).ok()?;
+                Some(crate::control::osc::dynamically_consistent_inverse(
+                    jacobian, &m_inv, &lambda,
+                ))
+            }),
+    };
+    let inverse = dynamically_consistent.as_ref().unwrap_or(&geometry.pinv);
+    inverse.mul_to(x_dot, qd);
+    if let Some((target, stiffness, damping)) = resolution.posture {
+        let mut w: DVector<f64> = -&*self_motion * damping;
+        for ((w, t), x) in w.iter_mut().zip(target).zip(q) {
+            *w += stiffness * (t - x);
+        }
+        let along_task: Vector6<f64> = jacobian * &w;
+        *self_motion += (w - inverse * along_task) * step;
+        *qd += &*self_motion;
+    }
+}
+
 impl Preflight {
+    /// The smallest margin of any joint to the plant's range along the roll-out, rad.
+    pub fn smallest_margin(&self) -> f64 {
+        self.joints
+            .iter()
+            .map(|j| j.min_margin)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// One line: the nearest joint limit, the lowest σ_min(J) and the largest torque need.
     pub fn describe(&self) -> String {
         let closest = self

@@ -10,7 +10,7 @@ use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use crate::control::kinds::{ControllerContext, per_joint};
 use crate::control::{Controller, PoseErrorTracker};
 use crate::models::{ModelSource, PANDA_URDF};
-use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
+use crate::mujoco::{Arm, EndEffector, EndEffectorName, Model, MujocoPlant, PlantOptions};
 use crate::plant::{Plant, SaturatedJoints};
 use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{Disturbance, Scenario, ScenarioError, TorqueLimitSource, TrajectoryOrigin};
@@ -269,15 +269,7 @@ fn mujoco_plant(
         model.set_timestep(timestep);
     }
     let overrides = &scenario.plant.overrides;
-    for (key, values, target) in [
-        ("plant.damping", &overrides.damping, DofArray::Damping),
-        (
-            "plant.frictionloss",
-            &overrides.frictionloss,
-            DofArray::Frictionloss,
-        ),
-        ("plant.armature", &overrides.armature, DofArray::Armature),
-    ] {
+    let apply = |model: &mut Model, key: &str, values: &Option<Vec<f64>>, target| {
         if let Some(v) = values {
             let values = each_joint(key, v)?;
             let all = match target {
@@ -289,6 +281,23 @@ fn mujoco_plant(
                 all[dof] = x;
             }
         }
+        Ok::<(), ScenarioError>(())
+    };
+    let damping_before = (!overrides.exact_damping).then_some(&overrides.damping);
+    for (key, values, target) in [
+        (
+            "plant.damping",
+            damping_before.unwrap_or(&None),
+            DofArray::Damping,
+        ),
+        (
+            "plant.frictionloss",
+            &overrides.frictionloss,
+            DofArray::Frictionloss,
+        ),
+        ("plant.armature", &overrides.armature, DofArray::Armature),
+    ] {
+        apply(&mut model, key, values, target)?;
     }
     let inertias_changed = match sample {
         Some((randomization, k)) => {
@@ -296,6 +305,14 @@ fn mujoco_plant(
         }
         None => false,
     };
+    if overrides.exact_damping {
+        apply(
+            &mut model,
+            "plant.damping",
+            &overrides.damping,
+            DofArray::Damping,
+        )?;
+    }
     let torque_limits = match &scenario.plant.torque_limits {
         None => None,
         Some(TorqueLimitSource::Urdf) => {
@@ -305,8 +322,9 @@ fn mujoco_plant(
                     .error_at(
                         "plant.torque_limits",
                         format!(
-                            "the URDF gives joint {} no effort limit; give the limits in N·m",
-                            chain.joints()[j].name
+                            "the URDF gives {} (#{}) no effort limit; give the limits in N·m",
+                            chain.joints()[j].name,
+                            j + 1
                         ),
                     )
                     .into());
@@ -463,7 +481,8 @@ impl StartPose {
                     .error_at(
                         seed_key,
                         format!(
-                            "joint {} starts at {angle:.4} rad, outside [{}, {}]",
+                            "{} (#{}) starts at {angle:.4} rad, outside [{}, {}]",
+                            joint.name,
                             j + 1,
                             joint.lower,
                             joint.upper
@@ -595,22 +614,45 @@ fn preflight(
     warnings: &mut Vec<String>,
 ) -> Result<super::preflight::Preflight, SetupError> {
     let limits = plant.joint_limits();
-    let p = super::preflight::roll_out(
-        controller.chain(),
-        controller.sub_task(),
+    let roll_out = super::preflight::RollOut {
+        chain: controller.chain(),
+        resolution: controller.kinematic_resolution(),
+        sub_task: controller.sub_task(),
         q0,
-        &scenario.trajectory,
-        scenario.duration,
-        limits,
-        plant.torque_limits(),
-    );
+        duration: scenario.duration,
+        joint_limits: limits,
+        torque_limits: plant.torque_limits(),
+    };
+    let p = roll_out.run(&scenario.trajectory);
     if let Some(why) = p.refusal(limits) {
+        let variant = (scenario.trajectory_origin == TrajectoryOrigin::Start)
+            .then(|| roll_out.best_variant(&scenario.trajectory))
+            .map(|found| match found {
+                Some((name, variant, fit)) => (
+                    format!(
+                        "; the task {name} fits, its nearest joint {:.4} rad from a limit",
+                        fit.smallest_margin()
+                    ),
+                    format!(
+                        ":\nin place of the [[trajectory]] tables, paste\n\n{}",
+                        crate::scenario::trajectory_toml(&variant, TrajectoryOrigin::Start)
+                    ),
+                ),
+                None => (
+                    "; no mirrored or turned variant of it fits either".to_string(),
+                    String::new(),
+                ),
+            });
+        let (fits, paste) = variant.unwrap_or_default();
         if !scenario.force {
             return Err(scenario
-                .error_at("trajectory", format!("{why} (--force runs it anyway)"))
+                .error_at(
+                    "trajectory",
+                    format!("{why} (--force runs it anyway){fits}{paste}"),
+                )
                 .into());
         }
-        warnings.push(format!("--force: {why}"));
+        warnings.push(format!("--force: {why}{fits}"));
     }
     warnings.extend(p.warnings(limits, scenario.criteria.min_sigma));
     Ok(p)

@@ -6,11 +6,13 @@
 
 mod orientation;
 mod position;
+mod turn;
 
 use nalgebra::{Matrix3, Vector3};
 
 pub use orientation::OrientationMotion;
 pub use position::PositionMotion;
+pub use turn::variants;
 
 /// The desired pose and its derivatives at one instant, all in the base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -234,3 +234,51 @@ fn a_failure_from_torque_limits_is_attributed_to_them() {
         "{error} vs the default's {reference}"
     );
 }
+
+/// A campaign sample's damping counterfactual gives the plant exactly the URDF's damping: the
+/// sample's `damping_scale` draw no longer multiplies it (the other draws, link masses, still
+/// apply, so the counterfactual is that sample with only the damping changed).
+#[test]
+fn a_samples_damping_counterfactual_is_the_urdfs_damping_not_a_scaled_one() {
+    use mjharness::robot::parameters::{PARAMS_PER_JOINT, VISCOUS};
+    const MASS: usize = 0;
+    use mjharness::sim::attribution::Counterfactuals;
+    let text = std::fs::read_to_string(crate_path("scenarios/campaign-default.toml"))
+        .expect("campaign")
+        .replace(
+            "link_mass_scale = {",
+            "damping_scale = { distribution = \"uniform\", low = 2.0, high = 3.0 }\nlink_mass_scale = {",
+        );
+    let mut scenario = mjharness::scenario::load_scenario_str(
+        "damped-campaign.toml",
+        &text,
+        &crate_path("scenarios"),
+    )
+    .expect("loads");
+    scenario.sample = Some(2);
+    let run = mjharness::sim::Run::prepare(scenario).expect("sample 2");
+    let chain = run.controller.chain().clone();
+    let urdf = chain.nominal_parameters();
+    let sampled = run.true_phi.clone();
+    let plans = Counterfactuals::of(&run);
+    let (_, damped) = plans
+        .plans()
+        .iter()
+        .find(|(effect, _)| effect.starts_with("the viscous damping"))
+        .expect("a damping counterfactual");
+    let counterfactual = mjharness::sim::Run::prepare(damped.clone()).expect("prepares");
+    for j in 0..chain.dof() {
+        let at = |phi: &nalgebra::DVector<f64>, entry| phi[PARAMS_PER_JOINT * j + entry];
+        assert_eq!(
+            at(&counterfactual.true_phi, VISCOUS),
+            at(&urdf, VISCOUS),
+            "joint {}",
+            j + 1
+        );
+        assert_eq!(
+            at(&counterfactual.true_phi, MASS),
+            at(&sampled, MASS),
+            "the sample's mass draw still applies"
+        );
+    }
+}

@@ -186,6 +186,13 @@ fn the_tuned_table_runs_what_auto_runs() {
     let out = mjharness(&["tune"]);
     let printed = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{printed}");
+    assert!(
+        printed.contains(
+            "# kr by joint: joint1 (#1), joint2 (#2), joint3 (#3), joint4 (#4), joint5 (#5), \
+             joint6 (#6), joint7 (#7)\nkr = ["
+        ),
+        "K_r's entries are named by joint: {printed}"
+    );
     let table: String = printed
         .lines()
         .filter(|l| !l.starts_with('#'))

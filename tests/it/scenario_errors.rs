@@ -303,6 +303,19 @@ fn size_errors_found_against_the_models_name_the_key_line() {
             "6 angles",
         ),
         (
+            // Named by the joint's name and its number (issue 32, part 4).
+            DEFAULT_SCENARIO
+                .replace(
+                    "q = [0.0, -0.2, 0.0, -2.2, 0.0, 2.0, 0.8]",
+                    "q = [0.0, -0.2, 0.0, -3.2, 0.0, 2.0, 0.8]",
+                )
+                .replace("offset_position", "# offset_position")
+                .replace("offset_rotation_deg", "# offset_rotation_deg"),
+            "q = [0.0",
+            "initial.q",
+            "joint4 (#4) starts at -3.2000 rad, outside [",
+        ),
+        (
             DEFAULT_SCENARIO.replace("frictionloss = 0.0 ", "frictionloss = [0.1, 0.2] "),
             "frictionloss",
             "plant.frictionloss",

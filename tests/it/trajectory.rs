@@ -370,3 +370,135 @@ fn a_start_relative_task_turns_with_the_arms_base() {
         );
     }
 }
+
+/// Every mirrored or turned variant the pre-flight offers samples as the task mapped by its
+/// orthogonal T — T p_d and T R_d Tᵀ — and its rates are still the exact derivatives of its
+/// own samples (central differences), which for a mirror needs ω ↦ det(T) T ω.
+#[test]
+fn a_turned_or_mirrored_task_is_the_task_mapped_with_exact_derivatives() {
+    let base = rpy(0.4, 0.1, -0.3);
+    let a = Vector3::new(1.0, 1.0, 0.0).normalize();
+    let b = (Vector3::new(-1.0, 1.0, 1.0) - a * a.dot(&Vector3::new(-1.0, 1.0, 1.0))).normalize();
+    let task = Trajectory::new(vec![
+        Segment {
+            duration: 2.0,
+            position: PositionMotion::Circle {
+                center: Vector3::new(0.4, 0.1, 0.5),
+                radius: 0.1,
+                axis_a: a,
+                axis_b: b,
+                period: 3.0,
+                phase: 0.3,
+            },
+            orientation: OrientationMotion::Sinusoid {
+                base,
+                axis: Unit::new_normalize(Vector3::new(0.3, -1.0, 0.2)),
+                amplitude: 0.4,
+                period: 2.5,
+                phase: 0.2,
+            },
+        },
+        Segment {
+            duration: 2.0,
+            position: PositionMotion::MinimumJerk {
+                from: Vector3::new(0.3, -0.2, 0.5),
+                to: Vector3::new(0.5, 0.2, 0.3),
+                duration: 2.0,
+            },
+            orientation: OrientationMotion::MinimumJerkSlerp {
+                from: base,
+                to: rpy(2.0, -0.4, 0.9),
+                duration: 2.0,
+            },
+        },
+    ]);
+    let variants = mjharness::trajectory::variants();
+    assert_eq!(variants.len(), 15);
+    let mirrors = variants
+        .iter()
+        .filter(|(_, t)| t.determinant() < 0.0)
+        .count();
+    assert_eq!(mirrors, 8, "half of them mirror");
+    for (name, t) in &variants {
+        assert!(
+            (t * t.transpose() - Matrix3::identity()).norm() < 1e-15,
+            "{name}"
+        );
+        let turned = task.turned(t);
+        for time in [0.1, 0.77, 1.3, 2.6, 3.9] {
+            let (d, e) = (task.sample(time), turned.sample(time));
+            assert!((t * d.position - e.position).norm() < 1e-14, "{name}");
+            assert!(
+                (t * d.rotation * t.transpose() - e.rotation).norm() < 1e-12,
+                "{name}"
+            );
+        }
+        check(
+            name,
+            &|time| turned.sample(time),
+            &[0.1, 0.77, 1.3, 2.6, 3.9],
+        );
+    }
+}
+
+/// `scenario::trajectory_toml` writes back what loads: every shipped scenario's task, written
+/// as `[[trajectory]]` tables into the default scenario in place of its own, loads as the same
+/// task (samples equal to the twelve digits written).
+#[test]
+fn a_written_trajectory_loads_back_as_the_same_task() {
+    use mjharness::scenario::{load_scenario_file, load_scenario_str, trajectory_toml};
+    let scenarios = crate::common::crate_path("scenarios");
+    let default = std::fs::read_to_string(scenarios.join("default.toml")).expect("default");
+    let mut in_trajectory = false;
+    let without: String = default
+        .lines()
+        .filter(|line| {
+            if line.starts_with('[') {
+                in_trajectory = line.starts_with("[[trajectory]]");
+            }
+            !in_trajectory
+        })
+        .map(|line| format!("{line}\n"))
+        .collect();
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&scenarios).expect("scenarios") {
+        let path = entry.expect("entry").path();
+        let Ok(scenario) = load_scenario_file(&path) else {
+            continue;
+        };
+        let text = format!(
+            "{without}\n{}",
+            trajectory_toml(&scenario.trajectory, scenario.trajectory_origin)
+        );
+        let back = load_scenario_str("back.toml", &text, &scenarios)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", path.display()));
+        assert_eq!(back.trajectory_origin, scenario.trajectory_origin);
+        let duration = scenario.trajectory.duration();
+        for k in 0..=200 {
+            let t = duration * k as f64 / 200.0;
+            let (a, b) = (scenario.trajectory.sample(t), back.trajectory.sample(t));
+            assert!(
+                (a.position - b.position).norm() < 1e-9,
+                "{}",
+                path.display()
+            );
+            assert!(
+                (a.velocity - b.velocity).norm() < 1e-8,
+                "{}",
+                path.display()
+            );
+            assert!(
+                (a.rotation - b.rotation).norm() < 1e-9,
+                "{}",
+                path.display()
+            );
+            assert!(
+                (a.angular_velocity - b.angular_velocity).norm() < 1e-8,
+                "{}",
+                path.display()
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 15, "{checked} scenarios");
+}

@@ -1035,7 +1035,7 @@ fn the_rounding_verdict_quotes_the_figure_that_crossed_the_tier() {
         .unwrap_or_else(|| panic!("{text}"));
     assert!(
         verdict.contains("up to rounding")
-            && verdict.contains("joint1 limits (rad) deviates by 4.900e-6"),
+            && verdict.contains("joint1 (#1) limits (rad) deviates by 4.900e-6"),
         "{verdict}"
     );
 }
