@@ -430,7 +430,7 @@ impl Data {
         self.forward()
     }
 
-    /// Actuator moments as a dense nu × nv matrix (row-major), from the last `forward`.
+    /// Actuator moments as a dense nactuator × nv matrix (row-major), from the last `forward`.
     pub fn actuator_moment(&self) -> Vec<f64> {
         // SAFETY: the data belongs to the model; `forward` filled the moments.
         unsafe { super::engine::actuator_moments(self.model.raw(), self.raw()) }

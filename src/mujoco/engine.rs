@@ -82,7 +82,7 @@ pub(super) fn unknown_to_this_engine(text: &str) -> Option<String> {
         }
         sentence.push_str(
             ". Today's MuJoCo reads it unedited: sh scripts/install-mujoco.sh, then build with \
-             MJHARNESS_MUJOCO_DIR=/opt/mujoco-4.1.0 (README, \"Two engines\")",
+             MJHARNESS_MUJOCO_DIR=/opt/mujoco-4.2.0 (README, \"Two engines\")",
         );
         Some(sentence)
     }
@@ -111,6 +111,30 @@ pub(super) const INTEGRATORS: &[(Integrator, c_int)] = &[
         ffi::mjtIntegrator::mjINT_IMPLICITFAST as c_int,
     ),
 ];
+
+/// Whether the libmujoco loaded at run time is the one whose headers this build was compiled
+/// against: `mj_version()` must equal `mjVERSION_HEADER` (as mujoco.h asks), since another
+/// version lays out `mjModel` and `mjData` otherwise and every field read would be wrong. The
+/// refusal names both versions and how to fix it.
+pub(super) fn check_linked_version() -> Result<(), String> {
+    // SAFETY: `mj_version` takes no arguments and only returns a constant.
+    let linked = unsafe { ffi::mj_version() };
+    version_mismatch(linked, ffi::mjVERSION_HEADER, &super::version())
+}
+
+/// The refusal when `linked` (mj_version()) is not `header` (mjVERSION_HEADER).
+fn version_mismatch(linked: c_int, header: u32, linked_name: &str) -> Result<(), String> {
+    if u32::try_from(linked).ok() == Some(header) {
+        return Ok(());
+    }
+    Err(format!(
+        "the MuJoCo library loaded at run time is {linked_name} (mj_version() = {linked}), but \
+         this build was compiled against the headers of mjVERSION_HEADER = {header}: its model \
+         and data structs are laid out differently, so mjharness refuses to use it. Rebuild \
+         against the library you mean to run (MJHARNESS_MUJOCO_DIR=PREFIX cargo build --release) \
+         or remove the other libmujoco from LD_LIBRARY_PATH"
+    ))
+}
 
 /// The engine this build links, e.g. "MuJoCo 2.2.2 (Debian libmujoco-dev)".
 pub fn describe() -> String {
@@ -153,6 +177,77 @@ pub(super) const UNSET: Flag = 0;
 #[cfg(mujoco_major = "4")]
 pub(super) const UNSET: Flag = false;
 
+/// The number of actuators: `nu` on 2.2.2, where each has one control; `nactuator` on 4.x,
+/// which counts controls apart (`nu`, the length of `ctrl`).
+pub(super) fn actuators(m: &ffi::mjModel) -> usize {
+    #[cfg(mujoco_major = "2")]
+    {
+        count(m.nu)
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        count(m.nactuator)
+    }
+}
+
+/// Actuator `a`'s controls in `ctrl` (and in the per-control `actuator_ctrllimited` and
+/// `actuator_ctrlrange`): the first address and how many. On 2.2.2 control `a` alone; on 4.x
+/// `actuator_ctrladr` and `actuator_ctrlnum` (a `<pid>` has a position and a velocity setpoint).
+pub(super) fn controls(m: &ffi::mjModel, a: usize) -> (usize, usize) {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = m;
+        (a, 1)
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        // SAFETY: both arrays have nactuator entries and a < nactuator (the callers index by
+        // actuator).
+        unsafe {
+            (
+                count(*m.actuator_ctrladr.add(a)),
+                count(*m.actuator_ctrlnum.add(a)),
+            )
+        }
+    }
+}
+
+/// Actuator `a`'s own rotor inertia and linear damping (4.x's `actuator_armature` and
+/// `actuator_damping`, which MuJoCo adds to its target's mass matrix and passive force scaled by
+/// the gear squared); 2.2.2 has neither.
+pub(super) fn actuator_armature_damping(m: &ffi::mjModel, a: usize) -> (f64, f64) {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = (m, a);
+        (0.0, 0.0)
+    }
+    #[cfg(mujoco_major = "4")]
+    {
+        // SAFETY: both arrays have nactuator entries and a < nactuator.
+        unsafe { (*m.actuator_armature.add(a), *m.actuator_damping.add(a)) }
+    }
+}
+
+/// Sets actuator `a`'s own rotor inertia and linear damping (4.x; on 2.2.2, where actuators have
+/// neither, nothing to set).
+pub(super) fn set_actuator_armature_damping(
+    m: &mut ffi::mjModel,
+    a: usize,
+    armature: f64,
+    damping: f64,
+) {
+    #[cfg(mujoco_major = "2")]
+    {
+        let _ = (m, a, armature, damping);
+    }
+    #[cfg(mujoco_major = "4")]
+    // SAFETY: both arrays have nactuator entries and a < nactuator.
+    unsafe {
+        *m.actuator_armature.add(a) = armature;
+        *m.actuator_damping.add(a) = damping;
+    }
+}
+
 /// Actuator `a`'s row in the force-output arrays (`actuator_gear`, the moments): `a` on 2.2.2;
 /// on 4.x, where an actuator may have several outputs (`nout` rows), its first one.
 pub(super) fn output_row(m: &ffi::mjModel, a: usize) -> usize {
@@ -163,7 +258,8 @@ pub(super) fn output_row(m: &ffi::mjModel, a: usize) -> usize {
     }
     #[cfg(mujoco_major = "4")]
     {
-        // SAFETY: `actuator_outadr` has nu entries and a < nu (the callers index by actuator).
+        // SAFETY: `actuator_outadr` has nactuator entries and a < nactuator (the callers index
+        // by actuator).
         count(unsafe { *m.actuator_outadr.add(a) })
     }
 }
@@ -180,13 +276,13 @@ pub(super) fn outputs(m: &ffi::mjModel) -> usize {
     }
 }
 
-/// The actuator moments as a dense nu×nv matrix (row-major; each actuator's first output), from
-/// the last `mj_forward`: 2.2.2 stores them dense, 4.x as sparse rows.
+/// The actuator moments as a dense (actuators × nv) matrix (row-major; each actuator's first
+/// output), from the last `mj_forward`: 2.2.2 stores them dense, 4.x as sparse rows.
 ///
 /// # Safety
 /// `m` and `d` are a model and its data after `mj_forward`.
 pub(super) unsafe fn actuator_moments(m: &ffi::mjModel, d: &ffi::mjData) -> Vec<f64> {
-    let (nu, nv) = (count(m.nu), count(m.nv));
+    let (nu, nv) = (actuators(m), count(m.nv));
     #[cfg(mujoco_major = "2")]
     {
         // An empty array may be a null pointer, which `from_raw_parts` must not be given.
@@ -223,7 +319,7 @@ pub(super) fn drop_activation(m: &mut ffi::mjModel, a: usize) {
         let _ = (m, a);
     }
     #[cfg(mujoco_major = "4")]
-    // SAFETY: both arrays have nu entries and a < nu.
+    // SAFETY: both arrays have nactuator entries and a < nactuator.
     unsafe {
         *m.actuator_actadr.add(a) = -1;
         *m.actuator_actnum.add(a) = 0;

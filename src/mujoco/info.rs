@@ -74,7 +74,7 @@ impl ModelSummary {
                 mass: model.body_mass()[b],
             })
             .collect();
-        let actuators = (0..model.nu())
+        let actuators = (0..model.nactuator())
             .map(|a| {
                 let id = usize::try_from(model.actuator_trnid()[2 * a]).ok();
                 let trntype = model.actuator_trntype()[a];
@@ -101,8 +101,10 @@ impl ModelSummary {
                     target,
                     kind,
                     gear: model.actuator_gear(a)[0],
-                    ctrl_range: (model.actuator_ctrllimited(a))
-                        .then(|| pair(model.actuator_ctrlrange(), a)),
+                    ctrl_range: model
+                        .actuator_ctrl_range(a)
+                        .filter(|_| model.actuator_ctrllimited(a))
+                        .map(|[lo, hi]| (lo, hi)),
                     force_range: (model.actuator_forcelimited(a))
                         .then(|| pair(model.actuator_forcerange(), a)),
                 }

@@ -312,8 +312,20 @@ impl Model {
     pub fn na(&self) -> usize {
         engine::count(self.raw().na)
     }
+    /// The number of scalar controls, the length of `ctrl` (on 4.x not the number of actuators:
+    /// a `<pid>` takes two).
     pub fn nu(&self) -> usize {
         engine::count(self.raw().nu)
+    }
+    /// The number of actuators, the length of every per-actuator array.
+    pub fn nactuator(&self) -> usize {
+        engine::actuators(self.raw())
+    }
+    /// Actuator `a`'s controls, as indices into `ctrl` (one on 2.2.2; on 4.x `ctrlnum` of them
+    /// from `ctrladr`).
+    pub fn actuator_controls(&self, a: usize) -> std::ops::Range<usize> {
+        let (first, count) = engine::controls(self.raw(), a);
+        first..first + count
     }
     pub fn njnt(&self) -> usize {
         engine::count(self.raw().njnt)
@@ -491,20 +503,20 @@ impl Model {
         self.array_mut(ptr, n)
     }
     pub fn actuator_trntype(&self) -> &[i32] {
-        self.array(self.raw().actuator_trntype, self.nu())
+        self.array(self.raw().actuator_trntype, self.nactuator())
     }
     pub fn actuator_dyntype(&self) -> &[i32] {
-        self.array(self.raw().actuator_dyntype, self.nu())
+        self.array(self.raw().actuator_dyntype, self.nactuator())
     }
     pub fn actuator_gaintype(&self) -> &[i32] {
-        self.array(self.raw().actuator_gaintype, self.nu())
+        self.array(self.raw().actuator_gaintype, self.nactuator())
     }
     pub fn actuator_biastype(&self) -> &[i32] {
-        self.array(self.raw().actuator_biastype, self.nu())
+        self.array(self.raw().actuator_biastype, self.nactuator())
     }
     /// Transmission target ids, 2 per actuator.
     pub fn actuator_trnid(&self) -> &[i32] {
-        self.array(self.raw().actuator_trnid, 2 * self.nu())
+        self.array(self.raw().actuator_trnid, 2 * self.nactuator())
     }
     /// Transmission gear, 6 per actuator (a joint transmission uses the first).
     /// Actuator `a`'s gear (6 values; the first scales a joint transmission).
@@ -516,7 +528,7 @@ impl Model {
     pub fn actuator_gainprm(&self) -> &[f64] {
         self.array(
             self.raw().actuator_gainprm,
-            ffi::mjNGAIN as usize * self.nu(),
+            ffi::mjNGAIN as usize * self.nactuator(),
         )
     }
     /// Whether actuator `a` is a plain motor: a constant gain and no bias (its control is a force).
@@ -530,7 +542,7 @@ impl Model {
             let t = self.actuator_trntype()[a];
             t == ffi::mjtTrn::mjTRN_JOINT as i32 || t == ffi::mjtTrn::mjTRN_JOINTINPARENT as i32
         };
-        (0..self.nu())
+        (0..self.nactuator())
             .filter(|&a| joint_transmission(a) && self.actuator_trnid()[2 * a] as usize == joint)
             .collect()
     }
@@ -554,14 +566,28 @@ impl Model {
         if self.actuator_forcelimited(a) {
             ranges.push(scaled(&self.actuator_forcerange()[2 * a..2 * a + 2], gear));
         }
-        if self.actuator_ctrllimited(a) && self.actuator_is_motor(a) {
+        if let (true, true, Some(range)) = (
+            self.actuator_ctrllimited(a),
+            self.actuator_is_motor(a),
+            self.actuator_ctrl_range(a),
+        ) {
             let gain = self.actuator_gainprm()[ffi::mjNGAIN as usize * a];
-            ranges.push(scaled(
-                &self.actuator_ctrlrange()[2 * a..2 * a + 2],
-                gear * gain,
-            ));
+            ranges.push(scaled(&range, gear * gain));
         }
         ranges
+    }
+    /// The rotor inertia and viscous damping joint `joint`'s actuators add to it (MuJoCo 4.x's
+    /// actuator `armature` and `damping`, each times its gear squared, as MuJoCo reflects them
+    /// into the mass matrix and the passive force; 0 on 2.2.2).
+    pub fn joint_actuator_armature_damping(&self, joint: usize) -> (f64, f64) {
+        self.actuators_on_joint(joint)
+            .into_iter()
+            .map(|a| {
+                let gear = self.actuator_gear(a)[0];
+                let (armature, damping) = engine::actuator_armature_damping(self.raw(), a);
+                (gear * gear * armature, gear * gear * damping)
+            })
+            .fold((0.0, 0.0), |(i, d), (a, b)| (i + a, d + b))
     }
     /// Joint `j`'s limit on the total actuator force on it (`actuatorfrcrange`; MuJoCo 4.x only).
     pub fn jnt_actuator_force_range(&self, j: usize) -> Option<[f64; 2]> {
@@ -571,26 +597,34 @@ impl Model {
     /// actuator force: the plant of a counterfactual run without torque limits
     /// (`sim::attribution`), never a scenario's.
     pub fn unlimit_actuator(&mut self, a: usize, joint: usize) {
-        let nu = self.nu();
+        let (nu, na) = (self.nu(), self.nactuator());
+        let controls = self.actuator_controls(a);
         let ctrl = self.raw().actuator_ctrllimited;
-        self.array_mut(ctrl, nu)[a] = engine::UNSET;
+        self.array_mut(ctrl, nu)[controls].fill(engine::UNSET);
         let force = self.raw().actuator_forcelimited;
-        self.array_mut(force, nu)[a] = engine::UNSET;
+        self.array_mut(force, na)[a] = engine::UNSET;
         engine::clear_joint_actuator_force_range(self.raw_mut(), joint);
     }
-    /// Whether actuator `a` clamps its control to `ctrlrange`.
+    /// Whether actuator `a` clamps its (first) control to `ctrlrange` (a per-control flag).
     pub fn actuator_ctrllimited(&self, a: usize) -> bool {
-        engine::is_set(self.array(self.raw().actuator_ctrllimited, self.nu())[a])
+        let first = self.actuator_controls(a).start;
+        self.array(self.raw().actuator_ctrllimited, self.nu())
+            .get(first)
+            .is_some_and(|&flag| engine::is_set(flag))
     }
     /// Whether actuator `a` clamps its force to `forcerange`.
     pub fn actuator_forcelimited(&self, a: usize) -> bool {
-        engine::is_set(self.array(self.raw().actuator_forcelimited, self.nu())[a])
+        engine::is_set(self.array(self.raw().actuator_forcelimited, self.nactuator())[a])
     }
-    pub fn actuator_ctrlrange(&self) -> &[f64] {
-        self.array(self.raw().actuator_ctrlrange, 2 * self.nu())
+    /// Actuator `a`'s (first) control range, per control; `None` for an actuator without
+    /// controls.
+    pub fn actuator_ctrl_range(&self, a: usize) -> Option<[f64; 2]> {
+        let first = self.actuator_controls(a).start;
+        let ranges = self.array(self.raw().actuator_ctrlrange, 2 * self.nu());
+        ranges.get(2 * first..2 * first + 2).map(|r| [r[0], r[1]])
     }
     pub fn actuator_forcerange(&self) -> &[f64] {
-        self.array(self.raw().actuator_forcerange, 2 * self.nu())
+        self.array(self.raw().actuator_forcerange, 2 * self.nactuator())
     }
     /// Geom type (`mjtGeom`), one per geom.
     pub fn geom_type(&self) -> &[i32] {
@@ -684,10 +718,12 @@ impl Model {
 
     /// Makes actuator `a` a pure joint-torque motor on its joint: gain 1, no bias, no activation
     /// dynamics, gear 1, control and force limited to ±`limit` N·m. The actuator keeps its
-    /// transmission target. (In MuJoCo 2.2.2 an actuator's activation slot is found by counting,
+    /// transmission target and the rotor inertia and damping it adds to the joint. (In MuJoCo 2.2.2 an actuator's activation slot is found by counting,
     /// not by address, so dropping its dynamics leaves the other actuators' slots in place.)
     pub(crate) fn make_torque_motor(&mut self, a: usize, limit: f64) {
-        let nu = self.nu();
+        // Per-actuator arrays have `actuators` entries, per-control ones `controls_total`.
+        let (actuators, controls_total) = (self.nactuator(), self.nu());
+        let controls = self.actuator_controls(a);
         let raw = self.raw();
         let (dyn_type, gain_type, bias_type) = (
             raw.actuator_dyntype,
@@ -710,26 +746,35 @@ impl Model {
             ffi::mjNGAIN as usize,
             ffi::mjNBIAS as usize,
         );
-        self.array_mut(dyn_type, nu)[a] = ffi::mjtDyn::mjDYN_NONE as i32;
-        self.array_mut(gain_type, nu)[a] = ffi::mjtGain::mjGAIN_FIXED as i32;
-        self.array_mut(bias_type, nu)[a] = ffi::mjtBias::mjBIAS_NONE as i32;
-        self.array_mut(dynprm, ndyn * nu)[ndyn * a..ndyn * (a + 1)].fill(0.0);
-        let gains = &mut self.array_mut(gainprm, ngain * nu)[ngain * a..ngain * (a + 1)];
+        self.array_mut(dyn_type, actuators)[a] = ffi::mjtDyn::mjDYN_NONE as i32;
+        self.array_mut(gain_type, actuators)[a] = ffi::mjtGain::mjGAIN_FIXED as i32;
+        self.array_mut(bias_type, actuators)[a] = ffi::mjtBias::mjBIAS_NONE as i32;
+        self.array_mut(dynprm, ndyn * actuators)[ndyn * a..ndyn * (a + 1)].fill(0.0);
+        let gains = &mut self.array_mut(gainprm, ngain * actuators)[ngain * a..ngain * (a + 1)];
         gains.fill(0.0);
         gains[0] = 1.0;
-        self.array_mut(biasprm, nbias * nu)[nbias * a..nbias * (a + 1)].fill(0.0);
+        self.array_mut(biasprm, nbias * actuators)[nbias * a..nbias * (a + 1)].fill(0.0);
         let (row, rows) = (
             engine::output_row(self.raw(), a),
             engine::outputs(self.raw()),
         );
         engine::drop_activation(self.raw_mut(), a);
+        // MuJoCo reflects an actuator's own armature and damping through the gear squared: at
+        // gear 1 they are set to what they added, so that the arm's inertia is unchanged.
+        let g = self.actuator_gear(a)[0];
+        let (armature, damping) = engine::actuator_armature_damping(self.raw(), a);
+        engine::set_actuator_armature_damping(self.raw_mut(), a, g * g * armature, g * g * damping);
         let gear = &mut self.array_mut(gear, 6 * rows)[6 * row..6 * (row + 1)];
         gear.fill(0.0);
         gear[0] = 1.0;
-        self.array_mut(ctrllimited, nu)[a] = engine::SET;
-        self.array_mut(forcelimited, nu)[a] = engine::SET;
-        self.array_mut(ctrlrange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
-        self.array_mut(forcerange, 2 * nu)[2 * a..2 * a + 2].copy_from_slice(&[-limit, limit]);
+        self.array_mut(ctrllimited, controls_total)[controls.clone()].fill(engine::SET);
+        self.array_mut(forcelimited, actuators)[a] = engine::SET;
+        for c in controls {
+            self.array_mut(ctrlrange, 2 * controls_total)[2 * c..2 * c + 2]
+                .copy_from_slice(&[-limit, limit]);
+        }
+        self.array_mut(forcerange, 2 * actuators)[2 * a..2 * a + 2]
+            .copy_from_slice(&[-limit, limit]);
     }
 
     fn array<T>(&self, ptr: *const T, len: usize) -> &[T] {
@@ -780,6 +825,7 @@ pub(super) fn locked_load_call(
     rejected: &str,
     call: impl FnOnce(*mut c_char, c_int) -> bool,
 ) -> Result<(), String> {
+    super::engine::check_linked_version()?;
     handlers::install();
     let mut err = [0 as c_char; ERROR_BUFFER_LEN];
     let guard = LOAD_LOCK

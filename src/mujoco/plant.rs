@@ -45,6 +45,8 @@ pub struct MujocoPlant {
     arm: Arm,
     /// Actuator driving arm joint `j`.
     actuator_of_joint: Vec<usize>,
+    /// That actuator's control in `ctrl` (on 4.x its `actuator_ctrladr`, not its id).
+    control_of_joint: Vec<usize>,
     /// Gear of that actuator: joint torque = gear · ctrl.
     gear: Vec<f64>,
     torque_limits: Vec<f64>,
@@ -114,6 +116,7 @@ impl MujocoPlant {
             arm,
             joint_limits,
             actuator_of_joint: layout.actuator_of_joint,
+            control_of_joint: layout.control_of_joint,
             gear: layout.gear,
             torque_limits: layout.torque_limits,
             positions: vec![0.0; n],
@@ -220,7 +223,8 @@ impl MujocoPlant {
         Ok(())
     }
 
-    /// Sets the control of an actuator that does not drive the arm (a gripper's servo).
+    /// Sets the control of an actuator that does not drive the arm (a gripper's servo; of a
+    /// multi-control actuator, its first control: a `<pid>`'s position setpoint).
     pub fn set_other_control(&mut self, name: &str, value: f64) -> Result<(), MujocoError> {
         let model = self.data.model().clone();
         let invalid = |m: String| MujocoError::InvalidArgument(m);
@@ -236,7 +240,9 @@ impl MujocoPlant {
         if !value.is_finite() {
             return Err(invalid(format!("actuator {name:?} needs a finite control")));
         }
-        self.data.ctrl_mut()[a] = value;
+        // A multi-control actuator's first control: a `<pid>`'s position setpoint.
+        let control = model.actuator_controls(a).start;
+        self.data.ctrl_mut()[control] = value;
         Ok(())
     }
 
@@ -318,7 +324,7 @@ impl Plant for MujocoPlant {
             if torques[j].abs() > limit {
                 saturated.insert(j);
             }
-            ctrl[self.actuator_of_joint[j]] = torques[j].clamp(-limit, limit) / self.gear[j];
+            ctrl[self.control_of_joint[j]] = torques[j].clamp(-limit, limit) / self.gear[j];
         }
         Ok(saturated)
     }
@@ -453,6 +459,8 @@ fn engine_error(err: MujocoError, time: f64) -> PlantError {
 /// How the arm's joints map onto actuators.
 struct ArmLayout {
     actuator_of_joint: Vec<usize>,
+    /// Where each arm joint's actuator reads its control in `ctrl` (its `actuator_ctrladr`).
+    control_of_joint: Vec<usize>,
     gear: Vec<f64>,
     torque_limits: Vec<f64>,
 }
@@ -465,6 +473,7 @@ impl ArmLayout {
         }
         let n = arm.dof();
         let mut actuator_of_joint = Vec::with_capacity(n);
+        let mut control_of_joint = Vec::with_capacity(n);
         let mut gear = Vec::with_capacity(n);
         let mut torque_limits = Vec::with_capacity(n);
         for (j, &joint) in arm.joints.iter().enumerate() {
@@ -486,12 +495,14 @@ impl ArmLayout {
                 }
             };
             let name = actuator_name(model, a);
+            one_control(model, a, joint)?;
             check_motor(model, a).map_err(|why| format!("actuator {name} {why}"))?;
             let g = model.actuator_gear(a)[0] * model.actuator_gainprm()[ffi::mjNGAIN as usize * a];
             if !(g.is_finite() && g != 0.0) {
                 return Err(format!("actuator {name} has zero gear or gain"));
             }
             actuator_of_joint.push(a);
+            control_of_joint.push(model.actuator_controls(a).start);
             gear.push(g);
             let fallback = fallback_limits.map(|l| l[j]);
             torque_limits.push(
@@ -501,9 +512,25 @@ impl ArmLayout {
         }
         Ok(Self {
             actuator_of_joint,
+            control_of_joint,
             gear,
             torque_limits,
         })
+    }
+}
+
+/// An arm joint's actuator takes one control, the torque: a multi-control actuator (4.x's
+/// `<pid>`, with its position and velocity setpoints) is refused, naming it, not converted.
+fn one_control(model: &Model, a: usize, joint: usize) -> Result<(), String> {
+    match model.actuator_controls(a).len() {
+        1 => Ok(()),
+        k => Err(format!(
+            "actuator {} on arm joint {} takes {k} controls (a <pid>'s position and velocity \
+             setpoints, say); the controller drives each arm joint with one torque: give the \
+             joint a <motor> in its place",
+            actuator_name(model, a),
+            joint_name(model, joint)
+        )),
     }
 }
 
@@ -517,6 +544,7 @@ fn convert_to_torque_motors(
 ) -> Result<(), String> {
     for (j, &joint) in arm.joints.iter().enumerate() {
         for a in model.actuators_on_joint(joint) {
+            one_control(model, a, joint)?;
             if check_motor(model, a).is_ok() {
                 continue; // already a torque motor: kept with its own gear and limits
             }
@@ -566,7 +594,7 @@ fn check_no_coupling(
 ) -> Result<(), String> {
     let nv = model.nv();
     let moment = data.actuator_moment();
-    for a in (0..model.nu()).filter(|a| !arm_actuators.contains(a)) {
+    for a in (0..model.nactuator()).filter(|a| !arm_actuators.contains(a)) {
         if let Some(i) = arm.dofs.iter().position(|&d| moment[a * nv + d] != 0.0) {
             return Err(format!(
                 "actuator {} moves arm joint {} (it is not that joint's own actuator); only the \

@@ -15,7 +15,8 @@ use crate::robot::parameters::{self, RigidInertia};
 /// carries that no other arm joint moves: welded bodies, fingers at their current positions)
 /// moved into the URDF link frame of joint j through the world frame at θ = 0, so the two
 /// descriptions may use different link frames. Viscous terms are `dof_damping`, armature
-/// `dof_armature`, of the arm's dofs. Leaves the arm at θ = 0: callers restore their state.
+/// `dof_armature`, of the arm's dofs, each with what the joint's actuators add (4.x's actuator
+/// `damping` and `armature`, times the gear squared). Leaves the arm at θ = 0: callers restore their state.
 pub fn true_parameters(
     plant: &mut MujocoPlant,
     chain: &Chain,
@@ -39,12 +40,25 @@ pub fn true_parameters(
         let in_link = world.in_parent_frame(&r.transpose(), &(-(r.transpose() * kin.origins[j])));
         links[j] = links[j].combine(&in_link);
     }
-    let of_arm = |all: &[f64]| -> Vec<f64> { arm.dofs.iter().map(|&d| all[d]).collect() };
-    Ok(parameters::assemble(
-        &links,
-        &of_arm(model.dof_damping()),
-        &of_arm(model.dof_armature()),
-    ))
+    // The dof's own terms plus what its actuators add (4.x's actuator armature and damping).
+    let reflected: Vec<(f64, f64)> = arm
+        .joints
+        .iter()
+        .map(|&j| model.joint_actuator_armature_damping(j))
+        .collect();
+    let damping: Vec<f64> = arm
+        .dofs
+        .iter()
+        .zip(&reflected)
+        .map(|(&d, (_, c))| model.dof_damping()[d] + c)
+        .collect();
+    let armature: Vec<f64> = arm
+        .dofs
+        .iter()
+        .zip(&reflected)
+        .map(|(&d, (i, _))| model.dof_armature()[d] + i)
+        .collect();
+    Ok(parameters::assemble(&links, &damping, &armature))
 }
 
 /// A MuJoCo body's inertia in the world frame, from the last kinematics pass: its mass, centre of

@@ -4,6 +4,7 @@
 
 mod common;
 
+mod actuators;
 mod attribution;
 mod auto_gains;
 mod baselines;

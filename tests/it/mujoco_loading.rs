@@ -404,3 +404,43 @@ fn an_arm_of_more_joints_than_the_harness_handles_is_refused() {
         "{refused}"
     );
 }
+
+/// A libmujoco of another version than the headers the build was compiled against lays its
+/// structs out otherwise: refused before any model is read, naming both versions, exit 2 and no
+/// output. The other library is stood in for by a preloaded `mj_version` that answers
+/// 1.0.0's number (the rest of the engine is the real one, so nothing else changes).
+#[test]
+fn a_linked_library_of_another_version_is_refused_naming_both() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let source = dir.path().join("old_version.c");
+    std::fs::write(&source, "int mj_version(void) { return 100; }\n").expect("write");
+    let library = dir.path().join("libold_version.so");
+    let built = Command::new("cc")
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(&library)
+        .arg(&source)
+        .status()
+        .expect("cc runs");
+    assert!(built.success(), "the stand-in library builds");
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["run", "--no-record", "--quiet", "--out"])
+        .arg(&out)
+        .env("LD_PRELOAD", &library)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("(mj_version() = 100), but this build was compiled against the headers of mjVERSION_HEADER = ")
+            && stderr.contains("refuses to use it"),
+        "{stderr}"
+    );
+    let written: Vec<_> = std::fs::read_dir(&out)
+        .map(|entries| entries.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(
+        written.iter().all(|name| name == ".mjharness.lock"),
+        "a refused run writes nothing but its folder's lock: {written:?}"
+    );
+}

@@ -212,3 +212,71 @@ fn a_six_joint_arm_matches_mujoco_and_has_no_null_space() {
         projector.norm()
     );
 }
+
+/// On 4.x an actuator carries its own rotor inertia and damping (`armature`, `damping`), which
+/// MuJoCo reflects into the joint through the gear squared. The plant's truth includes them: M
+/// from the true φ is `mj_fullM` and the viscous term is MuJoCo's passive force, for the model's
+/// own geared motor and for a geared position servo converted to a torque motor (which keeps
+/// what it adds to the arm).
+#[test]
+fn on_4_x_the_true_parameters_include_the_actuators_own_armature_and_damping() {
+    if !crate::common::on_engine(4, "actuator armature and damping") {
+        return;
+    }
+    use mjharness::mujoco::{ActuatorMode, EndEffectorName, MujocoPlant, PlantOptions};
+    let chain = panda_chain();
+    let cases = [
+        (
+            r#"<motor name="motor1" joint="joint1" ctrlrange="-43.5 43.5" gear="2" armature="0.3" damping="2"/>"#,
+            ActuatorMode::AsModelled,
+        ),
+        (
+            r#"<position name="motor1" joint="joint1" kp="100" gear="2" ctrlrange="-2.8 2.8" forcerange="-43.5 43.5" armature="0.3" damping="2"/>"#,
+            ActuatorMode::Torque,
+        ),
+    ];
+    for (actuator, actuators) in cases {
+        let model = panda_model_edited(|xml| {
+            xml.replace(
+                r#"<motor name="motor1" joint="joint1" ctrlrange="-87 87"/>"#,
+                actuator,
+            )
+        });
+        let options = PlantOptions {
+            end_effector: EndEffectorName::Site("flange".into()),
+            actuators,
+            torque_limits: None,
+        };
+        let mut plant = MujocoPlant::with_options(model, &options).expect("plant");
+        let phi = mjharness::mujoco::true_parameters(&mut plant, &chain).expect("truth");
+        assert!(
+            (phi[11] - (0.1 + 4.0 * 0.3)).abs() < 1e-12,
+            "joint1's armature {}",
+            phi[11]
+        );
+        let model = plant.model().clone();
+        let mut data = Data::new(model.clone()).expect("data");
+        let mut rng = Lcg::new(7);
+        for _ in 0..50 {
+            let q = random_configuration(&model, &mut rng);
+            data.qpos_mut().copy_from_slice(&q);
+            data.qvel_mut().fill(0.0);
+            data.qvel_mut()[0] = 1.5;
+            data.forward().expect("forward");
+            let theirs = DMatrix::from_row_slice(7, 7, &data.full_mass_matrix());
+            let ours = chain.mass_matrix(&q, &phi);
+            let rel = (&ours - &theirs).norm() / theirs.norm();
+            assert!(
+                rel <= 1e-9,
+                "{actuator}: relative mass-matrix deviation {rel}"
+            );
+            // Viscous alone at joint 1 (no frictionloss constraint rows in qfrc_passive).
+            assert!(
+                (data.qfrc_passive()[0] + phi[10] * 1.5).abs() < 1e-9,
+                "{actuator}: passive {} vs −F_d θ̇ = {}",
+                data.qfrc_passive()[0],
+                -phi[10] * 1.5
+            );
+        }
+    }
+}

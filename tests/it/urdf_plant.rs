@@ -34,7 +34,7 @@ fn the_plant_of_a_urdf_is_the_arm_the_urdf_describes() {
         let a = model
             .id(ObjectKind::Actuator, &joint.name)
             .expect("a motor per joint");
-        let range = &model.actuator_ctrlrange()[2 * a..2 * a + 2];
+        let range = model.actuator_ctrl_range(a).expect("a control");
         assert_eq!(
             range,
             [-joint.limit.effort, joint.limit.effort],
@@ -119,7 +119,7 @@ fn info_reads_a_urdf_with_package_meshes() {
         let a = model
             .id(ObjectKind::Actuator, &joint.name)
             .expect("a motor per joint");
-        let range = &model.actuator_ctrlrange()[2 * a..2 * a + 2];
+        let range = model.actuator_ctrl_range(a).expect("a control");
         assert_eq!(
             range,
             [-joint.limit.effort, joint.limit.effort],
