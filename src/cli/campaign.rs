@@ -78,7 +78,7 @@ fn run_sample(scenario: &Scenario, k: usize, max_steps: f64, cancel: &AtomicBool
 /// (`record`), and explain the failing ones as `explain` says (`--explain` / `--no-explain`).
 #[derive(Clone, Copy)]
 pub(super) struct WorstReruns {
-    pub record: bool,
+    pub record: super::record_choice::RecordArgs,
     pub explain: super::run::ExplainArgs,
 }
 
@@ -254,7 +254,7 @@ pub(super) fn conclude(
         writer.finish(&scenario.name, scenario.criteria.min_pass_rate)?;
     // The samples nearest to failing, again, with their recordings and parameters (a sample that
     // could not be set up has its reason in campaign.json and nothing to record).
-    if worst.record {
+    if worst.record.any() {
         for (k, margin, closest) in &summary.worst {
             if cancel.load(Ordering::Relaxed) {
                 break;
@@ -267,6 +267,7 @@ pub(super) fn conclude(
             let viewer = Viewer {
                 spawn: false,
                 connect: None,
+                keep_passing: worst.record.keeps_passing(),
             };
             let (report, _) = execute(
                 run,

@@ -44,6 +44,7 @@ mod lock;
 mod logging;
 mod plan;
 mod progress;
+mod record_choice;
 mod rrd_info;
 mod run;
 mod shard;

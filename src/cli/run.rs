@@ -160,6 +160,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     // A signal stops the run at the next tick; the recording so far is flushed and complete.
     let cancel = super::cancel_on_signal();
     let sink = (!args.no_record).then(|| Viewer {
+        keep_passing: true,
         spawn: args.spawn,
         connect: args.connect.clone(),
     });
@@ -235,6 +236,8 @@ pub(super) fn run(args: &Args) -> CommandResult {
 pub(super) struct Viewer {
     pub spawn: bool,
     pub connect: Option<String>,
+    /// Whether a run that passes keeps its recording (`--record failures` removes it).
+    pub keep_passing: bool,
 }
 
 /// Runs a prepared scenario into `out`: `<name>.rrd` (unless `record` is `None` or the scenario
@@ -283,11 +286,19 @@ pub(super) fn execute(
         &super::this_build(),
         &report,
     );
+    // `--record failures`: a run that passed leaves no recording.
+    let keep = record
+        .as_ref()
+        .is_some_and(|viewer| viewer.keep_passing || !report.passed);
     if let Some(r) = recorder.take() {
         r.close().map_err(|e| e.to_string())?;
+        if !keep {
+            std::fs::remove_file(&rrd_path)
+                .map_err(|e| format!("cannot remove {}: {e}", rrd_path.display()))?;
+        }
     }
     summary?;
-    Ok((report, record.map(|_| rrd_path)))
+    Ok((report, keep.then_some(rrd_path)))
 }
 
 /// Removes `folder/summary.json`, an earlier run's, before a run that may be refused writes

@@ -352,9 +352,9 @@ pub(super) struct MergeArgs {
     /// Also write a JUnit XML report here.
     #[arg(long)]
     junit: Option<PathBuf>,
-    /// Do not re-run the worst samples with recording.
-    #[arg(long)]
-    no_record: bool,
+    /// Which re-run worst samples keep their recording (`--no-record`: re-run none).
+    #[command(flatten)]
+    record: super::record_choice::RecordArgs,
     /// Refuse a matrix that expands into more runs than this.
     #[arg(long, default_value_t = DEFAULT_MAX_RUNS)]
     max_runs: usize,
@@ -743,7 +743,7 @@ fn merge_into(
             writer,
             &dir,
             WorstReruns {
-                record: !args.no_record,
+                record: args.record,
                 explain: args.explain,
             },
             cancel,
@@ -767,7 +767,6 @@ fn merge_into(
             shown_as: out,
             title: suite_title(&first.inputs),
             junit: args.junit.as_ref().map(|_| junit.as_path()),
-            record: !args.no_record,
             started,
             interrupted: cancel.load(Ordering::Relaxed),
         },

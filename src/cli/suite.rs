@@ -34,9 +34,8 @@ pub(super) struct Args {
     /// Scenarios run at once, 1 to 1024 (default: one per core).
     #[arg(long, value_parser = super::parse_jobs)]
     jobs: Option<usize>,
-    /// Do not write Rerun recordings.
-    #[arg(long)]
-    no_record: bool,
+    #[command(flatten)]
+    record: super::record_choice::RecordArgs,
     /// No progress display and no per-scenario lines.
     #[arg(long, short)]
     quiet: bool,
@@ -91,7 +90,7 @@ const COMPARE_DECIMATION: usize = 10;
 fn run_case(
     job: &Job,
     out: &Path,
-    record: bool,
+    record: super::record_choice::RecordArgs,
     max_steps: f64,
     cancel: &AtomicBool,
     explain: super::run::ExplainArgs,
@@ -131,9 +130,10 @@ fn run_case(
                         run.controller.chain().clone(),
                         run.controller.sub_task().cloned(),
                     ));
-                    let viewer = record.then_some(Viewer {
+                    let viewer = record.any().then_some(Viewer {
                         spawn: false,
                         connect: None,
+                        keep_passing: record.keeps_passing(),
                     });
                     execute(
                         run,
@@ -248,7 +248,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
                     let case = run_case(
                         job,
                         &args.out,
-                        !args.no_record,
+                        args.record,
                         args.max_steps,
                         &cancel,
                         args.explain,
@@ -293,7 +293,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
                     &args.out,
                     workers,
                     WorstReruns {
-                        record: !args.no_record,
+                        record: args.record,
                         explain: args.explain,
                     },
                     args.max_steps,
@@ -319,7 +319,6 @@ pub(super) fn run(args: &Args) -> CommandResult {
             shown_as: &args.out,
             title: suite_title(&files),
             junit: args.junit.as_deref(),
-            record: !args.no_record,
             started,
             interrupted,
         },

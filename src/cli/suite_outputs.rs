@@ -46,7 +46,8 @@ pub(super) fn outcome(case: &Case) -> CaseOutcome {
 }
 
 /// A case as the HTML report's verdict table shows it.
-fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
+/// Its recording is linked when the run kept one (`--record failures` keeps only a failure's).
+fn verdict_row(case: &Case, junit: &JunitCase, out: &Path) -> VerdictRow {
     let report = case.result.as_ref().ok();
     let (verdict, failed) = match &junit.outcome {
         CaseOutcome::Passed => ("pass", Vec::new()),
@@ -64,7 +65,7 @@ fn verdict_row(case: &Case, junit: &JunitCase, recorded: bool) -> VerdictRow {
         orientation_error: report.map(|r| r.metrics.orientation_error.window_max),
         description: case.description.clone(),
         variants: variants_label(&case.variants),
-        rrd: (recorded && report.is_some()).then_some(rrd),
+        rrd: (report.is_some() && out.join(&rrd).is_file()).then_some(rrd),
     }
 }
 
@@ -225,7 +226,6 @@ pub(super) struct SuiteOutputs<'a> {
     /// The HTML report's title (from the inputs, so that a merge writes the same page).
     pub title: String,
     pub junit: Option<&'a Path>,
-    pub record: bool,
     pub started: Instant,
     /// A signal stopped the work: the summary says so and nothing counts as passed.
     pub interrupted: bool,
@@ -325,7 +325,7 @@ pub(super) fn write_outputs(
         cases
             .iter()
             .zip(&junit)
-            .map(|(c, j)| verdict_row(c, j, o.record))
+            .map(|(c, j)| verdict_row(c, j, o.out))
             .collect(),
     )?;
     say!(

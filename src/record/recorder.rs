@@ -64,6 +64,11 @@ fn explain_write_failure(path: &Path, message: String) -> String {
 
 /// Seconds of actual end-effector trail shown.
 const TRAIL_SECONDS: f64 = 2.0;
+/// The series' rate when `[record] series_rate` gives none, Hz: a 1 kHz run keeps one row in
+/// four (the tick of each 4 ms with the largest true position error, and the last tick), which
+/// draws the same plots over seconds and keeps the default run's recording near 2.4 MB (every
+/// tick: 7.5 MB). `series_rate` at the control rate records every tick.
+pub const DEFAULT_SERIES_RATE: f64 = 250.0;
 
 /// Handles of the buffered series.
 struct Handles {
@@ -99,8 +104,6 @@ pub struct RerunRecorder {
     path: PathBuf,
     series: SeriesBuffer,
     handles: Option<Handles>,
-    series_every: usize,
-    tick: usize,
     scene: SceneColumns,
     scene_handles: Option<SceneHandles>,
     /// The plant's body poses of the last scene frame, in storage kept across frames.
@@ -175,10 +178,8 @@ impl RerunRecorder {
         Ok(Self {
             rec,
             path: path.to_path_buf(),
-            series: SeriesBuffer::new(),
+            series: SeriesBuffer::new(1),
             handles: None,
-            series_every: 1,
-            tick: 0,
             scene: SceneColumns::default(),
             scene_handles: None,
             body_poses: Vec::new(),
@@ -210,6 +211,7 @@ impl RerunRecorder {
 
     /// Sends the buffered series and scene frames.
     fn flush_buffers(&mut self) -> Result<(), String> {
+        self.series.finish();
         self.series.flush(&self.rec).map_err(|e| e.to_string())?;
         self.scene.flush(&self.rec).map_err(|e| e.to_string())
     }
@@ -387,6 +389,15 @@ impl RerunRecorder {
         let tau: Vec<f64> = run.plant.torque_limits().to_vec();
         limit_line("torque/limits", tau.iter().map(|t| -t).collect(), tau)?;
 
+        // The series at `series_rate` (default DEFAULT_SERIES_RATE), each row the tick of the
+        // largest true position error of its bucket.
+        let dt = run.control_period();
+        let rate = run
+            .scenario
+            .record
+            .series_rate
+            .unwrap_or(DEFAULT_SERIES_RATE);
+        self.series = SeriesBuffer::new(((1.0 / (rate * dt)).round() as usize).max(1));
         let s = &mut self.series;
         self.handles = Some(Handles {
             position_error: s.add("errors/position", 4),
@@ -424,12 +435,6 @@ impl RerunRecorder {
         });
         self.delta_bar = run.controller.sub_task().map_or(0.0, |t| t.delta_bar);
         self.joint_names = joint_names;
-        let dt = run.control_period();
-        self.series_every = run
-            .scenario
-            .record
-            .series_rate
-            .map_or(1, |rate| ((1.0 / (rate * dt)).round() as usize).max(1));
         let trail_length =
             ((TRAIL_SECONDS * run.scenario.record.scene_rate).round() as usize).max(2);
         let scene = &mut self.scene;
@@ -456,14 +461,9 @@ impl RerunRecorder {
             desired_position: s.desired.position,
             desired_rotation: s.desired.rotation,
         });
-        let due = self.tick.is_multiple_of(self.series_every);
-        self.tick += 1;
         let Some(h) = &self.handles else {
             return Ok(());
         };
-        if !due {
-            return Ok(());
-        }
         let e = &s.output.errors;
         let b = &mut self.series;
         b.start_row(s.time);
@@ -521,6 +521,7 @@ impl RerunRecorder {
             // NaN (a gap) outside the window and wherever the theorem does not apply.
             b.push(margin, &[s.theorem2_margin.unwrap_or(f64::NAN)]);
         }
+        b.end_row(truth.position_error);
         b.maybe_flush(&self.rec).map_err(|e| e.to_string())
     }
 

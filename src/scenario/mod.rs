@@ -231,7 +231,7 @@ pub struct HardwareSpec {
 pub struct RecordSpec {
     pub enabled: bool,
     pub scene_rate: f64,
-    /// `None`: every control tick.
+    /// `None`: the recorder's default (`record::DEFAULT_SERIES_RATE`, 250 Hz).
     pub series_rate: Option<f64>,
 }
 

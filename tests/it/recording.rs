@@ -28,7 +28,13 @@ fn the_default_run_passes_and_its_recording_holds_every_stream() {
 
     let contents = read_rrd(&dir.path().join("default.rrd")).expect("readable recording");
     assert!(contents.has_blueprint);
-    // 10 s at 1 kHz: one row per control tick (+ the static series style row).
+    // 10 s at 1 kHz at the default series rate of 250 Hz: one row per 4 ticks (the tick of the
+    // largest true error in each), the last tick if it is not one of them, and the static series
+    // style row. The default run's recording stays under 3 MB (7.5 MB with every tick).
+    let size = std::fs::metadata(dir.path().join("default.rrd"))
+        .expect("rrd")
+        .len();
+    assert!(size <= 3_000_000, "{size} bytes");
     for series in [
         "/errors/position",
         "/errors/orientation",
@@ -42,9 +48,8 @@ fn the_default_run_passes_and_its_recording_holds_every_stream() {
         "/lyapunov/increase",
         "/jacobian/sigma_min",
     ] {
-        assert_eq!(
-            contents.rows.get(series),
-            Some(&10_001),
+        assert!(
+            contents.rows.get(series).is_some_and(|&n| decimated(n)),
             "{series}: {:?}",
             contents.rows.get(series)
         );
@@ -183,7 +188,11 @@ fn a_sub_task_run_records_beta_and_ya_beside_the_tracking_errors() {
         "/errors/position",
         "/jacobian/self_motion",
     ] {
-        assert_eq!(contents.rows.get(series), Some(&10_001), "{series}");
+        assert!(
+            contents.rows.get(series).is_some_and(|&n| decimated(n)),
+            "{series}: {:?}",
+            contents.rows.get(series)
+        );
     }
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary"),
@@ -209,7 +218,11 @@ fn a_baseline_run_records_only_the_signals_its_controller_has() {
     let contents = read_rrd(&dir.path().join("osc.rrd")).expect("readable recording");
     assert!(contents.has_blueprint);
     for series in ["/errors/position", "/errors/orientation", "/torque/applied"] {
-        assert_eq!(contents.rows.get(series), Some(&10_001), "{series}");
+        assert!(
+            contents.rows.get(series).is_some_and(|&n| decimated(n)),
+            "{series}: {:?}",
+            contents.rows.get(series)
+        );
     }
     // No φ̂, no Lyapunov function, no filtered error r: nothing recorded for them.
     for absent in [
@@ -377,4 +390,34 @@ fn export_writes_the_recorded_series_as_csv_and_parquet() {
     );
     let o = mjharness(&["export", path_str(&rrd), "--csv", path_str(&at("csv"))]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// The rows of a 10 s, 1 kHz series at the default 250 Hz: 2500 buckets of 4 ticks, the last
+/// tick when it is not its bucket's, and the static style row.
+fn decimated(rows: usize) -> bool {
+    (2501..=2502).contains(&rows)
+}
+
+/// `[record] series_rate` at the control rate keeps every tick; half of it, one row in two.
+#[test]
+fn the_series_rate_decimates_by_buckets_that_keep_the_largest_error() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (rate, rows) in [(1000.0, 3000), (500.0, 1500)] {
+        let scenario = DEFAULT_SCENARIO
+            .replace("duration = 10.0", "duration = 3.0")
+            .replace("[record]", &format!("[record]\nseries_rate = {rate:?}"));
+        let file = dir.path().join(format!("s{rate}.toml"));
+        std::fs::write(&file, &scenario).expect("write");
+        let out_dir = dir.path().join(format!("o{rate}"));
+        let out = mjharness(&["run", path_str(&file), "--out", path_str(&out_dir)]);
+        assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+        let contents = read_rrd(&out_dir.join("default.rrd")).expect("readable");
+        // Plus the static style row, and when decimated the last tick if its pair's other won.
+        let extra = if rate == 1000.0 { 1..=1 } else { 1..=2 };
+        let got = contents.rows.get("/errors/true").copied().unwrap_or(0);
+        assert!(
+            extra.contains(&(got - rows.min(got))),
+            "series_rate {rate}: {got} rows"
+        );
+    }
 }

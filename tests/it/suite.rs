@@ -389,3 +389,44 @@ fn a_matrix_expands_into_every_combination_of_its_variants() {
     assert_eq!(single.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&single.stderr).contains("mjharness suite"));
 }
+
+/// `--record failures`: the failing run keeps its recording and the page links it; the passing
+/// run's is gone and unlinked; the comparison recording stays. `--record` and `--no-record` are
+/// one choice.
+#[test]
+fn record_failures_keeps_only_the_failing_runs_recordings() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    scenario_set(dir.path());
+    std::fs::remove_file(dir.path().join("c-broken.toml")).expect("remove");
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["suite", dir.path().to_str().expect("utf-8"), "--out"])
+        .arg(&out)
+        .args(["--record", "failures", "--no-explain", "--quiet"])
+        .output()
+        .expect("suite");
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(
+        out.join("fails/fails.rrd").is_file(),
+        "the failure's recording"
+    );
+    assert!(
+        !out.join("passes/passes.rrd").exists(),
+        "no passing recording"
+    );
+    assert!(out.join("passes/summary.json").is_file());
+    assert!(out.join("compare.rrd").is_file(), "the comparison");
+    // The page escapes the path's slash (minijinja's HTML escaping): "/" is "&#x2f;".
+    let page = std::fs::read_to_string(out.join("report.html"))
+        .expect("page")
+        .replace("&#x2f;", "/");
+    assert!(page.contains("href=\"fails/fails.rrd\""), "linked: {page}");
+    assert!(!page.contains("passes/passes.rrd"), "not linked");
+    let both = Command::new(env!("CARGO_BIN_EXE_mjharness"))
+        .args(["suite", dir.path().to_str().expect("utf-8"), "--out"])
+        .arg(dir.path().join("out2"))
+        .args(["--record", "failures", "--no-record"])
+        .output()
+        .expect("suite");
+    assert_eq!(both.status.code(), Some(2), "{both:?}");
+}
