@@ -82,7 +82,7 @@ pub(super) fn unknown_to_this_engine(text: &str) -> Option<String> {
         }
         sentence.push_str(
             ". Today's MuJoCo reads it unedited: sh scripts/install-mujoco.sh, then build with \
-             MJHARNESS_MUJOCO_DIR=/opt/mujoco-4.2.0 (README, \"Two engines\")",
+             MJHARNESS_MUJOCO_DIR=/opt/mujoco-4.2.0 (docs/engines.md)",
         );
         Some(sentence)
     }

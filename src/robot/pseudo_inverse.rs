@@ -2,7 +2,7 @@
 //! σ_min(J) for Remark 1.
 //!
 //! J⁺ comes from a Cholesky solve of JJᵀ, chosen on evidence (`tests/pseudo_inverse.rs`, figures
-//! in the README): its residual |J J⁺ − I| stays below 1e-10 down to σ_min(J) ≈ 1e-3, more than a
+//! in docs/reports.md): its residual |J J⁺ − I| stays below 1e-10 down to σ_min(J) ≈ 1e-3, more than a
 //! decade inside Remark 1's default δ = 0.02, and it is the cheapest; a QR factorisation of Jᵀ
 //! holds to σ_min ≈ 1e-6, which no run that meets its σ criterion needs. Below 1e-10 the residual
 //! check refuses J.

@@ -36,3 +36,45 @@ fn no_run_output_is_committed_and_git_ignores_every_out_folder() {
         assert!(ignored.status.success(), "{path} is not ignored");
     }
 }
+
+/// Every command docs/ci.md's CI jobs run is one `.ci/run` runs as written (so the jobs are tried
+/// on every change), and the README's test command is one of them.
+#[test]
+fn the_ci_jobs_in_the_docs_run_only_commands_ci_runs() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let read = |p: &str| std::fs::read_to_string(root.join(p)).expect(p);
+    let ci: Vec<String> = read(".ci/run")
+        .lines()
+        .map(|l| l.trim().to_string())
+        .collect();
+    let docs = read("docs/ci.md");
+    let mut commands = Vec::new();
+    let mut fenced = false;
+    for line in docs.lines() {
+        if line.starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        let line = line.trim();
+        let command = line
+            .strip_prefix("run: ")
+            .or_else(|| line.strip_prefix("- "))
+            .unwrap_or(line);
+        if fenced
+            && ["sh ", "cargo ", "MJHARNESS_"]
+                .iter()
+                .any(|p| command.starts_with(p))
+        {
+            commands.push(command.to_string());
+        }
+    }
+    assert!(commands.len() >= 6, "{commands:?}");
+    for command in &commands {
+        assert!(
+            ci.contains(command),
+            "docs/ci.md runs `{command}`, which .ci/run does not"
+        );
+    }
+    assert!(read("README.md").contains("\ncargo test --release\n"));
+    assert!(ci.contains(&"cargo test --release".to_string()));
+}

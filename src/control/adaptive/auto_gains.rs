@@ -27,7 +27,7 @@
 //!      Its column is u_d itself, small at arm speeds, so the equal share alone leaves it slow
 //!      (0.08 1/s on the Panda's circle), and an unadapted viscous torque does not fade while
 //!      the arm keeps moving: it left the default circle's final window at 0.53 mm and 2.4e-3, a
-//!      FAIL. Raising inertia or armature the same way did not help (README, "Your own robot").
+//!      FAIL. Raising inertia or armature the same way did not help (docs/own-robot.md).
 //!    - If the raised Γ breaks the frozen loop's bounds, all of Γ is scaled down until it holds.
 
 use nalgebra::{Complex, DMatrix, DVector, Rotation3, UnitQuaternion, Vector6};

@@ -10,7 +10,7 @@ use super::{ControllerContext, GainSetting};
 use crate::control::{NullSpaceInput, TaskSpaceGains};
 use crate::scenario::{KindTable, ScalarOrList, ScenarioError};
 
-/// A baseline's default gains (the README documents them).
+/// A baseline's default gains (docs/scenarios.md documents them).
 pub(super) struct BaselineDefaults {
     pub kp: [f64; 6],
     /// K_d = 2ζ√K_p with this ζ, when neither `kd` nor `damping_ratio` is given; `None`: `kd`
@@ -102,7 +102,7 @@ pub(super) fn check(
                         "controller.gains",
                         format!(
                             "\"auto\" applies to kind = \"adaptive\" only; kind = \"{kind}\" has \
-                             default gains (README) or takes a [controller.gains] table"
+                             default gains (docs/scenarios.md) or takes a [controller.gains] table"
                         ),
                     ));
                 }
