@@ -18,3 +18,8 @@ pub mod robot;
 pub mod scenario;
 pub mod sim;
 pub mod trajectory;
+
+/// The nalgebra mjharness is built with: its vectors and matrices are in the API (the
+/// [`control::Controller`] trait, [`robot::Chain`]), so a user's crate may name them through this
+/// re-export instead of a nalgebra dependency of the same version.
+pub use nalgebra;

@@ -47,6 +47,7 @@ mod progress;
 mod record_choice;
 mod rrd_info;
 mod run;
+mod run_text;
 mod shard;
 mod simulate;
 mod slurm;

@@ -643,99 +643,8 @@ fn merge_into(
             randomization.worst,
             &provenance_of(&scenario.digest),
         )?;
-        let mut from: BTreeMap<usize, PathBuf> = BTreeMap::new();
-        // Every row's limits must be the first row's: one campaign, one set of criteria.
-        let mut limits: Option<(BTreeMap<String, Limit>, usize)> = None;
-        for (p, _) in manifests {
-            let path = p.join(&scenario.name).join(ROWS);
-            let file = std::fs::File::open(&path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-            for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
-                let line = line.map_err(|e| format!("{}: {e}", path.display()))?;
-                let row = serde_json::from_str::<ShardLine>(&line)
-                    .map_err(|e| format!("{} line {}: {e}", path.display(), n + 1))?
-                    .row();
-                if row.sample >= randomization.samples {
-                    return Err(format!(
-                        "{} line {}: sample {}, but campaign {} has samples 0 to {}",
-                        path.display(),
-                        n + 1,
-                        row.sample,
-                        scenario.name,
-                        randomization.samples - 1
-                    )
-                    .into());
-                }
-                // The row is judged here, not taken at its word: its draws must be the
-                // campaign's for that sample, its verdict the one its metrics give.
-                let refuse = |why: String| {
-                    format!(
-                        "{} line {}: sample {} of campaign {}: {why}",
-                        path.display(),
-                        n + 1,
-                        row.sample,
-                        scenario.name
-                    )
-                };
-                randomization
-                    .check_draws(row.sample, &row.parameters)
-                    .map_err(&refuse)?;
-                row.verdict_is_its_own().map_err(&refuse)?;
-                if !row.limits.is_empty() {
-                    match &limits {
-                        None => limits = Some((row.limits.clone(), row.sample)),
-                        Some((first, sample)) if *first != row.limits => {
-                            return Err(refuse(format!(
-                                "its limits differ from sample {sample}'s ({:?} against {:?})",
-                                row.limits, first
-                            ))
-                            .into());
-                        }
-                        Some(_) => {}
-                    }
-                }
-                if let Some(other) = from.insert(row.sample, path.clone()) {
-                    return Err(if other == path {
-                        format!(
-                            "campaign {}: sample {} appears twice in {} (again at line {})",
-                            scenario.name,
-                            row.sample,
-                            path.display(),
-                            n + 1
-                        )
-                    } else {
-                        format!(
-                            "campaign {}: sample {} is in both {} and {}",
-                            scenario.name,
-                            row.sample,
-                            other.display(),
-                            path.display()
-                        )
-                    }
-                    .into());
-                }
-                writer.add(row)?;
-            }
-        }
-        if writer.rows_written() != randomization.samples {
-            let absent: Vec<usize> = (0..randomization.samples)
-                .filter(|k| !from.contains_key(k))
-                .collect();
-            let shown: Vec<String> = absent.iter().take(20).map(ToString::to_string).collect();
-            return Err(format!(
-                "campaign {}: {} of its {} samples are in no partial: {}{}",
-                scenario.name,
-                absent.len(),
-                randomization.samples,
-                shown.join(", "),
-                if absent.len() > shown.len() {
-                    ", …"
-                } else {
-                    ""
-                }
-            )
-            .into());
-        }
+        let from = merge_rows(manifests, scenario, &randomization, &mut writer)?;
+        check_complete(scenario, &randomization, &writer, &from)?;
         let mut figures = Vec::new();
         let result = conclude(
             file,
@@ -773,4 +682,118 @@ fn merge_into(
         &[],
         &cases,
     )
+}
+
+/// Every shard's rows of `scenario`, judged (draws, verdict, limits) and written in sample order;
+/// which partial each sample came from.
+fn merge_rows(
+    manifests: &[(PathBuf, Manifest)],
+    scenario: &Scenario,
+    randomization: &crate::scenario::Randomization,
+    writer: &mut CampaignWriter,
+) -> Result<BTreeMap<usize, PathBuf>, Box<dyn std::error::Error>> {
+    let mut from: BTreeMap<usize, PathBuf> = BTreeMap::new();
+    // Every row's limits must be the first row's: one campaign, one set of criteria.
+    let mut limits: Option<(BTreeMap<String, Limit>, usize)> = None;
+    for (p, _) in manifests {
+        let path = p.join(&scenario.name).join(ROWS);
+        let file = std::fs::File::open(&path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        for (n, line) in std::io::BufReader::new(file).lines().enumerate() {
+            let line = line.map_err(|e| format!("{}: {e}", path.display()))?;
+            let row = serde_json::from_str::<ShardLine>(&line)
+                .map_err(|e| format!("{} line {}: {e}", path.display(), n + 1))?
+                .row();
+            if row.sample >= randomization.samples {
+                return Err(format!(
+                    "{} line {}: sample {}, but campaign {} has samples 0 to {}",
+                    path.display(),
+                    n + 1,
+                    row.sample,
+                    scenario.name,
+                    randomization.samples - 1
+                )
+                .into());
+            }
+            // The row is judged here, not taken at its word: its draws must be the
+            // campaign's for that sample, its verdict the one its metrics give.
+            let refuse = |why: String| {
+                format!(
+                    "{} line {}: sample {} of campaign {}: {why}",
+                    path.display(),
+                    n + 1,
+                    row.sample,
+                    scenario.name
+                )
+            };
+            randomization
+                .check_draws(row.sample, &row.parameters)
+                .map_err(&refuse)?;
+            row.verdict_is_its_own().map_err(&refuse)?;
+            if !row.limits.is_empty() {
+                match &limits {
+                    None => limits = Some((row.limits.clone(), row.sample)),
+                    Some((first, sample)) if *first != row.limits => {
+                        return Err(refuse(format!(
+                            "its limits differ from sample {sample}'s ({:?} against {:?})",
+                            row.limits, first
+                        ))
+                        .into());
+                    }
+                    Some(_) => {}
+                }
+            }
+            if let Some(other) = from.insert(row.sample, path.clone()) {
+                return Err(if other == path {
+                    format!(
+                        "campaign {}: sample {} appears twice in {} (again at line {})",
+                        scenario.name,
+                        row.sample,
+                        path.display(),
+                        n + 1
+                    )
+                } else {
+                    format!(
+                        "campaign {}: sample {} is in both {} and {}",
+                        scenario.name,
+                        row.sample,
+                        other.display(),
+                        path.display()
+                    )
+                }
+                .into());
+            }
+            writer.add(row)?;
+        }
+    }
+    Ok(from)
+}
+
+/// A merge of a campaign whose samples are not all in its partials is refused, naming them.
+fn check_complete(
+    scenario: &Scenario,
+    randomization: &crate::scenario::Randomization,
+    writer: &CampaignWriter,
+    from: &BTreeMap<usize, PathBuf>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    if writer.rows_written() != randomization.samples {
+        let absent: Vec<usize> = (0..randomization.samples)
+            .filter(|k| !from.contains_key(k))
+            .collect();
+        let shown: Vec<String> = absent.iter().take(20).map(ToString::to_string).collect();
+        return Err(format!(
+            "campaign {}: {} of its {} samples are in no partial: {}{}",
+            scenario.name,
+            absent.len(),
+            randomization.samples,
+            shown.join(", "),
+            if absent.len() > shown.len() {
+                ", …"
+            } else {
+                ""
+            }
+        )
+        .into());
+    }
+    Ok(())
 }

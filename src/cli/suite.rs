@@ -236,6 +236,37 @@ pub(super) fn run(args: &Args) -> CommandResult {
         files.len()
     );
     let started = Instant::now();
+    let cases = run_plain(&work, args, jobs, &cancel)?;
+    let campaign_cases = run_campaigns(&campaigns, args, workers, &cancel);
+    let interrupted = cancel.load(Ordering::Relaxed);
+    let code = write_outputs(
+        &SuiteOutputs {
+            out: &args.out,
+            shown_as: &args.out,
+            title: suite_title(&files),
+            junit: args.junit.as_deref(),
+            started,
+            interrupted,
+        },
+        &cases,
+        &campaign_cases,
+    )?;
+    if interrupted {
+        return Err(Box::new(Interrupted(format!(
+            "the suite was stopped by a signal; {} says what ran (\"interrupted\": true)",
+            args.out.join("summary.json").display()
+        ))));
+    }
+    Ok(code)
+}
+
+/// The plain scenarios, `jobs` at a time, each with its line as it finishes.
+fn run_plain(
+    work: &[Job],
+    args: &Args,
+    jobs: usize,
+    cancel: &AtomicBool,
+) -> Result<Vec<Case>, Box<dyn std::error::Error>> {
     let progress = Mutex::new(SuiteProgress::new(work.len(), args.quiet));
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Case>>> = Mutex::new((0..work.len()).map(|_| None).collect());
@@ -250,7 +281,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
                         &args.out,
                         args.record,
                         args.max_steps,
-                        &cancel,
+                        cancel,
                         args.explain,
                     );
                     let verdict = match outcome(&case) {
@@ -283,7 +314,17 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .into_iter()
         .flatten()
         .collect();
-    let campaign_cases: Vec<CampaignCase> = campaigns
+    Ok(cases)
+}
+
+/// The campaigns, one after another, each running its samples on `workers` threads.
+fn run_campaigns(
+    campaigns: &[Job],
+    args: &Args,
+    workers: usize,
+    cancel: &AtomicBool,
+) -> Vec<CampaignCase> {
+    campaigns
         .iter()
         .filter_map(|job| match job {
             Job::Run { file, scenario } => {
@@ -297,7 +338,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
                         explain: args.explain,
                     },
                     args.max_steps,
-                    &cancel,
+                    cancel,
                 );
                 if !args.quiet || case.result.is_err() {
                     let verdict = match &case.result {
@@ -311,25 +352,5 @@ pub(super) fn run(args: &Args) -> CommandResult {
             }
             Job::Broken { .. } => None,
         })
-        .collect();
-    let interrupted = cancel.load(Ordering::Relaxed);
-    let code = write_outputs(
-        &SuiteOutputs {
-            out: &args.out,
-            shown_as: &args.out,
-            title: suite_title(&files),
-            junit: args.junit.as_deref(),
-            started,
-            interrupted,
-        },
-        &cases,
-        &campaign_cases,
-    )?;
-    if interrupted {
-        return Err(Box::new(Interrupted(format!(
-            "the suite was stopped by a signal; {} says what ran (\"interrupted\": true)",
-            args.out.join("summary.json").display()
-        ))));
-    }
-    Ok(code)
+        .collect()
 }

@@ -244,7 +244,7 @@ pub(super) fn write_outputs(
             seconds: c.seconds,
             outcome: outcome(c),
             properties: c.result.as_ref().map(key_metrics).unwrap_or_default(),
-            system_out: c.result.as_ref().ok().map(super::run::report_text),
+            system_out: c.result.as_ref().ok().map(super::run_text::report_text),
         })
         .chain(campaign_cases.iter().map(CampaignCase::junit))
         .collect();

@@ -240,11 +240,12 @@ impl RerunRecorder {
             .map_err(|e| e.to_string())
     }
 
+    /// Before the first tick: the layout, the static scene and path, the series' names and the
+    /// limit lines, then the series and scene handles the ticks fill.
     fn start_run(&mut self, run: &Run) -> Result<(), String> {
         let rec = &self.rec;
         let err = |e: rerun::RecordingStreamError| e.to_string();
         let chain = run.controller.chain();
-        let n = chain.dof();
         let joint_names: Vec<String> = chain.joints().iter().map(|j| j.name.clone()).collect();
         let contents = Contents {
             sub_task: run.controller.sub_task().is_some(),
@@ -264,6 +265,25 @@ impl RerunRecorder {
         scene::log_frame_axes(rec, &format!("{WORLD}/ee/actual")).map_err(err)?;
         scene::log_frame_axes(rec, &format!("{WORLD}/ee/desired")).map_err(err)?;
 
+        self.name_series(run, contents, &joint_names)?;
+        self.log_limit_lines(run, &joint_names)?;
+        self.declare_series(run, contents);
+        self.delta_bar = run.controller.sub_task().map_or(0.0, |t| t.delta_bar);
+        self.joint_names = joint_names;
+        self.declare_scene(run, &plant_scene);
+        Ok(())
+    }
+
+    /// Each series' line names, logged once (static).
+    fn name_series(
+        &self,
+        run: &Run,
+        contents: Contents,
+        joint_names: &[String],
+    ) -> Result<(), String> {
+        let rec = &self.rec;
+        let err = |e: rerun::RecordingStreamError| e.to_string();
+        let n = joint_names.len();
         let names = |entity: &str, names: Vec<String>| -> Result<(), String> {
             rec.log_static(entity, &SeriesLines::new().with_names(names))
                 .map_err(err)
@@ -293,7 +313,7 @@ impl RerunRecorder {
             "errors/true",
             vec!["true ‖e_p‖ (m)".into(), "true ‖e_v‖".into()],
         )?;
-        names("joints/angle", joint_names.clone())?;
+        names("joints/angle", joint_names.to_vec())?;
         names(
             "torque/applied",
             joint_names.iter().map(|j| format!("τ {j}")).collect(),
@@ -359,7 +379,15 @@ impl RerunRecorder {
             )?;
         }
 
-        // Limits as flat lines from t = 0 to the end, beside the signals they bound.
+        Ok(())
+    }
+
+    /// The joint and torque limits as flat lines from t = 0 to the end, beside the signals they
+    /// bound.
+    fn log_limit_lines(&self, run: &Run, joint_names: &[String]) -> Result<(), String> {
+        let rec = &self.rec;
+        let err = |e: rerun::RecordingStreamError| e.to_string();
+        let chain = run.controller.chain();
         let duration = run.scenario.duration;
         let limit_line = |entity: &str, lo: Vec<f64>, hi: Vec<f64>| -> Result<(), String> {
             let line_names: Vec<String> = (joint_names.iter().map(|j| format!("lower {j}")))
@@ -389,9 +417,15 @@ impl RerunRecorder {
         let tau: Vec<f64> = run.plant.torque_limits().to_vec();
         limit_line("torque/limits", tau.iter().map(|t| -t).collect(), tau)?;
 
+        Ok(())
+    }
+
+    /// The series buffer at the run's series rate, and each series' handle.
+    fn declare_series(&mut self, run: &Run, contents: Contents) {
+        let n = run.controller.chain().dof();
+        let dt = run.control_period();
         // The series at `series_rate` (default DEFAULT_SERIES_RATE), each row the tick of the
         // largest true position error of its bucket.
-        let dt = run.control_period();
         let rate = run
             .scenario
             .record
@@ -433,14 +467,16 @@ impl RerunRecorder {
                 )
             }),
         });
-        self.delta_bar = run.controller.sub_task().map_or(0.0, |t| t.delta_bar);
-        self.joint_names = joint_names;
+    }
+
+    /// The scene's poses (every body, the actual and desired end effector) and the trail.
+    fn declare_scene(&mut self, run: &Run, plant_scene: &crate::plant::Scene) {
         let trail_length =
             ((TRAIL_SECONDS * run.scenario.record.scene_rate).round() as usize).max(2);
         let scene = &mut self.scene;
         self.scene_handles = Some(SceneHandles {
             bodies: (1..plant_scene.bodies.len())
-                .map(|body| scene.add_pose(scene::body_entity(&plant_scene, body)))
+                .map(|body| scene.add_pose(scene::body_entity(plant_scene, body)))
                 .collect(),
             actual: scene.add_pose(format!("{WORLD}/ee/actual")),
             desired: scene.add_pose(format!("{WORLD}/ee/desired")),
@@ -451,7 +487,6 @@ impl RerunRecorder {
                 0.0025,
             ),
         });
-        Ok(())
     }
 
     fn record_tick(&mut self, s: &TickSample<'_>) -> Result<(), String> {

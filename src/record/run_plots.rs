@@ -39,33 +39,8 @@ impl RunPlotCollector {
             self.time.first().copied().unwrap_or(0.0),
             self.time.last().copied().unwrap_or(0.0),
         ];
-        let flat = |v: f64| vec![v, v];
-        let mut figures: Vec<(&str, Figure<'_>)> = Vec::new();
-        figures.push((
-            "errors",
-            Figure {
-                title: "End-effector errors (log scale)".into(),
-                y_label: "‖e_p‖ (m), ‖e_v‖".into(),
-                log_y: true,
-                lines: vec![
-                    Line {
-                        label: "‖e_p‖ (m)".into(),
-                        time: &self.time,
-                        values: &self.position_error,
-                        reference: false,
-                        colour: None,
-                    },
-                    Line {
-                        label: "‖e_v‖".into(),
-                        time: &self.time,
-                        values: &self.orientation_error,
-                        reference: false,
-                        colour: None,
-                    },
-                ],
-            },
-        ));
         // Limits as flat reference lines over the run.
+        let flat = |v: f64| vec![v, v];
         let angle_limits: Vec<Vec<f64>> = self
             .angle_limits
             .iter()
@@ -77,56 +52,37 @@ impl RunPlotCollector {
             .iter()
             .flat_map(|&l| [flat(-l), flat(l)])
             .collect();
-        let mut joints = Figure {
-            title: "Joint angles and their limits".into(),
-            y_label: "θ (rad)".into(),
-            log_y: false,
-            lines: Vec::new(),
-        };
-        for (name, values) in self.joint_names.iter().zip(&self.angles) {
-            joints.lines.push(Line {
-                label: name.clone(),
-                time: &self.time,
-                values,
-                reference: false,
-                colour: None,
-            });
-        }
-        for values in &angle_limits {
-            joints.lines.push(Line {
-                label: String::new(),
-                time: &span,
-                values,
-                reference: true,
-                colour: None,
-            });
-        }
-        figures.push(("joints", joints));
-        let mut torques = Figure {
-            title: "Applied joint torques and their limits".into(),
-            y_label: "τ (N·m)".into(),
-            log_y: false,
-            lines: Vec::new(),
-        };
-        for (name, values) in self.joint_names.iter().zip(&self.torques) {
-            torques.lines.push(Line {
-                label: name.clone(),
-                time: &self.time,
-                values,
-                reference: false,
-                colour: None,
-            });
-        }
-        for values in &torque_limits {
-            torques.lines.push(Line {
-                label: String::new(),
-                time: &span,
-                values,
-                reference: true,
-                colour: None,
-            });
-        }
-        figures.push(("torques", torques));
+        let time = self.time.as_slice();
+        let mut figures: Vec<(&str, Figure<'_>)> = vec![
+            (
+                "errors",
+                Figure {
+                    title: "End-effector errors (log scale)".into(),
+                    y_label: "‖e_p‖ (m), ‖e_v‖".into(),
+                    log_y: true,
+                    lines: vec![
+                        signal("‖e_p‖ (m)", time, &self.position_error),
+                        signal("‖e_v‖", time, &self.orientation_error),
+                    ],
+                },
+            ),
+            (
+                "joints",
+                per_joint_with_limits(
+                    ("Joint angles and their limits", "θ (rad)"),
+                    (&self.joint_names, time, &self.angles),
+                    (&span, &angle_limits),
+                ),
+            ),
+            (
+                "torques",
+                per_joint_with_limits(
+                    ("Applied joint torques and their limits", "τ (N·m)"),
+                    (&self.joint_names, time, &self.torques),
+                    (&span, &torque_limits),
+                ),
+            ),
+        ];
         if !self.phi_norm.is_empty() {
             figures.push((
                 "adaptation",
@@ -134,13 +90,7 @@ impl RunPlotCollector {
                     title: "Parameter estimate".into(),
                     y_label: "‖φ̂‖".into(),
                     log_y: false,
-                    lines: vec![Line {
-                        label: "‖φ̂‖".into(),
-                        time: &self.time,
-                        values: &self.phi_norm,
-                        reference: false,
-                        colour: None,
-                    }],
+                    lines: vec![signal("‖φ̂‖", time, &self.phi_norm)],
                 },
             ));
         }
@@ -151,13 +101,7 @@ impl RunPlotCollector {
                     title: "Lyapunov function V (log scale)".into(),
                     y_label: "V".into(),
                     log_y: true,
-                    lines: vec![Line {
-                        label: "V".into(),
-                        time: &self.time,
-                        values: &self.lyapunov,
-                        reference: false,
-                        colour: None,
-                    }],
+                    lines: vec![signal("V", time, &self.lyapunov)],
                 },
             ));
         }
@@ -168,6 +112,43 @@ impl RunPlotCollector {
                 Ok((figure.title, files))
             })
             .collect()
+    }
+}
+
+/// A signal's line, in the figure's next colour.
+fn signal<'a>(label: &str, time: &'a [f64], values: &'a [f64]) -> Line<'a> {
+    Line {
+        label: label.to_string(),
+        time,
+        values,
+        reference: false,
+        colour: None,
+    }
+}
+
+/// A figure of one line per joint (`names`, `time`, `series`) with the limits as grey
+/// references over `span`.
+fn per_joint_with_limits<'a>(
+    (title, y_label): (&str, &str),
+    (names, time, series): (&[String], &'a [f64], &'a [Vec<f64>]),
+    (span, limits): (&'a [f64], &'a [Vec<f64>]),
+) -> Figure<'a> {
+    let signals = names
+        .iter()
+        .zip(series)
+        .map(|(name, values)| signal(name, time, values));
+    let references = limits.iter().map(|values| Line {
+        label: String::new(),
+        time: span,
+        values,
+        reference: true,
+        colour: None,
+    });
+    Figure {
+        title: title.into(),
+        y_label: y_label.into(),
+        log_y: false,
+        lines: signals.chain(references).collect(),
     }
 }
 

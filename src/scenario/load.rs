@@ -298,6 +298,72 @@ impl<'a> Checker<'a> {
         let initial = self.initial(&raw.initial)?;
         let trajectory = self.trajectory(&raw.trajectory)?;
         let trajectory_origin = self.trajectory_origin(&raw.trajectory)?;
+        self.check_joins(&raw, &trajectory, duration)?;
+        let sub_task = raw
+            .sub_task
+            .as_ref()
+            .map(|s| self.sub_task(s, own.sub_task))
+            .transpose()?;
+        let disturbances = self.disturbances(&raw)?;
+        let criteria = self.criteria_for(&raw, sub_task.as_ref(), &controller, duration)?;
+        let record = self.record(&raw.record)?;
+        let hardware = raw
+            .hardware
+            .as_ref()
+            .map(|h| self.hardware(h, controller.rate))
+            .transpose()?;
+        let randomize = self.campaign(
+            &raw,
+            own.randomize,
+            &criteria,
+            &CampaignContext {
+                duration,
+                trajectory: &trajectory,
+                allow_jumps: raw.allow_jumps,
+                initial: &initial,
+                disturbances: &disturbances,
+                friction: plant.friction.is_some(),
+            },
+        )?;
+        self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
+        let name = self.run_name(&raw)?;
+        let values: toml::Table = toml::from_str(self.text)
+            .map_err(|e| ScenarioError::new(self.file, None, "", toml_message(&e)))?;
+        let digest =
+            super::digest::scenario_digest(&values, [&plant.model, &controller.urdf], self.base);
+        Ok(Scenario {
+            name,
+            description: raw.description.unwrap_or_default(),
+            source: self.file.to_string(),
+            text: self.text.to_string(),
+            digest,
+            duration,
+            plant,
+            controller,
+            initial,
+            trajectory,
+            trajectory_origin,
+            allow_jumps: raw.allow_jumps,
+            sub_task,
+            disturbances,
+            criteria,
+            record,
+            hardware,
+            variants: Vec::new(),
+            randomize,
+            sample: None,
+            force: false,
+            lines: self.lines,
+        })
+    }
+
+    /// A trajectory whose segments do not join smoothly is refused unless `allow_jumps`.
+    fn check_joins(
+        &self,
+        raw: &RawScenario,
+        trajectory: &Trajectory,
+        duration: f64,
+    ) -> Result<(), ScenarioError> {
         if !raw.allow_jumps
             && let Some(jump) = trajectory.jumps(duration).first()
         {
@@ -329,11 +395,11 @@ impl<'a> Checker<'a> {
                 )
             });
         }
-        let sub_task = raw
-            .sub_task
-            .as_ref()
-            .map(|s| self.sub_task(s, own.sub_task))
-            .transpose()?;
+        Ok(())
+    }
+
+    /// `[[disturbance]]`, with at most one measurement disturbance.
+    fn disturbances(&mut self, raw: &RawScenario) -> Result<Vec<Disturbance>, ScenarioError> {
         let disturbances = raw
             .disturbance
             .iter()
@@ -352,13 +418,25 @@ impl<'a> Checker<'a> {
                 "at most one kind = \"measurement\"",
             ));
         }
+        Ok(disturbances)
+    }
+
+    /// `[criteria]`, and the criteria that need what the scenario may lack (a sub-task, a
+    /// Lyapunov function, a window within the run).
+    fn criteria_for(
+        &mut self,
+        raw: &RawScenario,
+        sub_task: Option<&SubTaskSpec>,
+        controller: &ControllerSpec,
+        duration: f64,
+    ) -> Result<Criteria, ScenarioError> {
         let mut criteria = self.criteria(&raw.criteria)?;
         if raw.criteria.final_window.is_none() {
             // The default window, but never longer than the run.
             criteria.final_window = criteria.final_window.min(duration);
         }
         if let (Some([_, t1]), Some(w)) = (
-            sub_task.as_ref().and_then(|s| s.theorem2_window),
+            sub_task.and_then(|s| s.theorem2_window),
             raw.sub_task
                 .as_ref()
                 .and_then(|s| s.theorem2_window.as_ref()),
@@ -392,16 +470,21 @@ impl<'a> Checker<'a> {
                 ),
             ));
         }
-        let record = self.record(&raw.record)?;
-        let hardware = raw
-            .hardware
-            .as_ref()
-            .map(|h| self.hardware(h, controller.rate))
-            .transpose()?;
+        Ok(criteria)
+    }
+
+    /// `[randomize]` and the gate on its pass rate, checked against the scenario it perturbs.
+    fn campaign(
+        &mut self,
+        raw: &RawScenario,
+        own: Spanned<DeTable<'a>>,
+        criteria: &Criteria,
+        context: &CampaignContext<'_>,
+    ) -> Result<Option<Randomization>, ScenarioError> {
         let randomize = raw
             .randomize
             .as_ref()
-            .map(|r| self.randomize(r, own.randomize))
+            .map(|r| self.randomize(r, own))
             .transpose()?;
         if let Some(v) = &raw.criteria.min_pass_rate
             && randomize.is_none()
@@ -416,22 +499,18 @@ impl<'a> Checker<'a> {
             self.campaign_fits(
                 r,
                 spans,
-                &CampaignContext {
-                    duration,
-                    trajectory: &trajectory,
-                    allow_jumps: raw.allow_jumps,
-                    initial: &initial,
-                    disturbances: &disturbances,
-                    friction: plant.friction.is_some(),
-                },
+                context,
                 criteria
                     .min_pass_rate
                     .zip(raw.criteria.min_pass_rate.as_ref()),
             )?;
         }
-        let randomize = randomize.map(|(r, _)| r);
-        self.check_work(&raw, duration, &controller, &criteria, &disturbances)?;
-        let name = match &raw.name {
+        Ok(randomize.map(|(r, _)| r))
+    }
+
+    /// `name`, or the file's stem, checked as one visible path component.
+    fn run_name(&self, raw: &RawScenario) -> Result<String, ScenarioError> {
+        Ok(match &raw.name {
             Some(name) => {
                 check_run_name(name.get_ref())
                     .map_err(|why| self.error(name.span(), "name", why))?;
@@ -451,34 +530,6 @@ impl<'a> Checker<'a> {
                 })?;
                 stem
             }
-        };
-        let values: toml::Table = toml::from_str(self.text)
-            .map_err(|e| ScenarioError::new(self.file, None, "", toml_message(&e)))?;
-        let digest =
-            super::digest::scenario_digest(&values, [&plant.model, &controller.urdf], self.base);
-        Ok(Scenario {
-            name,
-            description: raw.description.unwrap_or_default(),
-            source: self.file.to_string(),
-            text: self.text.to_string(),
-            digest,
-            duration,
-            plant,
-            controller,
-            initial,
-            trajectory,
-            trajectory_origin,
-            allow_jumps: raw.allow_jumps,
-            sub_task,
-            disturbances,
-            criteria,
-            record,
-            hardware,
-            variants: Vec::new(),
-            randomize,
-            sample: None,
-            force: false,
-            lines: self.lines,
         })
     }
 

@@ -602,6 +602,14 @@ impl fmt::Display for ModelCheckReport {
                 i.link, i.plant_mass, i.urdf_mass, i.com_distance, i.inertia_difference
             )?;
         }
+        self.fmt_verdict(f)
+    }
+}
+
+impl ModelCheckReport {
+    /// The verdict: same kinematics, up to rounding (quoting what crossed the tier), or a
+    /// mismatch with its worst figure and what a base placement would leave.
+    fn fmt_verdict(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let failures = self.failures(self.tolerance);
         if self.exact() {
             writeln!(

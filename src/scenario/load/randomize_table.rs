@@ -210,76 +210,13 @@ impl<'a> Checker<'a> {
                     ("truncate", d.truncate.is_some()),
                 ])?;
                 let (low, high) = (finite("low", d.low)?, finite("high", d.high)?);
-                if low > high {
-                    return Err(err(format!("low = {low:?} is above high = {high:?}")));
-                }
-                if !(high - low).is_finite() {
-                    return Err(err(format!(
-                        "[{low:?}, {high:?}] is wider than the largest finite number: its draws \
-                         would overflow"
-                    )));
-                }
-                if d.distribution == RawDistributionKind::LogUniform {
-                    if low <= 0.0 {
-                        return Err(err("a log-uniform distribution needs low > 0".into()));
-                    }
-                    Distribution::LogUniform { low, high }
-                } else {
-                    Distribution::Uniform { low, high }
-                }
+                uniform(low, high, d.distribution == RawDistributionKind::LogUniform)
+                    .map_err(err)?
             }
             RawDistributionKind::Normal => {
                 unused(&[("low", d.low.is_some()), ("high", d.high.is_some())])?;
                 let (mean, std) = (finite("mean", d.mean)?, finite("std", d.std)?);
-                if std < 0.0 {
-                    return Err(err(format!("std = {std} must not be negative")));
-                }
-                let truncate = match d.truncate.as_deref() {
-                    None => None,
-                    Some(&[lo, hi]) => Some([lo, hi]),
-                    Some(other) => {
-                        return Err(err(format!(
-                            "truncate takes two numbers, [low, high]; got {}",
-                            other.len()
-                        )));
-                    }
-                };
-                match truncate {
-                    Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo <= hi) => {
-                        return Err(err(format!(
-                            "truncate = [{lo:?}, {hi:?}] is not an interval"
-                        )));
-                    }
-                    Some([lo, hi]) if std == 0.0 && !(lo..=hi).contains(&mean) => {
-                        return Err(err(format!(
-                            "std = 0 puts every draw at the mean {mean}, outside truncate = \
-                             [{lo}, {hi}]"
-                        )));
-                    }
-                    Some([lo, hi])
-                        if std > 0.0
-                            && !(((lo - mean) / std).is_finite()
-                                && ((hi - mean) / std).is_finite()
-                                && (hi - lo).is_finite()) =>
-                    {
-                        return Err(err(format!(
-                            "truncate = [{lo:?}, {hi:?}] lies beyond the finite numbers' range in \
-                             units of std = {std}"
-                        )));
-                    }
-                    // Box–Muller's largest |z| from 53-bit uniforms is 8.6.
-                    None if !(mean.abs() + 9.0 * std).is_finite() => {
-                        return Err(err(format!(
-                            "mean = {mean}, std = {std}: its draws would leave the finite numbers"
-                        )));
-                    }
-                    _ => {}
-                }
-                Distribution::Normal {
-                    mean,
-                    std,
-                    truncate,
-                }
+                normal(mean, std, d.truncate.as_deref()).map_err(err)?
             }
             RawDistributionKind::Sphere => {
                 unused(&[
@@ -317,4 +254,77 @@ impl<'a> Checker<'a> {
         }
         Ok(distribution)
     }
+}
+
+/// A uniform (or, `log`, log-uniform) distribution on [low, high], or why not.
+fn uniform(low: f64, high: f64, log: bool) -> Result<Distribution, String> {
+    if low > high {
+        return Err(format!("low = {low:?} is above high = {high:?}"));
+    }
+    if !(high - low).is_finite() {
+        return Err(format!(
+            "[{low:?}, {high:?}] is wider than the largest finite number: its draws \
+             would overflow"
+        ));
+    }
+    if log {
+        if low <= 0.0 {
+            return Err("a log-uniform distribution needs low > 0".into());
+        }
+        Ok(Distribution::LogUniform { low, high })
+    } else {
+        Ok(Distribution::Uniform { low, high })
+    }
+}
+
+/// A normal distribution N(mean, std²), truncated to [lo, hi] when given, or why not: its draws
+/// must stay among the finite numbers and a truncation must be an interval the normal can reach.
+fn normal(mean: f64, std: f64, truncate: Option<&[f64]>) -> Result<Distribution, String> {
+    if std < 0.0 {
+        return Err(format!("std = {std} must not be negative"));
+    }
+    let truncate = match truncate {
+        None => None,
+        Some(&[lo, hi]) => Some([lo, hi]),
+        Some(other) => {
+            return Err(format!(
+                "truncate takes two numbers, [low, high]; got {}",
+                other.len()
+            ));
+        }
+    };
+    match truncate {
+        Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo <= hi) => {
+            return Err(format!("truncate = [{lo:?}, {hi:?}] is not an interval"));
+        }
+        Some([lo, hi]) if std == 0.0 && !(lo..=hi).contains(&mean) => {
+            return Err(format!(
+                "std = 0 puts every draw at the mean {mean}, outside truncate = \
+                 [{lo}, {hi}]"
+            ));
+        }
+        Some([lo, hi])
+            if std > 0.0
+                && !(((lo - mean) / std).is_finite()
+                    && ((hi - mean) / std).is_finite()
+                    && (hi - lo).is_finite()) =>
+        {
+            return Err(format!(
+                "truncate = [{lo:?}, {hi:?}] lies beyond the finite numbers' range in \
+                 units of std = {std}"
+            ));
+        }
+        // Box–Muller's largest |z| from 53-bit uniforms is 8.6.
+        None if !(mean.abs() + 9.0 * std).is_finite() => {
+            return Err(format!(
+                "mean = {mean}, std = {std}: its draws would leave the finite numbers"
+            ));
+        }
+        _ => {}
+    }
+    Ok(Distribution::Normal {
+        mean,
+        std,
+        truncate,
+    })
 }

@@ -152,122 +152,8 @@ impl Checker<'_> {
         for (i, seg) in raw.get_ref().iter().enumerate() {
             let key = format!("trajectory[{i}]");
             let duration = self.positive(&format!("{key}.duration"), &seg.duration)?;
-            let positive = |name: &str, v: f64, span: Range<usize>| {
-                if v.is_finite() && v > 0.0 {
-                    Ok(v)
-                } else {
-                    Err(self.error(
-                        span,
-                        &format!("{key}.{name}"),
-                        format!("must be positive, got {v:?}"),
-                    ))
-                }
-            };
-            let pspan = seg.position.span();
-            let pkey = format!("{key}.position");
-            let position = match seg.position.get_ref() {
-                RawPosition::Hold { point } => PositionMotion::Hold {
-                    point: self.vector3_at(&format!("{pkey}.point"), point, pspan)?,
-                },
-                RawPosition::Circle {
-                    center,
-                    radius,
-                    axis_a,
-                    axis_b,
-                    period,
-                    phase_deg,
-                } => {
-                    let p = self.planar(
-                        &pkey, "radius", *radius, center, axis_a, axis_b, *period, *phase_deg,
-                        pspan,
-                    )?;
-                    PositionMotion::Circle {
-                        center: p.center,
-                        radius: p.size,
-                        axis_a: p.axis_a,
-                        axis_b: p.axis_b,
-                        period: p.period,
-                        phase: p.phase,
-                    }
-                }
-                RawPosition::Lemniscate {
-                    center,
-                    amplitude,
-                    axis_a,
-                    axis_b,
-                    period,
-                    phase_deg,
-                } => {
-                    let p = self.planar(
-                        &pkey,
-                        "amplitude",
-                        *amplitude,
-                        center,
-                        axis_a,
-                        axis_b,
-                        *period,
-                        *phase_deg,
-                        pspan,
-                    )?;
-                    PositionMotion::Lemniscate {
-                        center: p.center,
-                        amplitude: p.size,
-                        axis_a: p.axis_a,
-                        axis_b: p.axis_b,
-                        period: p.period,
-                        phase: p.phase,
-                    }
-                }
-                RawPosition::MinimumJerk { from, to } => PositionMotion::MinimumJerk {
-                    from: self.vector3_at(&format!("{pkey}.from"), from, pspan.clone())?,
-                    to: self.vector3_at(&format!("{pkey}.to"), to, pspan)?,
-                    duration,
-                },
-            };
-            let ospan = seg.orientation.span();
-            let okey = format!("{key}.orientation");
-            let orientation = match seg.orientation.get_ref() {
-                RawOrientation::Hold { rotation } => OrientationMotion::Hold {
-                    rotation: self.rotation(&format!("{okey}.rotation"), rotation, ospan)?,
-                },
-                RawOrientation::Sinusoid {
-                    base,
-                    axis,
-                    amplitude_deg,
-                    period,
-                    phase_deg,
-                } => {
-                    let axis = self.vector3_at(&format!("{okey}.axis"), axis, ospan.clone())?;
-                    for (name, value) in
-                        [("amplitude_deg", amplitude_deg), ("phase_deg", phase_deg)]
-                    {
-                        if !value.is_finite() {
-                            return Err(self.error(
-                                ospan,
-                                &format!("{okey}.{name}"),
-                                format!("must be a finite angle, got {value}"),
-                            ));
-                        }
-                    }
-                    if axis.norm() < 1e-9 {
-                        return Err(self.error(ospan, &format!("{okey}.axis"), "must be non-zero"));
-                    }
-                    OrientationMotion::Sinusoid {
-                        base: self.rotation(&format!("{okey}.base"), base, ospan.clone())?,
-                        axis: Unit::new_normalize(axis),
-                        amplitude: amplitude_deg.to_radians(),
-                        period: positive("orientation.period", *period, ospan)?,
-                        phase: phase_deg.to_radians(),
-                    }
-                }
-                RawOrientation::MinimumJerkSlerp { from, to } => {
-                    OrientationMotion::MinimumJerkSlerp {
-                        from: self.rotation(&format!("{okey}.from"), from, ospan.clone())?,
-                        to: self.rotation(&format!("{okey}.to"), to, ospan)?,
-                        duration,
-                    }
-                }
-            };
+            let position = self.position_motion(&key, seg, duration)?;
+            let orientation = self.orientation_motion(&key, seg, duration)?;
             let segment = Segment {
                 duration,
                 position,
@@ -292,5 +178,134 @@ impl Checker<'_> {
             segments.push(segment);
         }
         Ok(Trajectory::new(segments))
+    }
+
+    /// A segment's `position`: its kind and the kind's keys, checked.
+    fn position_motion(
+        &self,
+        key: &str,
+        seg: &RawSegment,
+        duration: f64,
+    ) -> Result<PositionMotion, ScenarioError> {
+        let pspan = seg.position.span();
+        let pkey = format!("{key}.position");
+        Ok(match seg.position.get_ref() {
+            RawPosition::Hold { point } => PositionMotion::Hold {
+                point: self.vector3_at(&format!("{pkey}.point"), point, pspan)?,
+            },
+            RawPosition::Circle {
+                center,
+                radius,
+                axis_a,
+                axis_b,
+                period,
+                phase_deg,
+            } => {
+                let p = self.planar(
+                    &pkey, "radius", *radius, center, axis_a, axis_b, *period, *phase_deg, pspan,
+                )?;
+                PositionMotion::Circle {
+                    center: p.center,
+                    radius: p.size,
+                    axis_a: p.axis_a,
+                    axis_b: p.axis_b,
+                    period: p.period,
+                    phase: p.phase,
+                }
+            }
+            RawPosition::Lemniscate {
+                center,
+                amplitude,
+                axis_a,
+                axis_b,
+                period,
+                phase_deg,
+            } => {
+                let p = self.planar(
+                    &pkey,
+                    "amplitude",
+                    *amplitude,
+                    center,
+                    axis_a,
+                    axis_b,
+                    *period,
+                    *phase_deg,
+                    pspan,
+                )?;
+                PositionMotion::Lemniscate {
+                    center: p.center,
+                    amplitude: p.size,
+                    axis_a: p.axis_a,
+                    axis_b: p.axis_b,
+                    period: p.period,
+                    phase: p.phase,
+                }
+            }
+            RawPosition::MinimumJerk { from, to } => PositionMotion::MinimumJerk {
+                from: self.vector3_at(&format!("{pkey}.from"), from, pspan.clone())?,
+                to: self.vector3_at(&format!("{pkey}.to"), to, pspan)?,
+                duration,
+            },
+        })
+    }
+
+    /// A segment's `orientation`: its kind and the kind's keys, checked.
+    fn orientation_motion(
+        &self,
+        key: &str,
+        seg: &RawSegment,
+        duration: f64,
+    ) -> Result<OrientationMotion, ScenarioError> {
+        let positive = |name: &str, v: f64, span: Range<usize>| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(self.error(
+                    span,
+                    &format!("{key}.{name}"),
+                    format!("must be positive, got {v:?}"),
+                ))
+            }
+        };
+        let ospan = seg.orientation.span();
+        let okey = format!("{key}.orientation");
+        Ok(match seg.orientation.get_ref() {
+            RawOrientation::Hold { rotation } => OrientationMotion::Hold {
+                rotation: self.rotation(&format!("{okey}.rotation"), rotation, ospan)?,
+            },
+            RawOrientation::Sinusoid {
+                base,
+                axis,
+                amplitude_deg,
+                period,
+                phase_deg,
+            } => {
+                let axis = self.vector3_at(&format!("{okey}.axis"), axis, ospan.clone())?;
+                for (name, value) in [("amplitude_deg", amplitude_deg), ("phase_deg", phase_deg)] {
+                    if !value.is_finite() {
+                        return Err(self.error(
+                            ospan,
+                            &format!("{okey}.{name}"),
+                            format!("must be a finite angle, got {value}"),
+                        ));
+                    }
+                }
+                if axis.norm() < 1e-9 {
+                    return Err(self.error(ospan, &format!("{okey}.axis"), "must be non-zero"));
+                }
+                OrientationMotion::Sinusoid {
+                    base: self.rotation(&format!("{okey}.base"), base, ospan.clone())?,
+                    axis: Unit::new_normalize(axis),
+                    amplitude: amplitude_deg.to_radians(),
+                    period: positive("orientation.period", *period, ospan)?,
+                    phase: phase_deg.to_radians(),
+                }
+            }
+            RawOrientation::MinimumJerkSlerp { from, to } => OrientationMotion::MinimumJerkSlerp {
+                from: self.rotation(&format!("{okey}.from"), from, ospan.clone())?,
+                to: self.rotation(&format!("{okey}.to"), to, ospan)?,
+                duration,
+            },
+        })
     }
 }
