@@ -1,5 +1,6 @@
-//! The bottom layer, which every other module may use: reading the files a user names, and the
-//! one way a name becomes an identifier in figures, pages and recordings.
+//! The bottom layer, which every other module may use: reading the files a user names, the
+//! one way a name becomes an identifier in figures, pages and recordings, and the statistics'
+//! constants.
 //!
 //! A path a user gives (a scenario, a URDF, an MJCF) must be a regular file of a sane size: a
 //! FIFO nobody writes to would block a read forever, and `/dev/zero` would be read until memory
@@ -63,3 +64,6 @@ pub fn slug(text: &str) -> String {
         })
         .collect()
 }
+
+/// The confidence of the pass rate's interval.
+pub const CONFIDENCE: f64 = 0.95;

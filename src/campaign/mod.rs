@@ -19,8 +19,7 @@ use crate::sim::{RunEnd, RunReport};
 pub use provenance::{Build, Provenance};
 use stats::{clopper_pearson, quantile};
 
-/// The confidence of the pass rate's interval.
-pub const CONFIDENCE: f64 = 0.95;
+pub use crate::config::CONFIDENCE;
 
 /// A criterion's limit and its direction.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -22,7 +22,7 @@ pub use error::{DivergenceReason, MujocoError};
 pub use info::ModelSummary;
 pub use model::{GeomShape, Integrator, Model, ObjectKind};
 pub use plant::{ActuatorMode, MujocoPlant, PlantOptions};
-pub use truth::{true_beta, true_parameters, world_inertia};
+pub use truth::{true_arm, true_parameters, world_inertia};
 pub use urdf_plant::URDF_PLANT_TIMESTEP;
 
 /// The MuJoCo library version linked at run time, e.g. "2.2.2" or "4.1.0".

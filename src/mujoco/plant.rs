@@ -11,9 +11,9 @@ use super::data::Data;
 use super::error::MujocoError;
 use super::ffi;
 use super::model::{Model, ObjectKind};
-use crate::control::Objective;
 use crate::plant::{BodyPose, Payload, Plant, PlantError, SaturatedJoints, Scene};
 use crate::robot::Chain;
+use crate::robot::TrueArm;
 
 /// What drives the arm's joints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -442,9 +442,9 @@ impl Plant for MujocoPlant {
             .map_err(|e| engine_error(e, time))
     }
 
-    fn true_beta(&mut self, objective: &Objective, chain: &Chain) -> Result<f64, PlantError> {
+    fn true_arm(&mut self) -> Result<TrueArm, PlantError> {
         let time = self.data.time();
-        super::truth::true_beta(self, objective, chain).map_err(|e| engine_error(e, time))
+        super::truth::true_arm(self).map_err(|e| engine_error(e, time))
     }
 }
 

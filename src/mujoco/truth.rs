@@ -5,10 +5,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{Data, MujocoError, MujocoPlant};
-use crate::control::Objective;
-use crate::control::subtask::TrueArm;
 use crate::plant::Plant;
 use crate::robot::Chain;
+use crate::robot::TrueArm;
 use crate::robot::parameters::{self, RigidInertia};
 
 /// The plant's true φ: each MuJoCo body inertia (the body of arm joint j, plus every body it
@@ -75,22 +74,12 @@ pub fn world_inertia(data: &Data, body: usize) -> Result<RigidInertia, MujocoErr
     })
 }
 
-/// The sub-task's β as the plant's truth defines it, at the plant's current state: what the
-/// controller's β (from its nominal URDF model) stands for, from the plant's [`TrueArm`]:
-/// MuJoCo's Jacobian of the end-effector frame, its mass matrix of the arm's dofs (armature
-/// included; joints off the arm held), the potential energy of every body an arm joint moves
-/// (the plant's masses and gravity), and the plant's joint ranges. Runs `mj_forward` at the
-/// current state, which the next step recomputes anyway.
-pub fn true_beta(
-    plant: &mut MujocoPlant,
-    objective: &Objective,
-    chain: &Chain,
-) -> Result<f64, MujocoError> {
-    Ok(objective.true_beta(&true_arm(plant)?, chain))
-}
-
-/// The plant's arm at its current state, for [`true_beta`].
-fn true_arm(plant: &mut MujocoPlant) -> Result<TrueArm, MujocoError> {
+/// The plant's [`TrueArm`] at its current state, from which a sub-task's measure computes the
+/// true β: MuJoCo's Jacobian of the end-effector frame, its mass matrix of the arm's dofs
+/// (armature included; joints off the arm held), the potential energy of every body an arm joint
+/// moves (the plant's masses and gravity), and the plant's joint ranges. Runs `mj_forward` at
+/// the current state, which the next step recomputes anyway.
+pub fn true_arm(plant: &mut MujocoPlant) -> Result<TrueArm, MujocoError> {
     let q = plant.positions().to_vec();
     let ranges = plant.joint_limits().to_vec();
     let arm = plant.arm().clone();

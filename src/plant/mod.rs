@@ -9,5 +9,6 @@ pub mod hardware;
 mod scene;
 mod traits;
 
+pub use crate::robot::TrueArm;
 pub use scene::{BodyPose, Scene, SceneBody, SceneGeom, SceneShape};
 pub use traits::{Payload, Plant, PlantError, SaturatedJoints};

@@ -6,8 +6,7 @@
 use nalgebra::{DVector, Matrix3, Vector3};
 
 use super::scene::{BodyPose, Scene};
-use crate::control::Objective;
-use crate::robot::Chain;
+use crate::robot::{Chain, TrueArm};
 
 /// Joints whose commanded torque was clamped to its limit on the last `apply_torques`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -117,7 +116,8 @@ pub trait Plant: std::any::Any {
     /// The plant's true parameters in `chain`'s φ layout (the Lyapunov probe's φ̃ = φ − φ̂); the
     /// state is kept.
     fn true_parameters(&mut self, chain: &Chain) -> Result<DVector<f64>, PlantError>;
-    /// `objective`'s β as the plant's truth defines it at the current state (what the
-    /// controller's β, from its nominal model on `chain`, stands for).
-    fn true_beta(&mut self, objective: &Objective, chain: &Chain) -> Result<f64, PlantError>;
+    /// The plant's true arm at the current state (its Jacobian of the end-effector frame, mass
+    /// matrix, potential energy and joint ranges), from which a sub-task's measure computes the
+    /// β the controller's β, from its nominal model, stands for.
+    fn true_arm(&mut self) -> Result<TrueArm, PlantError>;
 }

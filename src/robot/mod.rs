@@ -13,6 +13,7 @@ mod pseudo_inverse;
 pub mod quaternion;
 mod regressor;
 pub(crate) mod spatial;
+mod true_arm;
 mod urdf;
 
 pub use chain::{Chain, ChainJoint, LockReason, LockedJoint, MergedLink};
@@ -35,6 +36,7 @@ pub use pseudo_inverse::{
     PseudoInverse, SingularJacobian, null_space_projector, null_space_projector_into,
     pseudo_inverse, pseudo_inverse_into, smallest_singular_value,
 };
+pub use true_arm::TrueArm;
 pub use urdf::{
     JointLocks, MIN_JOINTS, chain_from_urdf_file, chain_from_urdf_file_locked, chain_from_urdf_str,
     chain_from_urdf_str_locked, check_urdf_str,

@@ -173,10 +173,9 @@ impl Run {
     /// where MuJoCo fails).
     fn true_beta(&mut self) -> f64 {
         match self.controller.sub_task() {
-            Some(task) => self
-                .plant
-                .true_beta(&task.objective, self.controller.chain())
-                .unwrap_or(f64::NAN),
+            Some(task) => self.plant.true_arm().map_or(f64::NAN, |arm| {
+                task.objective.true_beta(&arm, self.controller.chain())
+            }),
             None => f64::NAN,
         }
     }

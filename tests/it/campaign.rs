@@ -805,3 +805,61 @@ fn a_slurm_merge_of_many_shards_reads_its_partials_from_a_list() {
     };
     assert_eq!(rows("m-list"), rows("m-args"));
 }
+
+/// `--record failures` on a campaign: its worst samples are re-run as always (their parameters
+/// kept), but only those that failed keep a recording, and the page links only what exists.
+#[test]
+fn record_failures_keeps_only_the_failing_worst_samples_recordings() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // What is kept must follow each sample's own verdict: a gate on ‖e_v‖ between the four
+    // samples' final-window values (1.4e-3 to 4.8e-3) fails two of them.
+    let text = small_campaign(4, 4.0, 4).replace(
+        "max_final_orientation_error = 1e-2",
+        "max_final_orientation_error = 3.25e-3",
+    );
+    assert!(text.contains("max_final_orientation_error = 3.25e-3"));
+    let file = dir.path().join("small.toml");
+    std::fs::write(&file, text).expect("write");
+    let out = dir.path().join("out");
+    let o = mjharness(&[
+        "suite",
+        file.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--quiet",
+        "--no-explain",
+        "--record",
+        "failures",
+    ]);
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{o:?}");
+    let rows =
+        campaign_rows(&std::fs::read(out.join("campaign-default/campaign.json")).expect("rows"));
+    let worst = out.join("campaign-default/worst");
+    let mut kept = 0;
+    for row in &rows {
+        let k = row["sample"].as_u64().expect("sample");
+        let folder = worst.join(format!("s{k:05}"));
+        if !folder.exists() {
+            continue; // not among the worst
+        }
+        assert!(folder.join("parameters.json").is_file(), "s{k:05}");
+        let passed = row["passed"].as_bool().expect("passed");
+        assert_eq!(
+            folder.join("campaign-default.rrd").is_file(),
+            !passed,
+            "sample {k} passed = {passed}"
+        );
+        kept += usize::from(!passed);
+    }
+    let page = std::fs::read_to_string(out.join("report.html"))
+        .expect("page")
+        .replace("&#x2f;", "/");
+    assert!(
+        kept > 0 && kept < 4,
+        "{kept} of 4 failed: the test shows nothing"
+    );
+    assert!(
+        page.contains("campaign-default.rrd"),
+        "the failure's recording is linked"
+    );
+}

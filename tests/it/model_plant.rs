@@ -4,10 +4,10 @@
 
 use std::sync::atomic::AtomicBool;
 
-use nalgebra::{DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use mjharness::control::Objective;
-use mjharness::plant::{BodyPose, Payload, Plant, PlantError, SaturatedJoints, Scene};
+use mjharness::control::subtask::potential_energy::potential;
+use mjharness::plant::{BodyPose, Payload, Plant, PlantError, SaturatedJoints, Scene, TrueArm};
 use mjharness::robot::Chain;
 use mjharness::scenario::{DEFAULT_SCENARIO, load_scenario_str};
 use mjharness::sim::{Run, RunEnd};
@@ -144,8 +144,21 @@ impl Plant for ModelPlant {
     fn true_parameters(&mut self, _chain: &Chain) -> Result<DVector<f64>, PlantError> {
         Ok(self.phi.clone())
     }
-    fn true_beta(&mut self, objective: &Objective, _chain: &Chain) -> Result<f64, PlantError> {
-        Ok(objective.beta(&self.chain, &self.q))
+    fn true_arm(&mut self) -> Result<TrueArm, PlantError> {
+        let kin = self.chain.kinematics(&self.q);
+        let n = self.chain.dof();
+        Ok(TrueArm {
+            q: self.q.clone(),
+            jacobian: DMatrix::from_fn(6, n, |r, c| kin.jacobian[(r, c)]),
+            mass: self.chain.mass_matrix(&self.q, &self.phi),
+            potential: potential(&self.chain, &self.q),
+            ranges: self
+                .chain
+                .joints()
+                .iter()
+                .map(|j| [j.lower, j.upper])
+                .collect(),
+        })
     }
 }
 

@@ -17,11 +17,12 @@ use std::any::Any;
 use std::fmt;
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector, DVectorView};
+use nalgebra::{DVector, DVectorView};
 /// The dual numbers β is evaluated in, for [`measure_beta!`](crate::measure_beta) in any crate.
 pub use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
+pub use crate::robot::TrueArm;
 use crate::robot::{Chain, Frames, PerJoint};
 use crate::scenario::{KindTable, Scenario, ScenarioError};
 
@@ -103,19 +104,6 @@ pub trait SubTaskKind: Send + Sync {
 pub trait SubTaskConfig: fmt::Debug + Send + Sync {
     /// The measure on `chain` (the URDF's, with the nominal armature), checked against it.
     fn objective(&self, chain: &Chain, scenario: &Scenario) -> Result<Objective, ScenarioError>;
-}
-
-/// The plant's true arm at its current state, as a plant reports it for the true β: θ, the
-/// end-effector Jacobian, the mass matrix of the arm's joints, the potential energy of the
-/// bodies the arm moves, and the joint ranges.
-#[derive(Debug, Clone)]
-pub struct TrueArm {
-    pub q: Vec<f64>,
-    /// 6 × n, [linear; angular].
-    pub jacobian: DMatrix<f64>,
-    pub mass: DMatrix<f64>,
-    pub potential: f64,
-    pub ranges: Vec<[f64; 2]>,
 }
 
 /// The measure a sub-task raises.

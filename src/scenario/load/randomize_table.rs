@@ -11,7 +11,7 @@ pub const MAX_SAMPLES: i64 = 1_000_000;
 
 /// The 95 % interval's lower end when all of `samples` pass: (α/2)^(1/n).
 fn best_lower_bound(samples: usize) -> f64 {
-    (0.5 * (1.0 - crate::campaign::CONFIDENCE)).powf(1.0 / samples as f64)
+    (0.5 * (1.0 - crate::config::CONFIDENCE)).powf(1.0 / samples as f64)
 }
 
 /// The line of each quantity's entry in `[randomize]`, by key.
@@ -57,7 +57,7 @@ impl<'a> Checker<'a> {
                 let needed = if rate >= 1.0 {
                     None
                 } else {
-                    let alpha = 0.5 * (1.0 - crate::campaign::CONFIDENCE);
+                    let alpha = 0.5 * (1.0 - crate::config::CONFIDENCE);
                     Some((alpha.ln() / rate.ln()).ceil() as u64)
                 };
                 return Err(self.error(
