@@ -8,6 +8,10 @@
 
 use std::path::Path;
 
+mod table;
+pub(crate) use table::{Checker, KeyLines, key_path_at, line_at, toml_message};
+pub use table::{KeyErrors, KindTable, ScalarOrList, ScenarioError};
+
 /// The largest text file read as a user's input: 64 MiB (a published arm's URDF or MJCF is a
 /// few hundred kB; meshes are read by MuJoCo, not here).
 pub const MAX_INPUT_BYTES: u64 = 64 << 20;

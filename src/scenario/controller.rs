@@ -36,3 +36,44 @@ impl ControllerSpec {
         self.law.as_any().downcast_ref::<T>()
     }
 }
+
+/// The context `scenario`'s controller is built in: `chain` with `[controller]
+/// nominal_armature` in its nominal model and the `[sub_task]` on it; `start` is the
+/// configuration the run starts from.
+impl<'a> crate::control::kinds::ControllerContext<'a> {
+    pub fn for_scenario(
+        scenario: &'a super::Scenario,
+        mut chain: crate::robot::Chain,
+        start: &'a [f64],
+    ) -> Result<Self, crate::config::ScenarioError> {
+        if let Some(armature) = &scenario.controller.nominal_armature {
+            let armature = crate::control::kinds::per_joint(
+                scenario,
+                chain.dof(),
+                "controller.nominal_armature",
+                armature,
+            )?;
+            chain.set_nominal_armature(&armature);
+        }
+        let sub_task = match &scenario.sub_task {
+            None => None,
+            Some(spec) => Some(crate::control::SubTask {
+                objective: spec.kind.objective(&chain, scenario)?,
+                alpha: spec.alpha,
+                gain: spec.gain,
+                delta_bar: spec.delta_bar,
+                delta_2: spec.delta_2,
+                active: spec.active,
+            }),
+        };
+        Ok(Self {
+            chain,
+            sub_task,
+            rate: scenario.controller.rate,
+            start,
+            trajectory: &scenario.trajectory,
+            duration: scenario.duration,
+            errors: scenario,
+        })
+    }
+}

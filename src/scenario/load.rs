@@ -1,7 +1,5 @@
 //! Reading and checking scenario files.
 
-use std::collections::HashMap;
-use std::fmt;
 use std::ops::Range;
 use std::path::Path;
 
@@ -15,11 +13,15 @@ use super::*;
 use crate::scenario::{Disturbance, SubTaskSpec};
 use crate::trajectory::{OrientationMotion, PositionMotion, Segment};
 
+pub(crate) use crate::config::KeyLines;
+pub(crate) use crate::config::toml_message;
+use crate::config::{Checker, line_at};
+pub use crate::config::{KindTable, ScenarioError};
+
 mod controller_table;
 mod criteria_table;
 mod kind_table;
 use kind_table::ExtensionTable;
-pub use kind_table::KindTable;
 mod disturbance_table;
 mod hardware_table;
 mod plant_table;
@@ -33,44 +35,6 @@ use crate::control::subtask::theorem2::optimal_delta_2;
 /// `scenarios/default.toml`, embedded: the main job.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/default.toml");
 
-/// A scenario that cannot be run: the file, the line (when known), the key and the problem.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub struct ScenarioError {
-    pub file: String,
-    pub line: Option<usize>,
-    pub key: String,
-    pub message: String,
-}
-
-impl ScenarioError {
-    pub(crate) fn new(
-        file: &str,
-        line: Option<usize>,
-        key: &str,
-        message: impl Into<String>,
-    ) -> Self {
-        Self {
-            file: file.to_string(),
-            line,
-            key: key.to_string(),
-            message: message.into(),
-        }
-    }
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "scenario {}", self.file)?;
-        if let Some(line) = self.line {
-            write!(f, ":{line}")?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": {}", self.key)?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
 /// Checked parameters of a circle or lemniscate.
 struct Planar {
     center: Vector3<f64>,
@@ -79,16 +43,6 @@ struct Planar {
     axis_b: Vector3<f64>,
     period: f64,
     phase: f64,
-}
-
-/// The lines of keys whose checks need the models (sizes per joint, limits).
-#[derive(Debug, Clone, Default)]
-pub(crate) struct KeyLines(HashMap<String, usize>);
-
-impl KeyLines {
-    pub(crate) fn line_of(&self, key: &str) -> Option<usize> {
-        self.0.get(key).copied()
-    }
 }
 
 /// Reads a scenario file; relative model paths resolve against its folder.
@@ -107,7 +61,7 @@ pub fn load_scenario_str(file: &str, text: &str, base: &Path) -> Result<Scenario
         // The dotted key at the error, where the text parses as TOML (a type error, say).
         let key = match (e.span(), DeTable::parse(text)) {
             (Some(span), Ok(document)) => {
-                kind_table::key_path_at(document.get_ref(), span.start).join(".")
+                crate::config::key_path_at(document.get_ref(), span.start).join(".")
             }
             _ => String::new(),
         };
@@ -185,92 +139,7 @@ fn split_table<'a>(
     Spanned::new(span, own)
 }
 
-/// The TOML parser's message, with the limit named where it only says a number is too large
-/// (TOML integers are signed 64-bit), and the harness's internal type names (`struct RawPlant`)
-/// replaced by what the key expects.
-pub(super) fn toml_message(e: &toml::de::Error) -> String {
-    let mut message = e.message().trim().to_string();
-    // serde's word for a value that fits no variant of an untagged enum names the type.
-    message = message.replace(
-        "data did not match any variant of untagged enum ScalarOrList",
-        "expected a number or a list of numbers",
-    );
-    for (internal, plain) in [
-        ("struct Raw", "a table"),
-        ("enum Raw", "one of the allowed names"),
-    ] {
-        while let Some(at) = message.find(internal) {
-            let rest = &message[at + internal.len()..];
-            let end = rest
-                .find(|c: char| !c.is_ascii_alphanumeric())
-                .unwrap_or(rest.len());
-            message.replace_range(at..at + internal.len() + end, plain);
-        }
-    }
-    // An integer beyond i64 (a u64 seed, say), not any type error about an integer key.
-    let beyond_i64 = message.contains("too large")
-        || (message.contains("invalid value: integer") && message.contains("expected i64"));
-    if beyond_i64 {
-        format!("{message}: the largest integer TOML holds is 9223372036854775807 (2⁶³ − 1)")
-    } else {
-        message
-    }
-}
-
-fn line_at(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
-}
-
-struct Checker<'a> {
-    file: &'a str,
-    text: &'a str,
-    base: &'a Path,
-    lines: KeyLines,
-}
-
 impl<'a> Checker<'a> {
-    fn error(&self, span: Range<usize>, key: &str, message: impl Into<String>) -> ScenarioError {
-        ScenarioError::new(
-            self.file,
-            Some(line_at(self.text, span.start)),
-            key,
-            message,
-        )
-    }
-
-    fn remember<T>(&mut self, key: &str, value: &Spanned<T>) {
-        let line = line_at(self.text, value.span().start);
-        self.lines.0.insert(key.to_string(), line);
-    }
-
-    /// The number, if `accept` holds for it; else an error saying it `must be …`.
-    fn number(
-        &self,
-        key: &str,
-        value: &Spanned<f64>,
-        accept: fn(f64) -> bool,
-        must_be: &str,
-    ) -> Result<f64, ScenarioError> {
-        let v = *value.get_ref();
-        if v.is_finite() && accept(v) {
-            Ok(v)
-        } else {
-            Err(self.error(value.span(), key, format!("must be {must_be}, got {v}")))
-        }
-    }
-
-    fn positive(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
-        self.number(key, value, |v| v > 0.0, "a positive number")
-    }
-
-    fn finite(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
-        self.number(key, value, |_| true, "a finite number")
-    }
-
-    fn non_negative(&self, key: &str, value: &Spanned<f64>) -> Result<f64, ScenarioError> {
-        self.number(key, value, |v| v >= 0.0, "zero or positive")
-    }
-
     fn model_source(
         &self,
         key: &str,
@@ -278,16 +147,6 @@ impl<'a> Checker<'a> {
     ) -> Result<ModelSource, ScenarioError> {
         ModelSource::from_spec(spec.get_ref(), self.base)
             .map_err(|why| self.error(spec.span(), key, why))
-    }
-
-    /// A checker of the same text with no lines kept yet.
-    fn fresh(&self) -> Self {
-        Checker {
-            file: self.file,
-            text: self.text,
-            base: self.base,
-            lines: KeyLines::default(),
-        }
     }
 
     fn scenario(mut self, raw: RawScenario, own: OwnKeys<'a>) -> Result<Scenario, ScenarioError> {
@@ -533,25 +392,6 @@ impl<'a> Checker<'a> {
         })
     }
 
-    /// A per-joint list (or a scalar for every joint) of non-negative numbers; its length is
-    /// checked against the model later.
-    fn per_joint(
-        &mut self,
-        key: &str,
-        value: &Option<Spanned<ScalarOrList>>,
-    ) -> Result<Option<Vec<f64>>, ScenarioError> {
-        let Some(value) = value else { return Ok(None) };
-        self.remember(key, value);
-        let list = match value.get_ref() {
-            ScalarOrList::Scalar(x) => vec![*x],
-            ScalarOrList::List(v) => v.clone(),
-        };
-        if list.is_empty() || list.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
-            return Err(self.error(value.span(), key, "needs non-negative numbers"));
-        }
-        Ok(Some(list))
-    }
-
     fn plant(
         &mut self,
         raw: &RawPlant,
@@ -654,49 +494,6 @@ impl<'a> Checker<'a> {
                 exact_damping: false,
             },
         })
-    }
-
-    fn gain3(
-        &self,
-        key: &str,
-        value: &Spanned<ScalarOrList>,
-    ) -> Result<Vector3<f64>, ScenarioError> {
-        let v = match value.get_ref() {
-            ScalarOrList::Scalar(x) => Vector3::repeat(*x),
-            ScalarOrList::List(v) if v.len() == 3 => Vector3::new(v[0], v[1], v[2]),
-            ScalarOrList::List(v) => {
-                return Err(self.error(
-                    value.span(),
-                    key,
-                    format!("needs 3 gains, got {}", v.len()),
-                ));
-            }
-        };
-        if v.iter().all(|x| x.is_finite() && *x > 0.0) {
-            Ok(v)
-        } else {
-            Err(self.error(
-                value.span(),
-                key,
-                "gains must be positive (positive-definite diagonal)",
-            ))
-        }
-    }
-
-    fn vector3(&self, key: &str, value: &Spanned<Vec<f64>>) -> Result<Vector3<f64>, ScenarioError> {
-        self.vector3_at(key, value.get_ref(), value.span())
-    }
-
-    fn vector3_at(
-        &self,
-        key: &str,
-        v: &[f64],
-        span: Range<usize>,
-    ) -> Result<Vector3<f64>, ScenarioError> {
-        if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-            return Err(self.error(span, key, format!("needs 3 finite numbers, got {v:?}")));
-        }
-        Ok(Vector3::new(v[0], v[1], v[2]))
     }
 
     fn initial(&mut self, raw: &RawInitial) -> Result<InitialState, ScenarioError> {

@@ -283,3 +283,9 @@ impl Scenario {
         ScenarioError::new(&self.source, self.lines.line_of(key), key, message)
     }
 }
+
+impl crate::config::KeyErrors for Scenario {
+    fn error_at(&self, key: &str, message: String) -> ScenarioError {
+        Scenario::error_at(self, key, message)
+    }
+}

@@ -6,13 +6,7 @@
 use serde::Deserialize;
 use toml::Spanned;
 
-/// A number or one number per element.
-#[derive(Debug, Clone, Deserialize, serde::Serialize)]
-#[serde(untagged)]
-pub enum ScalarOrList {
-    Scalar(f64),
-    List(Vec<f64>),
-}
+pub use crate::config::ScalarOrList;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

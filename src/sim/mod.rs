@@ -23,4 +23,4 @@ pub mod tick_time;
 
 pub use outcome::{CriterionResult, Event, RunEnd, RunReport, evaluate};
 pub use run::{Observer, Run, SetupError, TickSample};
-pub use setup::build_controller;
+pub use setup::{adaptive_controller, build_controller};

@@ -604,6 +604,23 @@ pub fn build_controller(
     scenario.controller.law.build(context)
 }
 
+/// The adaptive law of a scenario with `kind = "adaptive"` as a concrete type (for tests and
+/// benches that need the law's own methods), on `chain` from `start`.
+pub fn adaptive_controller(
+    scenario: &Scenario,
+    chain: Chain,
+    start: &[f64],
+) -> Result<crate::control::TrackingController, ScenarioError> {
+    use crate::control::kinds::adaptive::AdaptiveSpec;
+    let Some(spec) = scenario.controller.config::<AdaptiveSpec>() else {
+        return Err(scenario.error_at(
+            "controller.kind",
+            format!("is \"{}\", not \"adaptive\"", scenario.controller.kind()),
+        ));
+    };
+    spec.controller(ControllerContext::for_scenario(scenario, chain, start)?)
+}
+
 /// The task pre-flight (`sim::preflight`): refuses a task that reaches a joint limit of the
 /// plant's or a singularity before the first tick (unless forced), and warns of what comes close.
 fn preflight(

@@ -5,7 +5,6 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use crate::common::{Lcg, panda_chain, panda_model, random_configuration};
-use mjharness::control::kinds::adaptive::adaptive_controller;
 use mjharness::control::subtask::theorem2::{Theorem2Monitor, decay_rate, optimal_delta_2};
 use mjharness::control::subtask::{
     impact_force::ImpactForce, joint_limits::JointLimits, manipulability::Manipulability,
@@ -14,6 +13,7 @@ use mjharness::control::subtask::{
 use mjharness::control::{Geometry, Objective, SubTask, SubTaskEvaluation};
 use mjharness::robot::Chain;
 use mjharness::scenario::load_scenario_str;
+use mjharness::sim::adaptive_controller;
 use mjharness::sim::{Event, Observer, Run, RunReport, TickSample};
 use nalgebra::{DVector, Vector3};
 use num_dual::{Dual64, DualNum};

@@ -10,11 +10,11 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{ControllerConfig, ControllerContext, ControllerKind, GainSetting};
+use crate::config::{KindTable, ScalarOrList, ScenarioError};
 use crate::control::{
     Controller, Gains, GammaByKind, LambdaConvention, TrackingController, UdDotMethod,
     derive_auto_gains,
 };
-use crate::scenario::{KindTable, ScalarOrList, Scenario, ScenarioError};
 
 /// The kind.
 pub struct Adaptive;
@@ -286,20 +286,4 @@ impl AdaptiveSpec {
             None => controller,
         })
     }
-}
-
-/// The adaptive law of a scenario with `kind = "adaptive"` as a concrete type (for tests and
-/// benches that need the law's own methods), on `chain` from `start`.
-pub fn adaptive_controller(
-    scenario: &Scenario,
-    chain: crate::robot::Chain,
-    start: &[f64],
-) -> Result<TrackingController, ScenarioError> {
-    let Some(spec) = scenario.controller.config::<AdaptiveSpec>() else {
-        return Err(scenario.error_at(
-            "controller.kind",
-            format!("is \"{}\", not \"adaptive\"", scenario.controller.kind()),
-        ));
-    };
-    spec.controller(ControllerContext::for_scenario(scenario, chain, start)?)
 }

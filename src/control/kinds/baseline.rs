@@ -7,8 +7,8 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{ControllerContext, GainSetting};
+use crate::config::{KindTable, ScalarOrList, ScenarioError};
 use crate::control::{NullSpaceInput, TaskSpaceGains};
-use crate::scenario::{KindTable, ScalarOrList, ScenarioError};
 
 /// A baseline's default gains (docs/scenarios.md documents them).
 pub(super) struct BaselineDefaults {

@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use super::baseline::{self, BaselineDefaults, BaselineSpec};
 use super::{ControllerConfig, ControllerContext, ControllerKind};
+use crate::config::{KindTable, ScenarioError};
 use crate::control::{ComputedTorqueController, Controller};
-use crate::scenario::{KindTable, ScenarioError};
 
 const DEFAULTS: BaselineDefaults = BaselineDefaults {
     kp: [100.0; 6],

@@ -30,8 +30,8 @@ use std::sync::Arc;
 use serde::de::DeserializeOwned;
 
 use super::{Controller, SubTask};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::Chain;
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 use crate::trajectory::Trajectory;
 
 /// A controller kind: its name and the check of its keys.
@@ -83,54 +83,26 @@ pub struct ControllerContext<'a> {
     pub trajectory: &'a Trajectory,
     /// The run's duration, s.
     pub duration: f64,
-    scenario: &'a Scenario,
+    /// Errors for the scenario's keys, at their lines.
+    pub errors: &'a dyn KeyErrors,
 }
 
-impl<'a> ControllerContext<'a> {
-    /// The context `scenario`'s controller is built in: `chain` with `[controller]
-    /// nominal_armature` in its nominal model and the `[sub_task]` on it; `start` is the
-    /// configuration the run starts from.
-    pub fn for_scenario(
-        scenario: &'a Scenario,
-        mut chain: Chain,
-        start: &'a [f64],
-    ) -> Result<Self, ScenarioError> {
-        if let Some(armature) = &scenario.controller.nominal_armature {
-            let armature = per_joint(
-                scenario,
-                chain.dof(),
-                "controller.nominal_armature",
-                armature,
-            )?;
-            chain.set_nominal_armature(&armature);
-        }
-        let sub_task = sub_task_of(scenario, &chain)?;
-        Ok(Self {
-            chain,
-            sub_task,
-            rate: scenario.controller.rate,
-            start,
-            trajectory: &scenario.trajectory,
-            duration: scenario.duration,
-            scenario,
-        })
-    }
-
+impl ControllerContext<'_> {
     /// An error for `key` of the scenario, at the line the key was read from (every key of the
     /// kind's table keeps its line: [`KindTable::parse`]).
     pub fn error(&self, key: &str, message: impl Into<String>) -> ScenarioError {
-        self.scenario.error_at(key, message)
+        self.errors.error_at(key, message.into())
     }
 
     /// `values` for every joint of the chain: one value for all, or one per joint.
     pub fn per_joint(&self, key: &str, values: &[f64]) -> Result<Vec<f64>, ScenarioError> {
-        per_joint(self.scenario, self.chain.dof(), key, values)
+        per_joint(self.errors, self.chain.dof(), key, values)
     }
 }
 
 /// `values` for `n` joints: one value for all, or one per joint.
-pub(crate) fn per_joint(
-    scenario: &Scenario,
+pub fn per_joint(
+    errors: &dyn KeyErrors,
     n: usize,
     key: &str,
     values: &[f64],
@@ -138,23 +110,8 @@ pub(crate) fn per_joint(
     match values.len() {
         1 => Ok(vec![values[0]; n]),
         len if len == n => Ok(values.to_vec()),
-        len => Err(scenario.error_at(key, format!("has {len} entries; the arm has {n} joints"))),
+        len => Err(errors.error_at(key, format!("has {len} entries; the arm has {n} joints"))),
     }
-}
-
-/// The scenario's `[sub_task]` on the controller's chain.
-fn sub_task_of(scenario: &Scenario, chain: &Chain) -> Result<Option<SubTask>, ScenarioError> {
-    Ok(match &scenario.sub_task {
-        None => None,
-        Some(spec) => Some(SubTask {
-            objective: spec.kind.objective(chain, scenario)?,
-            alpha: spec.alpha,
-            gain: spec.gain,
-            delta_bar: spec.delta_bar,
-            delta_2: spec.delta_2,
-            active: spec.active,
-        }),
-    })
 }
 
 /// `gains = "auto"` or a `[controller.gains]` table of `T`, for a kind's config type.

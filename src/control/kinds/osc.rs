@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use super::baseline::{self, BaselineDefaults, BaselineSpec};
 use super::{ControllerConfig, ControllerContext, ControllerKind};
+use crate::config::{KindTable, ScenarioError};
 use crate::control::{Controller, OperationalSpaceController};
-use crate::scenario::{KindTable, ScenarioError};
 
 /// The stiffness of osc's posture toward the start configuration, when the scenario gives neither
 /// a posture nor a sub-task (robosuite's kp_null).

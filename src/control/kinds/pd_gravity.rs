@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use super::baseline::{self, BaselineDefaults, BaselineSpec};
 use super::{ControllerConfig, ControllerContext, ControllerKind};
+use crate::config::{KindTable, ScenarioError};
 use crate::control::{Controller, PdGravityController};
-use crate::scenario::{KindTable, ScenarioError};
 
 const DEFAULTS: BaselineDefaults = BaselineDefaults {
     kp: [3000.0, 3000.0, 3000.0, 150.0, 150.0, 150.0],

@@ -11,9 +11,9 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{BetaDerivatives, Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::spatial::lift_vector;
 use crate::robot::{Chain, Frames, PerJoint, per_joint};
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 /// `[sub_task] kind = "impact-force"`, with `direction`: the unit direction u (base frame).
 pub struct ImpactForceKind;
@@ -55,7 +55,7 @@ impl SubTaskKind for ImpactForceKind {
 }
 
 impl SubTaskConfig for ImpactForceConfig {
-    fn objective(&self, chain: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+    fn objective(&self, chain: &Chain, _: &dyn KeyErrors) -> Result<Objective, ScenarioError> {
         Ok(Objective::new(ImpactForce::new(
             self.direction,
             chain.nominal_parameters(),

@@ -7,9 +7,9 @@ use nalgebra::RealField;
 use serde::Deserialize;
 
 use super::{Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::Chain;
 use crate::robot::spatial::lift;
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 /// `[sub_task] kind = "joint-limits"` (no keys of its own).
 pub struct JointLimitsKind;
@@ -34,7 +34,7 @@ impl SubTaskKind for JointLimitsKind {
 }
 
 impl SubTaskConfig for JointLimits {
-    fn objective(&self, _: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+    fn objective(&self, _: &Chain, _: &dyn KeyErrors) -> Result<Objective, ScenarioError> {
         Ok(Objective::new(*self))
     }
 }

@@ -6,8 +6,8 @@ use num_dual::Dual64;
 use serde::Deserialize;
 
 use super::{BetaDerivatives, Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::{Chain, Frames, PerJoint};
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 /// `[sub_task] kind = "manipulability"` (no keys of its own).
 pub struct ManipulabilityKind;
@@ -35,7 +35,7 @@ impl SubTaskKind for ManipulabilityKind {
 }
 
 impl SubTaskConfig for Manipulability {
-    fn objective(&self, _: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+    fn objective(&self, _: &Chain, _: &dyn KeyErrors) -> Result<Objective, ScenarioError> {
         Ok(Objective::new(*self))
     }
 }

@@ -22,9 +22,9 @@ use nalgebra::{DVector, DVectorView};
 pub use num_dual::{Dual64, HyperDual64};
 
 use super::geometry::Geometry;
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 pub use crate::robot::TrueArm;
 use crate::robot::{Chain, Frames, PerJoint};
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 pub use joint_limits::minimum_margin as joint_limit_margin;
 pub use potential_energy::potential as potential_energy;
@@ -103,7 +103,7 @@ pub trait SubTaskKind: Send + Sync {
 /// A measure's checked keys, until the controller's chain is known.
 pub trait SubTaskConfig: fmt::Debug + Send + Sync {
     /// The measure on `chain` (the URDF's, with the nominal armature), checked against it.
-    fn objective(&self, chain: &Chain, scenario: &Scenario) -> Result<Objective, ScenarioError>;
+    fn objective(&self, chain: &Chain, errors: &dyn KeyErrors) -> Result<Objective, ScenarioError>;
 }
 
 /// The measure a sub-task raises.

@@ -8,9 +8,9 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::Chain;
 use crate::robot::spatial::lift;
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 /// `[sub_task] kind = "posture"`, with `target`: the preferred configuration, rad.
 pub struct PostureKind;
@@ -55,10 +55,10 @@ impl SubTaskKind for PostureKind {
 }
 
 impl SubTaskConfig for Posture {
-    fn objective(&self, chain: &Chain, scenario: &Scenario) -> Result<Objective, ScenarioError> {
+    fn objective(&self, chain: &Chain, errors: &dyn KeyErrors) -> Result<Objective, ScenarioError> {
         let n = chain.dof();
         if self.target.len() != n {
-            return Err(scenario.error_at(
+            return Err(errors.error_at(
                 "sub_task.target",
                 format!("has {} angles; the arm has {n} joints", self.target.len()),
             ));

@@ -9,9 +9,9 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{BetaDerivatives, Measure, Objective, SubTaskConfig, SubTaskKind, TrueArm};
+use crate::config::{KeyErrors, KindTable, ScenarioError};
 use crate::robot::spatial::{lift, lift_vector};
 use crate::robot::{Chain, Frames, PerJoint};
-use crate::scenario::{KindTable, Scenario, ScenarioError};
 
 /// `[sub_task] kind = "potential-energy"`, with `p_max`: P_max, J.
 pub struct PotentialEnergyKind;
@@ -51,7 +51,7 @@ impl SubTaskKind for PotentialEnergyKind {
 }
 
 impl SubTaskConfig for PotentialEnergyConfig {
-    fn objective(&self, chain: &Chain, _: &Scenario) -> Result<Objective, ScenarioError> {
+    fn objective(&self, chain: &Chain, _: &dyn KeyErrors) -> Result<Objective, ScenarioError> {
         Ok(Objective::new(PotentialEnergy {
             p_max: self.p_max,
             nominal: chain.nominal_parameters(),

@@ -8,7 +8,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{FrictionKind, FrictionModel};
-use crate::scenario::{KindTable, ScenarioError};
+use crate::config::{KindTable, ScenarioError};
 
 /// Gaz et al. (2019)'s identified Panda friction, per joint: φ1, φ2, φ3.
 pub const PANDA_GAZ: [[f64; 3]; 7] = [

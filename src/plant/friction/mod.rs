@@ -16,7 +16,7 @@ use std::sync::Arc;
 pub use gaz::{Gaz, PANDA_GAZ};
 pub use stribeck::Stribeck;
 
-use crate::scenario::{KindTable, ScenarioError};
+use crate::config::{KindTable, ScenarioError};
 
 /// A friction law as scenarios name it, with the check of its keys.
 pub trait FrictionKind: Send + Sync {

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::{FrictionKind, FrictionModel, per_joint, times_per_joint};
-use crate::scenario::{KindTable, ScalarOrList, ScenarioError};
+use crate::config::{KindTable, ScalarOrList, ScenarioError};
 
 /// The law; lists hold one value per joint, or one value for every joint.
 #[derive(Debug, Clone, PartialEq)]
