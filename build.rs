@@ -16,16 +16,21 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, exit};
+use std::process::Command;
+#[cfg(feature = "harness")]
+use std::process::exit;
 
 use sha2::{Digest, Sha256};
 
 /// What the binary is built from: a change to any of them is another build.
 const BUILD_INPUTS: [&str; 5] = ["src", "models", "build.rs", "Cargo.toml", "Cargo.lock"];
 
+#[cfg(feature = "harness")]
 const INSTALL_HINT: &str = "apt-get install -y libmujoco-dev libclang-dev";
+#[cfg(feature = "harness")]
 const PREFIX_HINT: &str = "sh scripts/install-mujoco.sh";
 
+#[cfg(feature = "harness")]
 fn fail(what: &str, hint: &str) -> ! {
     // `cargo:warning` is shown even when the build script fails; the panic-free exit keeps the
     // output to this single explanation.
@@ -36,6 +41,7 @@ fn fail(what: &str, hint: &str) -> ! {
 
 /// `#define mjVERSION_HEADER 222` (2.2.2: 100·major + 10·minor + patch) or `4001000` (4.1.0:
 /// 10⁶·major + 10³·minor + patch) in `mujoco.h`.
+#[cfg(feature = "harness")]
 fn header_major(header: &Path, hint: &str) -> u32 {
     let text = std::fs::read_to_string(header)
         .unwrap_or_else(|e| fail(&format!("cannot read {}: {e}", header.display()), hint));
@@ -143,11 +149,19 @@ fn record_build_inputs() {
 }
 
 fn main() {
+    record_build_inputs();
+    println!("cargo::rustc-check-cfg=cfg(mujoco_major, values(\"2\", \"4\"))");
+    // Without the `harness` feature the library is the controller side alone: no engine.
+    #[cfg(feature = "harness")]
+    engine();
+}
+
+/// The bindings, the shim and the link line of the engine.
+#[cfg(feature = "harness")]
+fn engine() {
     println!("cargo:rerun-if-changed=src/mujoco/shim.c");
     println!("cargo:rerun-if-changed=src/mujoco/wrapper.h");
-    record_build_inputs();
     println!("cargo:rerun-if-env-changed=MJHARNESS_MUJOCO_DIR");
-    println!("cargo::rustc-check-cfg=cfg(mujoco_major, values(\"2\", \"4\"))");
 
     let prefix = std::env::var_os("MJHARNESS_MUJOCO_DIR").map(PathBuf::from);
     let (include, hint) = match &prefix {

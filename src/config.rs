@@ -9,6 +9,7 @@
 use std::path::Path;
 
 mod table;
+#[cfg(feature = "harness")]
 pub(crate) use table::{Checker, KeyLines, key_path_at, line_at, toml_message};
 pub use table::{KeyErrors, KindTable, ScalarOrList, ScenarioError};
 

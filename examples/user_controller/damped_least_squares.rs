@@ -13,12 +13,12 @@
 use nalgebra::{DVector, Matrix6, Vector3, Vector6};
 use serde::Deserialize;
 
+use mjharness::config::ScenarioError;
 use mjharness::control::kinds::{ControllerContext, TypedKind, controller_kind};
 use mjharness::control::{
     ControlError, Controller, Geometry, PoseErrorTracker, SubTask, SubTaskEvaluation, TickOutput,
 };
 use mjharness::robot::{Chain, smallest_singular_value};
-use mjharness::scenario::ScenarioError;
 use mjharness::trajectory::DesiredState;
 
 /// The kind's name in scenarios: `[controller] kind = "damped-least-squares"`.

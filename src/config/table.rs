@@ -3,6 +3,10 @@
 //! ([`KindTable`]), handed to a controller kind, a sub-task measure or a friction law so that
 //! each checks its keys without knowing the scenario.
 
+// The scenario loader's part (the checker, its lines, an extension's table as the loader hands
+// it over) is used only with the `harness` feature; the controller side uses the types.
+#![cfg_attr(not(feature = "harness"), allow(dead_code))]
+
 use std::collections::HashMap;
 use std::fmt;
 use std::ops::Range;
