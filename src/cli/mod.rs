@@ -35,6 +35,7 @@ macro_rules! complain {
 
 mod bench;
 mod campaign;
+mod case;
 mod check_model;
 mod export;
 mod fresh_folder;

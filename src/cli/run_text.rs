@@ -215,8 +215,8 @@ fn checks(out: &mut String, report: &RunReport) {
     }
     let _ = writeln!(out, "pre-flight: {}", report.preflight.describe());
     if let Some(auto) = &report.auto_gains {
-        let _ = writeln!(out, "gains = \"auto\": {}", super::tune::describe(auto));
-        let _ = writeln!(out, "  chose {}", super::tune::gains_line(auto));
+        let _ = writeln!(out, "gains = \"auto\": {auto}");
+        let _ = writeln!(out, "  chose {}", auto.gains_line());
     }
 }
 

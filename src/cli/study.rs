@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::suite::Case;
+use super::case::Case;
 use crate::record::{
     Cell, ColourKey, ComparedRun, Figure, Line, MAX_RUNS_PER_VIEW, METRICS, PageFigure, Panel,
     PanelRow, RunSeries, SmallMultiples, Table, html_id, write_atomically, write_comparison_rrd,

@@ -14,11 +14,9 @@ use super::run::{Viewer, execute};
 use super::shard::{parse_shard, run_shard};
 use super::suite_outputs::{SuiteOutputs, check_junit_path, outcome, suite_title, write_outputs};
 use super::{CommandResult, Interrupted, cancel_on_signal};
-use crate::control::SubTask;
-use crate::record::{CaseOutcome, RunSeries, SeriesCollector};
-use crate::robot::Chain;
+use crate::record::{CaseOutcome, SeriesCollector};
 use crate::scenario::DEFAULT_MAX_RUNS;
-use crate::sim::{Run, RunReport};
+use crate::sim::Run;
 
 #[derive(clap::Args)]
 pub(super) struct Args {
@@ -56,32 +54,7 @@ pub(super) struct Args {
     explain: super::run::ExplainArgs,
 }
 
-/// One scenario's result.
-pub(super) struct Case {
-    pub file: PathBuf,
-    pub name: String,
-    pub seconds: f64,
-    pub result: Result<RunReport, String>,
-    /// Matrix variants (axis, variant), and the decimated series for the comparison.
-    pub variants: Vec<(String, String)>,
-    pub series: Option<RunSeries>,
-    /// The controller's model and sub-task, to evaluate β at another run's final configuration.
-    pub model: Option<(Chain, Option<SubTask>)>,
-    /// The scenario's description.
-    pub description: String,
-    /// The scenario's digest (provenance), when it loaded.
-    pub digest: Option<String>,
-}
-
-impl Case {
-    /// This case's variant on a matrix axis.
-    pub fn variant(&self, axis: &str) -> Option<&str> {
-        self.variants
-            .iter()
-            .find(|(a, _)| a == axis)
-            .map(|(_, v)| v.as_str())
-    }
-}
+use super::case::Case;
 
 /// Control ticks per kept sample of the comparison series (100 Hz at 1 kHz).
 const COMPARE_DECIMATION: usize = 10;

@@ -9,9 +9,9 @@ use serde_json::json;
 
 use super::CommandResult;
 use super::campaign::{CampaignCase, campaign_answer, campaign_forest, campaign_markdown};
+use super::case::Case;
 use super::plan::SUITE_OUTPUTS;
 use super::study::write_study;
-use super::suite::Case;
 use crate::record::{
     CaseOutcome, JunitCase, PageFigure, SuitePage, VerdictRow, junit_xml, write_atomically,
     write_suite_report,

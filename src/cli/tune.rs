@@ -67,7 +67,7 @@ pub(super) fn run(args: &Args) -> CommandResult {
     let Some(auto) = &run.auto_gains else {
         return Err(format!("{source}: no gains were derived").into());
     };
-    say!("# {source} ({whose}) at {rate} Hz: {}", describe(auto));
+    say!("# {source} ({whose}) at {rate} Hz: {auto}");
     let joints: Vec<&str> = run
         .controller
         .chain()
@@ -77,37 +77,6 @@ pub(super) fn run(args: &Args) -> CommandResult {
         .collect();
     say!("{}", table(auto, &joints));
     Ok(ExitCode::SUCCESS)
-}
-
-/// The figures the gains were placed by, in one line.
-pub(super) fn describe(auto: &AutoGains) -> String {
-    format!(
-        "k1 = k2 = {:.4} 1/s; inner modes the task sees from {:.2} 1/s (λ_min of J M̂⁻¹K_r J⁺), \
-         fastest {:.2} 1/s (dt·λ_max(M̂⁻¹K_r) = {:.3}); trajectory {:.3} 1/s; adaptation up to \
-         {:.2} 1/s, viscous {:.3} 1/s",
-        auto.k,
-        auto.inner_slowest,
-        auto.inner_fastest,
-        auto.sampled_data_figure,
-        auto.trajectory_rate,
-        auto.adaptation_rate,
-        auto.viscous_rate
-    )
-}
-
-/// The gains themselves, in one line (`tune` prints them exactly).
-pub(super) fn gains_line(auto: &AutoGains) -> String {
-    let kr: Vec<String> = auto.kr.iter().map(|k| format!("{k:.4}")).collect();
-    let g = &auto.gamma;
-    format!(
-        "kr = [{}]; Γ: mass {:.4}, first_moment {:.4}, inertia {:.4}, viscous {:.4}, armature {:.4}",
-        kr.join(", "),
-        g.mass,
-        g.first_moment,
-        g.inertia,
-        g.viscous,
-        g.armature
-    )
 }
 
 /// The `[controller.gains]` table of the derived gains, each number written so that it reads back

@@ -250,7 +250,7 @@ impl Data {
     /// layer does not know) it runs `mj_kinematics` instead. Either way the world poses are
     /// current afterwards; the work of `mj_step1` is not repeated by the next [`Data::step`].
     pub fn begin_step(&mut self) -> Result<(), MujocoError> {
-        use super::model::Integrator;
+        use super::integrator::Integrator;
         if self.begun_step.is_some() {
             return Ok(());
         }

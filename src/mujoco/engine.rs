@@ -14,7 +14,7 @@
 use std::ffi::{CStr, c_int};
 
 use super::ffi;
-use super::model::Integrator;
+use super::integrator::Integrator;
 
 /// MJCF that MuJoCo 2.2.2 cannot read but today's published models use: attributes (written
 /// ` name="`) and values (written `"value"`).

@@ -9,6 +9,7 @@ use super::engine;
 use super::error::MujocoError;
 use super::ffi;
 use super::handlers::{self, ERROR_BUFFER_LEN};
+use super::integrator::Integrator;
 
 /// MuJoCo 2.2.2's XML loader is not re-entrant; loads are serialised.
 static LOAD_LOCK: Mutex<()> = Mutex::new(());
@@ -86,30 +87,11 @@ impl ObjectKind {
     }
 }
 
-/// Numerical integrators of MuJoCo; which ones this build's engine has is
-/// [`Integrator::all`] (2.2.2: Euler, RK4, implicit; 4.x adds implicitfast).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    Euler,
-    Rk4,
-    Implicit,
-    ImplicitFast,
-}
-
+/// What the linked engine has of the integrators ([`engine::INTEGRATORS`]).
 impl Integrator {
     /// Every integrator the linked engine has.
     pub fn all() -> impl Iterator<Item = Self> {
         engine::INTEGRATORS.iter().map(|(i, _)| *i)
-    }
-
-    /// The name, as MJCF's `integrator` attribute spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Euler => "Euler",
-            Self::Rk4 => "RK4",
-            Self::Implicit => "implicit",
-            Self::ImplicitFast => "implicitfast",
-        }
     }
 
     /// "Euler, RK4 and implicit": the names of [`Integrator::all`], for messages.

@@ -19,25 +19,12 @@
 
 use std::sync::atomic::AtomicBool;
 
-use serde::Serialize;
-
 use super::run::Run;
 use crate::mujoco::MujocoPlant;
 use crate::robot::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
 use crate::scenario::{Disturbance, Scenario};
 
-/// One counterfactual run: the effect removed, and what the run then did.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Attribution {
-    /// What was removed, e.g. "the plant's Coulomb friction (frictionloss)".
-    pub effect: String,
-    pub passed: bool,
-    /// The judged final-window max ‖e_p‖ (m) and ‖e_v‖ of the run without it (NaN: not reached).
-    pub position_error: f64,
-    pub orientation_error: f64,
-    /// How that run ended ("completed", or why not), or why it could not be set up.
-    pub end: String,
-}
+pub use super::outcome::Attribution;
 
 /// The effects present in `run`, each with the scenario that lacks it, and the run's own
 /// scenario (for the torque limits, taken off its plant after set-up).

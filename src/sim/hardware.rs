@@ -9,7 +9,7 @@
 
 use serde::Serialize;
 
-use super::outcome::Event;
+use super::events::Event;
 use crate::plant::hardware::{Consequence, JointBounds, Limit, limit_rate};
 use crate::robot::Chain;
 use crate::scenario::{HardwareSpec, Scenario, ScenarioError};

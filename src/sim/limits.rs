@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use super::outcome::Event;
+use super::events::Event;
 
 /// A joint within this distance of an end of its range counts as on its limit, rad. MuJoCo's
 /// limits are soft: a joint pressed against one sits a little beyond it, one resting on it may

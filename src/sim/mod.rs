@@ -4,6 +4,7 @@
 
 pub mod attribution;
 pub mod bench;
+mod events;
 pub mod hardware;
 mod initial;
 pub mod limits;

@@ -4,10 +4,10 @@
 
 use nalgebra::DVector;
 
+use super::events::Event;
 use super::limits::LimitMonitor;
 use super::lyapunov;
 use super::metrics::Metrics;
-use super::outcome::Event;
 use super::sigma::SigmaMonitor;
 use crate::control::subtask::theorem2::Theorem2Monitor;
 use crate::control::{Controller, TickOutput};

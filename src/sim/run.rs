@@ -7,12 +7,13 @@ use std::time::Instant;
 
 use nalgebra::{DVector, Vector3};
 
+use super::events::Event;
 use super::hardware::{HardwareInterface, HardwareMonitor, InterfaceCommand};
 use super::lyapunov;
 use super::measurement::Measurement;
 use super::metrics::{BetaTrue, MetricSample, MetricsBuilder, TrueStateSample};
 use super::monitors::{Monitor, TickSignals, TickView, monitors_for};
-use super::outcome::{Event, RunEnd, RunReport, evaluate};
+use super::outcome::{RunEnd, RunReport, evaluate};
 use super::tick_time::TickTimer;
 use crate::control::subtask::joint_limit_margin;
 use crate::control::subtask::theorem2::Theorem2Monitor;

@@ -32,6 +32,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, Rotation3, UnitQuaternion, Vector6};
 use serde::Serialize;
+use std::fmt;
 
 use super::gains::GammaByKind;
 use crate::control::Geometry;
@@ -408,5 +409,41 @@ fn by_kind(values: [f64; 5]) -> GammaByKind {
         inertia: values[2],
         viscous: values[3],
         armature: values[4],
+    }
+}
+
+impl fmt::Display for AutoGains {
+    /// The figures the gains were placed by, in one line (`tune` and the run's text).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "k1 = k2 = {:.4} 1/s; inner modes the task sees from {:.2} 1/s (λ_min of J M̂⁻¹K_r J⁺), \
+             fastest {:.2} 1/s (dt·λ_max(M̂⁻¹K_r) = {:.3}); trajectory {:.3} 1/s; adaptation up to \
+             {:.2} 1/s, viscous {:.3} 1/s",
+            self.k,
+            self.inner_slowest,
+            self.inner_fastest,
+            self.sampled_data_figure,
+            self.trajectory_rate,
+            self.adaptation_rate,
+            self.viscous_rate
+        )
+    }
+}
+
+impl AutoGains {
+    /// The gains themselves, in one line (`tune` prints them exactly).
+    pub fn gains_line(&self) -> String {
+        let kr: Vec<String> = self.kr.iter().map(|k| format!("{k:.4}")).collect();
+        let g = &self.gamma;
+        format!(
+            "kr = [{}]; Γ: mass {:.4}, first_moment {:.4}, inertia {:.4}, viscous {:.4}, armature {:.4}",
+            kr.join(", "),
+            g.mass,
+            g.first_moment,
+            g.inertia,
+            g.viscous,
+            g.armature
+        )
     }
 }
