@@ -214,17 +214,7 @@ fn roll_out(
             &nominal,
             &mut torque,
         );
-        for (j, joint) in joints.iter_mut().enumerate() {
-            let [lo, hi] = joint_limits[j];
-            let margin = (q[j] - lo).min(hi - q[j]);
-            if margin < joint.min_margin {
-                (joint.min_margin, joint.min_margin_at) = (margin, t);
-            }
-            let ratio = torque[j].abs() / torque_limits[j];
-            if ratio > joint.torque_ratio {
-                (joint.torque_ratio, joint.torque_ratio_at) = (ratio, t);
-            }
-        }
+        judge_joints(&mut joints, t, (&q, &torque), (joint_limits, torque_limits));
         for (angle, rate) in q.iter_mut().zip(qd.iter()) {
             *angle += rate * step;
         }
@@ -237,6 +227,27 @@ fn roll_out(
         min_sigma,
         min_sigma_at,
         max_lag,
+    }
+}
+
+/// Each joint's smallest margin to the plant's range and largest torque need so far, with this
+/// step's angles `q` and nominal torques at `t`.
+fn judge_joints(
+    joints: &mut [JointPreflight],
+    t: f64,
+    (q, torque): (&[f64], &[f64]),
+    (joint_limits, torque_limits): (&[[f64; 2]], &[f64]),
+) {
+    for (j, joint) in joints.iter_mut().enumerate() {
+        let [lo, hi] = joint_limits[j];
+        let margin = (q[j] - lo).min(hi - q[j]);
+        if margin < joint.min_margin {
+            (joint.min_margin, joint.min_margin_at) = (margin, t);
+        }
+        let ratio = torque[j].abs() / torque_limits[j];
+        if ratio > joint.torque_ratio {
+            (joint.torque_ratio, joint.torque_ratio_at) = (ratio, t);
+        }
     }
 }
 

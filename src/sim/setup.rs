@@ -313,26 +313,7 @@ fn mujoco_plant(
             DofArray::Damping,
         )?;
     }
-    let torque_limits = match &scenario.plant.torque_limits {
-        None => None,
-        Some(TorqueLimitSource::Urdf) => {
-            let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
-            if let Some(j) = efforts.iter().position(|e| !e.is_finite()) {
-                return Err(scenario
-                    .error_at(
-                        "plant.torque_limits",
-                        format!(
-                            "the URDF gives {} (#{}) no effort limit; give the limits in N·m",
-                            chain.joints()[j].name,
-                            j + 1
-                        ),
-                    )
-                    .into());
-            }
-            Some(efforts)
-        }
-        Some(TorqueLimitSource::Values(values)) => Some(each_joint("plant.torque_limits", values)?),
-    };
+    let torque_limits = torque_limits(scenario, chain)?;
     let options = PlantOptions {
         end_effector: scenario.plant.end_effector.clone(),
         actuators: scenario.plant.actuators,
@@ -353,6 +334,36 @@ fn mujoco_plant(
             .map_err(|e| scenario.error_at("plant.ctrl", e.to_string()))?;
     }
     Ok((plant, notes))
+}
+
+/// `[plant] torque_limits`: the URDF's efforts (each joint must give one) or the values given,
+/// for the arm actuators whose model gives none; `None` without the key.
+fn torque_limits(scenario: &Scenario, chain: &Chain) -> Result<Option<Vec<f64>>, SetupError> {
+    Ok(match &scenario.plant.torque_limits {
+        None => None,
+        Some(TorqueLimitSource::Urdf) => {
+            let efforts: Vec<f64> = chain.joints().iter().map(|j| j.effort_limit).collect();
+            if let Some(j) = efforts.iter().position(|e| !e.is_finite()) {
+                return Err(scenario
+                    .error_at(
+                        "plant.torque_limits",
+                        format!(
+                            "the URDF gives {} (#{}) no effort limit; give the limits in N·m",
+                            chain.joints()[j].name,
+                            j + 1
+                        ),
+                    )
+                    .into());
+            }
+            Some(efforts)
+        }
+        Some(TorqueLimitSource::Values(values)) => Some(per_joint(
+            scenario,
+            chain.dof(),
+            "plant.torque_limits",
+            values,
+        )?),
+    })
 }
 
 /// At most one measurement disturbance (the scenario loader checks), with its bias per joint.
