@@ -67,7 +67,39 @@ struct Signals {
 }
 
 impl TrackingController {
-    /// A controller starting from φ̂(0) = `phi0`; `adapt = false` freezes φ̂.
+    /// A controller starting from φ̂(0) = `phi0`; `adapt = false` freezes φ̂. One tick of it, from
+    /// the URDF alone, at rest on the pose it is asked to hold:
+    ///
+    /// ```
+    /// use mjharness::control::{Controller, Gains, LambdaConvention, TrackingController, UdDotMethod};
+    /// use mjharness::nalgebra::{DVector, Vector3};
+    /// use mjharness::robot::chain_from_urdf_str;
+    /// use mjharness::trajectory::{OrientationMotion, PositionMotion, Segment, Trajectory};
+    ///
+    /// let urdf = include_str!("../../../models/panda.urdf");
+    /// let chain = chain_from_urdf_str("panda.urdf", urdf, Some("flange")).unwrap();
+    /// let q = [0.0, -0.2, 0.0, -2.2, 0.0, 2.0, 0.8];
+    /// let at = chain.kinematics(&q);
+    /// let hold = Trajectory::new(vec![Segment {
+    ///     duration: 1.0,
+    ///     position: PositionMotion::Hold { point: at.tip_position },
+    ///     orientation: OrientationMotion::Hold { rotation: at.tip_rotation },
+    /// }]);
+    /// let gains = Gains {
+    ///     k1: Vector3::repeat(10.0),
+    ///     k2: Vector3::repeat(10.0),
+    ///     kr: DVector::from_element(7, 40.0),
+    ///     gamma: DVector::from_element(chain.parameter_count(), 1.0),
+    /// };
+    /// let phi0 = chain.nominal_parameters();
+    /// let mut law = TrackingController::new(
+    ///     chain, gains, LambdaConvention::Corrected, UdDotMethod::Exact, false, phi0.clone(),
+    /// );
+    /// // At rest on the pose, with the nominal model, τ is the nominal gravity torque.
+    /// let gravity = law.chain().gravity_torque(&q, &phi0);
+    /// let output = law.tick(0.0, &q, &[0.0; 7], &hold.sample(0.0), 1e-3).unwrap();
+    /// assert!((&output.torque - gravity).amax() < 1e-9);
+    /// ```
     pub fn new(
         chain: Chain,
         gains: Gains,

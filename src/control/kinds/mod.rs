@@ -5,16 +5,68 @@
 //! as a user's are, and nothing in `sim/`, `cli/` or `scenario/` names one.
 //!
 //! A user's kind is usually a serde config type and a constructor, made a kind by
-//! [`controller_kind`]:
+//! [`controller_kind`] and registered in one line. Here a joint-space PD with gravity
+//! compensation from the URDF's nominal model, τ = K_d(0 − θ̇) + Ĝ(θ), with its one key:
 //!
-//! ```ignore
+//! ```
+//! use mjharness::config::ScenarioError;
+//! use mjharness::control::kinds::{ControllerContext, controller_kind};
+//! use mjharness::control::{ControlError, Controller, SubTask, TickOutput};
+//! use mjharness::robot::Chain;
+//! use mjharness::trajectory::DesiredState;
+//!
+//! /// `[controller.gains]` of the kind: its damping, N·m·s/rad.
 //! #[derive(Debug, serde::Deserialize)]
 //! #[serde(deny_unknown_fields)]
-//! struct MyConfig { gain: f64 }
+//! struct Damping {
+//!     kd: f64,
+//! }
 //!
-//! let kind = controller_kind("mine", |config: &MyConfig, context: ControllerContext<'_>| {
-//!     Ok(MyController::new(context.chain, config.gain))
-//! });
+//! struct GravityDamping {
+//!     chain: Chain,
+//!     kd: f64,
+//!     output: TickOutput,
+//! }
+//!
+//! impl Controller for GravityDamping {
+//!     fn kind(&self) -> &'static str {
+//!         "gravity-damping"
+//!     }
+//!     fn chain(&self) -> &Chain {
+//!         &self.chain
+//!     }
+//!     fn sub_task(&self) -> Option<&SubTask> {
+//!         None
+//!     }
+//!     fn tick(
+//!         &mut self,
+//!         _t: f64,
+//!         q: &[f64],
+//!         qd: &[f64],
+//!         _desired: &DesiredState,
+//!         _dt: f64,
+//!     ) -> Result<&TickOutput, ControlError> {
+//!         let gravity = self.chain.gravity_torque(q, &self.chain.nominal_parameters());
+//!         for (j, tau) in self.output.torque.iter_mut().enumerate() {
+//!             *tau = gravity[j] - self.kd * qd[j];
+//!         }
+//!         Ok(&self.output)
+//!     }
+//!     fn last_output(&self) -> &TickOutput {
+//!         &self.output
+//!     }
+//! }
+//!
+//! let kind = controller_kind(
+//!     "gravity-damping",
+//!     |gains: &Damping, context: ControllerContext<'_>| -> Result<_, ScenarioError> {
+//!         let n = context.chain.dof();
+//!         Ok(GravityDamping { chain: context.chain, kd: gains.kd, output: TickOutput::zeros(n) })
+//!     },
+//! );
+//! let registry = mjharness::registry::Registry::builtin().with_controller(kind);
+//! assert!(registry.controller("gravity-damping").is_some());
+//! // A user's binary hands it to the command line: mjharness::cli::main_with(registry)
 //! ```
 
 pub mod adaptive;

@@ -6,6 +6,46 @@
 //! A law is a [`FrictionKind`]: `[plant.friction] law = "…"` names it, and it checks its own keys
 //! of the table into a [`FrictionModel`]. The built-in ones, one file each ([`gaz`],
 //! [`stribeck`]), are registered in [`crate::registry::Registry::builtin`] as a user's would be.
+//!
+//! A law of your own implements [`FrictionModel`] (and a [`FrictionKind`] for its keys, to be
+//! registered); the plant then feels −τ_f(θ̇) at each joint:
+//!
+//! ```
+//! use std::sync::Arc;
+//! use mjharness::plant::friction::{FrictionLaw, FrictionModel};
+//!
+//! /// Coulomb friction smoothed over `width` rad/s: τ_f = F_c tanh(v / width).
+//! #[derive(Debug)]
+//! struct SmoothCoulomb {
+//!     level: Vec<f64>,
+//!     width: f64,
+//! }
+//!
+//! impl FrictionModel for SmoothCoulomb {
+//!     fn torque(&self, j: usize, v: f64) -> f64 {
+//!         self.level[j] * (v / self.width).tanh()
+//!     }
+//!     fn scaled(&self, factor: f64) -> Arc<dyn FrictionModel> {
+//!         let level = self.level.iter().map(|f| f * factor).collect();
+//!         Arc::new(SmoothCoulomb { level, width: self.width })
+//!     }
+//!     fn with_level_factors(&self, factors: &[f64]) -> Arc<dyn FrictionModel> {
+//!         let level = self.level.iter().zip(factors).map(|(f, k)| f * k).collect();
+//!         Arc::new(SmoothCoulomb { level, width: self.width })
+//!     }
+//!     fn check_size(&self, n: usize) -> Result<(), String> {
+//!         match self.level.len() == n {
+//!             true => Ok(()),
+//!             false => Err(format!("level has {} entries for {n} joints", self.level.len())),
+//!         }
+//!     }
+//! }
+//!
+//! let law = FrictionLaw::new(SmoothCoulomb { level: vec![0.5; 7], width: 0.01 });
+//! assert!(law.check_size(7).is_ok());
+//! // Opposes the motion, saturating at the level; twice as strong scaled by 2.
+//! assert!((law.scaled(2.0).torque(0, 1.0) - 1.0).abs() < 1e-12);
+//! ```
 
 pub mod gaz;
 pub mod stribeck;
