@@ -491,7 +491,6 @@ impl<'a> Checker<'a> {
                 damping: self.per_joint("plant.damping", &raw.damping)?,
                 frictionloss: self.per_joint("plant.frictionloss", &raw.frictionloss)?,
                 armature: self.per_joint("plant.armature", &raw.armature)?,
-                exact_damping: false,
             },
         })
     }

@@ -39,11 +39,6 @@ pub struct PlantOverrides {
     pub damping: Option<Vec<f64>>,
     pub frictionloss: Option<Vec<f64>>,
     pub armature: Option<Vec<f64>>,
-    /// Whether `damping` holds as given after a campaign sample's draws (a counterfactual's:
-    /// the URDF's damping exactly), instead of being scaled by a `damping_scale` draw as a
-    /// scenario's `[plant] damping` is. No scenario key sets it.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub exact_damping: bool,
 }
 
 #[derive(Debug, Clone)]

@@ -20,9 +20,10 @@
 use std::sync::atomic::AtomicBool;
 
 use super::run::Run;
+use super::sample::damping_scale::DampingScale;
 use crate::mujoco::MujocoPlant;
 use crate::robot::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
-use crate::scenario::{Disturbance, Scenario};
+use crate::scenario::{Disturbance, RandomizedQuantity, Scenario};
 
 pub use super::outcome::Attribution;
 
@@ -93,8 +94,11 @@ impl Counterfactuals {
                 "the viscous damping the URDF lacks (the plant's set to the URDF's)",
                 &|s| {
                     s.plant.overrides.damping = Some(urdf_viscous.clone());
-                    // A sample's damping_scale draw must not scale it back.
-                    s.plant.overrides.exact_damping = true;
+                    // A campaign sample's damping_scale draw must not scale it back. Each
+                    // quantity draws from its own stream, so the sample's other draws stay.
+                    if let Some(r) = s.randomize.as_mut() {
+                        r.quantities.retain(|(q, _)| q.key() != DampingScale.key());
+                    }
                 },
             );
         }

@@ -10,7 +10,7 @@ use super::sample::{SampleParameters, perturb_model, perturb_scenario};
 use crate::control::kinds::{ControllerContext, per_joint};
 use crate::control::{Controller, PoseErrorTracker};
 use crate::models::{ModelSource, PANDA_URDF};
-use crate::mujoco::{Arm, EndEffector, EndEffectorName, Model, MujocoPlant, PlantOptions};
+use crate::mujoco::{Arm, EndEffector, EndEffectorName, MujocoPlant, PlantOptions};
 use crate::plant::{Plant, SaturatedJoints};
 use crate::robot::{Chain, RobotModelError};
 use crate::scenario::{Disturbance, Scenario, ScenarioError, TorqueLimitSource, TrajectoryOrigin};
@@ -269,7 +269,15 @@ fn mujoco_plant(
         model.set_timestep(timestep);
     }
     let overrides = &scenario.plant.overrides;
-    let apply = |model: &mut Model, key: &str, values: &Option<Vec<f64>>, target| {
+    for (key, values, target) in [
+        ("plant.damping", &overrides.damping, DofArray::Damping),
+        (
+            "plant.frictionloss",
+            &overrides.frictionloss,
+            DofArray::Frictionloss,
+        ),
+        ("plant.armature", &overrides.armature, DofArray::Armature),
+    ] {
         if let Some(v) = values {
             let values = each_joint(key, v)?;
             let all = match target {
@@ -281,23 +289,6 @@ fn mujoco_plant(
                 all[dof] = x;
             }
         }
-        Ok::<(), ScenarioError>(())
-    };
-    let damping_before = (!overrides.exact_damping).then_some(&overrides.damping);
-    for (key, values, target) in [
-        (
-            "plant.damping",
-            damping_before.unwrap_or(&None),
-            DofArray::Damping,
-        ),
-        (
-            "plant.frictionloss",
-            &overrides.frictionloss,
-            DofArray::Frictionloss,
-        ),
-        ("plant.armature", &overrides.armature, DofArray::Armature),
-    ] {
-        apply(&mut model, key, values, target)?;
     }
     let inertias_changed = match sample {
         Some((randomization, k)) => {
@@ -305,14 +296,6 @@ fn mujoco_plant(
         }
         None => false,
     };
-    if overrides.exact_damping {
-        apply(
-            &mut model,
-            "plant.damping",
-            &overrides.damping,
-            DofArray::Damping,
-        )?;
-    }
     let torque_limits = torque_limits(scenario, chain)?;
     let options = PlantOptions {
         end_effector: scenario.plant.end_effector.clone(),
