@@ -354,7 +354,7 @@ fn inertia_times<T: RealField + Copy>(p: &[f64], x: &Motion<T>) -> Force<T> {
 
 /// One body's Slotine–Li force I a_r + B(I, v) v_r with B the Echeandia–Wensing factorisation:
 /// I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)].
-fn body_force<T: RealField + Copy>(
+pub(super) fn body_force<T: RealField + Copy>(
     p: &[f64],
     velocity: &Motion<T>,
     reference_velocity: &Motion<T>,

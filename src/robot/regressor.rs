@@ -11,6 +11,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::chain::Chain;
+use super::dynamics::body_force;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT, VISCOUS};
 use super::spatial::{Force, Motion};
 use super::{PerJoint, per_joint};
@@ -73,12 +74,16 @@ impl Chain {
 
 impl Chain {
     /// Y φ and Yᵀ r together, without forming Y (Niemeyer & Slotine, "Performance in adaptive
-    /// manipulator control", IJRR 1991), in O(n): one forward pass gives each body's 6×10 block
-    /// K_i; then
+    /// manipulator control", IJRR 1991), in O(n): one forward pass gives each body's motion; then
     /// * Y φ by the backward force recursion f_i = K_i φ_i + X_{i+1}ᵀ f_{i+1}, τ_i = S_iᵀ f_i
-    ///   (plus F_d θ̇_i and I_a a_i), and
+    ///   (plus F_d θ̇_i and I_a a_i), with K_i φ_i the body's Slotine–Li force evaluated directly,
+    ///   and
     /// * Yᵀ r block by block: z_i = X_i z_{i−1} + r_i S_i, the motion of all joints up to i weighted
-    ///   by r in body i's coordinates, gives (Yᵀr)_i = K_iᵀ z_i (plus θ̇_i r_i and a_i r_i).
+    ///   by r in body i's coordinates, gives (Yᵀr)_i = K_iᵀ z_i (plus θ̇_i r_i and a_i r_i), in
+    ///   closed form (`body_regressor_transpose_times`).
+    ///
+    /// Neither forms the 6×10 blocks K_i: only [`Chain::regressor`] does, so the test that the two
+    /// agree compares independent evaluations.
     ///
     /// `torque` and `ytr` are overwritten (n and 12n entries). The adaptive law's tick uses this;
     /// [`Chain::regressor`] stays for `inspect` and the tests, which check the two agree.
@@ -131,22 +136,24 @@ impl Chain {
                 },
                 r[i],
             );
-            let block = body_regressor(
+            let params = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let out = &mut ytr.as_mut_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            body_regressor_transpose_times(
+                &link.velocity,
+                &link.reference_velocity,
+                &link.reference_acceleration,
+                &z,
+                &mut out[..VISCOUS],
+            );
+            out[VISCOUS] = qd[i] * r[i];
+            out[ARMATURE] = a[i] * r[i];
+            // K_i φ_i is the body's Slotine–Li force itself.
+            own[i] = body_force(
+                params,
                 &link.velocity,
                 &link.reference_velocity,
                 &link.reference_acceleration,
             );
-            let params = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
-            let out = &mut ytr.as_mut_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
-            let mut force = Force::zero();
-            for (k, column) in block.iter().enumerate() {
-                out[k] = z.angular.dot(&column.moment) + z.linear.dot(&column.force);
-                force.moment += column.moment * params[k];
-                force.force += column.force * params[k];
-            }
-            out[VISCOUS] = qd[i] * r[i];
-            out[ARMATURE] = a[i] * r[i];
-            own[i] = force;
         }
         let mut carried = Force::zero();
         for i in (0..n).rev() {
@@ -158,6 +165,50 @@ impl Chain {
             carried = total.in_parent_frame(&links[i].rotation, &links[i].origin);
         }
     }
+}
+
+/// K_iᵀz into `out` (10 entries) without forming K_i ([`body_regressor`]'s columns dotted with
+/// z = [z_ω; z_u], in closed form). With α, β as there, a·(b × c) = b·(c × a) and aᵀS b summed
+/// over the symmetric basis:
+/// * mass: z_u·β;
+/// * first moment, the three entries of β × z_ω + z_u × α_ω + ½(z_u·ω_r)ω + ½(z_u·ω)ω_r
+///   − (ω·ω_r)z_u;
+/// * rotational inertia: the basis tensors' aᵀS b for the pairs (z_ω, α_ω), (½ z_ω × ω, ω_r)
+///   and (½ z_ω × ω_r, ω), summed.
+fn body_regressor_transpose_times(
+    velocity: &Motion<f64>,
+    reference_velocity: &Motion<f64>,
+    reference_acceleration: &Motion<f64>,
+    z: &Motion<f64>,
+    out: &mut [f64],
+) {
+    let (w, u) = (velocity.angular, velocity.linear);
+    let (wr, ur) = (reference_velocity.angular, reference_velocity.linear);
+    let alpha = reference_acceleration.add_scaled(&velocity.cross_motion(reference_velocity), -0.5);
+    let beta = alpha.linear + (w.cross(&ur) + wr.cross(&u)) * 0.5;
+    let (zw, zu) = (z.angular, z.linear);
+    out[0] = zu.dot(&beta);
+    let first_moment = beta.cross(&zw)
+        + zu.cross(&alpha.angular)
+        + w * (0.5 * zu.dot(&wr))
+        + wr * (0.5 * zu.dot(&w))
+        - zu * w.dot(&wr);
+    out[1..4].copy_from_slice(first_moment.as_slice());
+    let pairs = [
+        (zw, alpha.angular),
+        (zw.cross(&w) * 0.5, wr),
+        (zw.cross(&wr) * 0.5, w),
+    ];
+    let mut rotational = [0.0; 6];
+    for (a, b) in &pairs {
+        rotational[0] += a.x * b.x;
+        rotational[1] += a.y * b.y;
+        rotational[2] += a.z * b.z;
+        rotational[3] += a.x * b.y + a.y * b.x;
+        rotational[4] += a.x * b.z + a.z * b.x;
+        rotational[5] += a.y * b.z + a.z * b.y;
+    }
+    out[4..10].copy_from_slice(&rotational);
 }
 
 /// K with K φ_i = I(a_r − ½ v × v_r) + ½[v ×* (I v_r) + v_r ×* (I v)], column by column in closed

@@ -40,9 +40,11 @@ impl SigmaMonitor {
     /// threshold.
     pub fn observe(&mut self, jacobian: &Jacobian<f64>, exact: bool) -> f64 {
         if !exact && let Some(anchor) = &self.anchor {
+            // Both column-major and contiguous: slices, not the matrices' strided iterators.
             let distance = anchor
+                .as_slice()
                 .iter()
-                .zip(jacobian.iter())
+                .zip(jacobian.as_slice())
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
