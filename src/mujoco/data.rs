@@ -267,6 +267,28 @@ impl Data {
         Ok(())
     }
 
+    /// M x into `out` by MuJoCo's own sparse mass matrix (`mj_mulM`; nv entries each), when
+    /// [`Data::begin_step`] has run `mj_step1` at the current state and so left `qM` current;
+    /// `false` (and `out` untouched) otherwise. Allocates nothing.
+    pub fn mass_matrix_times(&self, x: &[f64], out: &mut [f64]) -> bool {
+        let nv = self.model.nv();
+        assert!(x.len() == nv && out.len() == nv, "M x needs nv entries");
+        if self.begun_step.is_none() {
+            return false;
+        }
+        // SAFETY: both slices have nv entries; `qM` was computed by `mj_step1` at this state
+        // (`begun_step` is cleared by every change of the state or the model).
+        unsafe {
+            ffi::mj_mulM(
+                self.model.as_ptr(),
+                self.raw.as_ptr(),
+                out.as_mut_ptr(),
+                x.as_ptr(),
+            )
+        };
+        true
+    }
+
     /// `mj_forward`: positions to accelerations, without integrating.
     pub fn forward(&mut self) -> Result<(), MujocoError> {
         self.call("mj_forward", ffi::mj_forward)

@@ -55,6 +55,9 @@ pub struct MujocoPlant {
     /// The arm's joint angles and velocities, gathered from `qpos`/`qvel` after every change.
     positions: Vec<f64>,
     velocities: Vec<f64>,
+    /// x over all nv dofs and M x, for [`Plant::kinetic_energy`] without allocating.
+    dof_rates: Vec<f64>,
+    mass_times_rates: Vec<f64>,
 }
 
 impl MujocoPlant {
@@ -102,7 +105,7 @@ impl MujocoPlant {
         data.forward()?;
         check_no_coupling(&model, &data, &arm, &layout.actuator_of_joint)
             .map_err(|reason| unsupported(&model, reason))?;
-        let n = arm.dof();
+        let (n, nv) = (arm.dof(), model.nv());
         let joint_limits = arm
             .joints
             .iter()
@@ -121,6 +124,8 @@ impl MujocoPlant {
             torque_limits: layout.torque_limits,
             positions: vec![0.0; n],
             velocities: vec![0.0; n],
+            dof_rates: vec![0.0; nv],
+            mass_times_rates: vec![0.0; nv],
         };
         plant.gather_state();
         Ok(plant)
@@ -445,6 +450,29 @@ impl Plant for MujocoPlant {
     fn true_arm(&mut self) -> Result<TrueArm, PlantError> {
         let time = self.data.time();
         super::truth::true_arm(self).map_err(|e| engine_error(e, time))
+    }
+
+    /// ½xᵀMx by MuJoCo's own `qM`, which the first half of the pending step computed at this
+    /// state ([`Data::mass_matrix_times`]): x on the arm's dofs, zero on every other dof.
+    fn kinetic_energy(&mut self, x: &[f64]) -> Option<f64> {
+        self.dof_rates.fill(0.0);
+        for (&dof, &rate) in self.arm.dofs.iter().zip(x) {
+            self.dof_rates[dof] = rate;
+        }
+        if !self
+            .data
+            .mass_matrix_times(&self.dof_rates, &mut self.mass_times_rates)
+        {
+            return None;
+        }
+        let twice: f64 = self
+            .arm
+            .dofs
+            .iter()
+            .zip(x)
+            .map(|(&dof, &rate)| rate * self.mass_times_rates[dof])
+            .sum();
+        Some(0.5 * twice)
     }
 
     fn link_count(&self) -> usize {

@@ -169,6 +169,15 @@ pub trait Plant: std::any::Any {
     /// the scenario's friction laws. The default adds nothing.
     fn add_actuator_friction(&self, _out: &mut [f64]) {}
 
+    /// ½xᵀM(θ)x for arm joint rates x (one per joint) by the plant's own mass matrix at the
+    /// current state θ, when the plant has that matrix at hand without another pass of its
+    /// dynamics (MuJoCo's, after the first half of a step has run at θ); `None` otherwise. The
+    /// Lyapunov probe uses it, and falls back to the controller's kinematics with the plant's
+    /// true φ. The default: `None`.
+    fn kinetic_energy(&mut self, _x: &[f64]) -> Option<f64> {
+        None
+    }
+
     /// How many links a [`ParameterChange`] addresses: the bodies with mass an arm joint moves.
     /// The default, 0, is a plant whose links a campaign cannot change.
     fn link_count(&self) -> usize {

@@ -8,16 +8,19 @@ use crate::control::LyapunovTerms;
 use crate::robot::Chain;
 
 /// V = ½e_pᵀe_p + (1 − e₀)² + e_vᵀe_v + ½rᵀMr + ½φ̃ᵀΓ⁻¹φ̃ at θ = `q`: the law's plant-free
-/// terms completed with the plant's true M (by `chain`'s kinematics with the true φ) and φ,
-/// which only the harness knows (the proof of Theorem 1).
+/// terms completed with the plant's true M and φ, which only the harness knows (the proof of
+/// Theorem 1). ½rᵀMr is `true_kinetic_energy` when the plant gave it from its own M at θ;
+/// otherwise `chain`'s kinematics with the true φ compute it (the kinetic energy at joint
+/// velocity r: one forward pass, no M). `tests/it/lyapunov.rs` checks that the two agree.
 pub(super) fn complete(
     chain: &Chain,
     true_phi: &DVector<f64>,
     q: &[f64],
     terms: &LyapunovTerms<'_>,
+    true_kinetic_energy: Option<f64>,
 ) -> f64 {
-    // ½rᵀMr is the kinetic energy at joint velocity r: one forward pass, no M.
-    let kinetic = chain.kinetic_energy(q, terms.r.as_slice(), true_phi);
+    let kinetic = true_kinetic_energy
+        .unwrap_or_else(|| chain.kinetic_energy(q, terms.r.as_slice(), true_phi));
     let estimation: f64 = true_phi
         .as_slice()
         .iter()

@@ -26,6 +26,11 @@ pub(super) struct TickView<'a> {
     pub controller: &'a dyn Controller,
     /// The plant's true φ (the Lyapunov probe's only knowledge of the plant's parameters).
     pub true_phi: &'a DVector<f64>,
+    /// ½rᵀMr for the law's r by the plant's own M at θ ([`Plant::kinetic_energy`]), when the
+    /// plant has it at hand.
+    ///
+    /// [`Plant::kinetic_energy`]: crate::plant::Plant::kinetic_energy
+    pub true_kinetic_energy: Option<f64>,
 }
 
 /// What monitors derive from a tick, for the later monitors, the metrics and the observers.
@@ -215,7 +220,13 @@ struct LyapunovProbe;
 impl Monitor for LyapunovProbe {
     fn observe(&mut self, tick: &TickView<'_>, _: &mut Vec<Event>, signals: &mut TickSignals) {
         signals.lyapunov = tick.controller.lyapunov_terms().map(|terms| {
-            lyapunov::complete(tick.controller.chain(), tick.true_phi, tick.q, &terms)
+            lyapunov::complete(
+                tick.controller.chain(),
+                tick.true_phi,
+                tick.q,
+                &terms,
+                tick.true_kinetic_energy,
+            )
         });
     }
 }

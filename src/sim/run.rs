@@ -212,6 +212,7 @@ impl Run {
                     r: &state.r,
                     ..terms
                 },
+                None,
             )),
             _ => None,
         };
@@ -492,6 +493,11 @@ impl Run {
         let out = self.controller.last_output();
         // The events so far are the trajectory's jumps: V's change there is not an increase.
         let trajectory_jump = !state.events.is_empty();
+        // ½rᵀMr by the plant's own M at the true θ, where the plant has it at hand.
+        let true_kinetic_energy = self
+            .controller
+            .lyapunov_terms()
+            .and_then(|terms| self.plant.kinetic_energy(terms.r.as_slice()));
         let view = TickView {
             time: t,
             q: &state.q,
@@ -501,6 +507,7 @@ impl Run {
             output: out,
             controller: self.controller.as_ref(),
             true_phi: &self.true_phi,
+            true_kinetic_energy,
         };
         let mut signals = TickSignals::default();
         for monitor in &mut state.monitors {

@@ -89,3 +89,50 @@ fn a_frictionless_rk4_free_swing_conserves_energy() {
         "drift {worst} J against a peak kinetic {peak_kinetic} J"
     );
 }
+
+/// The Lyapunov probe's ½rᵀMr from MuJoCo's own mass matrix (`Plant::kinetic_energy`, after
+/// the first half of a step) equals the kinetic energy by the URDF chain with the plant's true
+/// φ, armature included, on random states and after a payload is welded on. Before the step's
+/// first half has run at a state, the plant offers none (its `qM` would be another state's).
+#[test]
+fn the_plants_kinetic_energy_from_its_own_mass_matrix_is_the_chains_with_the_true_parameters() {
+    use mjharness::plant::Payload;
+    use nalgebra::Vector3;
+    let chain = crate::common::panda_chain();
+    let mut plant = MujocoPlant::new(panda_model()).expect("panda");
+    let mut rng = Lcg::new(41);
+    let compare = |plant: &mut MujocoPlant, rng: &mut Lcg| {
+        let q = random_configuration(plant.model(), rng);
+        let qd: Vec<f64> = (0..7).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let x: Vec<f64> = (0..7).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let phi = plant.true_parameters(&chain).expect("true φ");
+        plant.set_state(&q, &qd).expect("state");
+        assert_eq!(
+            plant.kinetic_energy(&x),
+            None,
+            "qM is not yet of this state"
+        );
+        plant.end_effector_pose().expect("first half of the step");
+        let ours = plant.kinetic_energy(&x).expect("qM of this state");
+        let chains = chain.kinetic_energy(&q, &x, &phi);
+        assert!(
+            (ours - chains).abs() <= 1e-10 * chains.abs(),
+            "MuJoCo's ½xᵀMx {ours} against the chain's {chains}"
+        );
+    };
+    for _ in 0..100 {
+        compare(&mut plant, &mut rng);
+    }
+    plant.end_effector_pose().expect("first half of the step");
+    plant
+        .attach_payload(&Payload {
+            mass: 2.5,
+            com: Vector3::new(0.01, -0.02, 0.05),
+            inertia: Vector3::new(0.01, 0.02, 0.015),
+        })
+        .expect("payload");
+    assert_eq!(plant.kinetic_energy(&[1.0; 7]), None, "the model changed");
+    for _ in 0..100 {
+        compare(&mut plant, &mut rng);
+    }
+}
