@@ -16,7 +16,7 @@ pub struct Geometry {
     pub pinv: PseudoInverse<f64>,
     pub projector: DMatrix<f64>,
     pub j_dot: Jacobian<f64>,
-    /// (J⁺)ᵀ while it is solved for.
+    /// (J⁺)ᵀ, as [`pseudo_inverse_into`] leaves it: its columns are J⁺'s rows, contiguous.
     scratch: Jacobian<f64>,
 }
 
@@ -44,7 +44,7 @@ impl Geometry {
     pub fn update(&mut self, chain: &Chain, q: &[f64], qd: &[f64]) -> Result<(), SingularJacobian> {
         chain.kinematics_into(q, &mut self.kin);
         pseudo_inverse_into(&self.kin.jacobian, &mut self.pinv, &mut self.scratch)?;
-        null_space_projector_into(&self.kin.jacobian, &self.pinv, &mut self.projector);
+        null_space_projector_into(&self.kin.jacobian, &self.scratch, &mut self.projector);
         self.kin.jacobian_derivative_into(qd, &mut self.j_dot);
         Ok(())
     }

@@ -39,8 +39,8 @@ pub fn pseudo_inverse<T: RealField + Copy>(
     Ok(pinv)
 }
 
-/// [`pseudo_inverse`] into `out` (n×6), with `scratch` (6×n) for (J⁺)ᵀ: no allocation once
-/// both have their shapes. `out` is unspecified on error.
+/// [`pseudo_inverse`] into `out` (n×6), with `scratch` (6×n) for (J⁺)ᵀ, which it holds on
+/// success: no allocation once both have their shapes. Both are unspecified on error.
 pub fn pseudo_inverse_into<T: RealField + Copy>(
     j: &Jacobian<T>,
     out: &mut PseudoInverse<T>,
@@ -67,8 +67,9 @@ pub fn pseudo_inverse_into<T: RealField + Copy>(
     }
     scratch.transpose_to(out);
     // J J⁺ − I, as a sum of outer products (a dynamic-size matrix product would allocate).
+    // J⁺'s row k is column k of (J⁺)ᵀ, left in `scratch`: contiguous, unlike `out`'s rows.
     let residual = (0..j.ncols()).fold(-Matrix6::identity(), |acc, k| {
-        acc + j.column(k) * out.row(k)
+        acc + j.fixed_view::<6, 1>(0, k) * scratch.fixed_view::<6, 1>(0, k).transpose()
     });
     let tolerance = T::from_subset(&RIGHT_INVERSE_TOLERANCE);
     if !residual.iter().all(|x| x.abs() <= tolerance) {
@@ -84,25 +85,35 @@ pub fn null_space_projector<T: RealField + Copy>(
 ) -> DMatrix<T> {
     let n = j.ncols();
     let mut out = DMatrix::zeros(n, n);
-    null_space_projector_into(j, j_pinv, &mut out);
+    null_space_projector_into(j, &j_pinv.transpose(), &mut out);
     out
 }
 
-/// [`null_space_projector`] into an n×n matrix.
+/// [`null_space_projector`] into an n×n matrix (resized if needed) from (J⁺)ᵀ = (JJᵀ)⁻¹J, as
+/// [`pseudo_inverse_into`] leaves it in its scratch: entry (r, c) is δ_rc − J_rᵀ(JJᵀ)⁻¹J_c, the
+/// dot product of two contiguous 6-vectors, symmetric in r and c, so each pair is formed once
+/// and N is exactly symmetric. Allocates nothing once `out` has its shape.
 pub fn null_space_projector_into<T: RealField + Copy>(
     j: &Jacobian<T>,
-    j_pinv: &PseudoInverse<T>,
+    j_pinv_transposed: &Jacobian<T>,
     out: &mut DMatrix<T>,
 ) {
     let n = j.ncols();
     if out.shape() != (n, n) {
         *out = DMatrix::zeros(n, n);
     }
+    let (jacobian, x) = (j.as_slice(), j_pinv_transposed.as_slice());
+    let entries = out.as_mut_slice();
     for c in 0..n {
-        let column = j.column(c);
-        for r in 0..n {
-            let product = j_pinv.row(r).transpose().dot(&column);
-            out[(r, c)] = if r == c { T::one() } else { T::zero() } - product;
+        let column = &jacobian[6 * c..6 * c + 6];
+        for r in 0..=c {
+            let product = x[6 * r..6 * r + 6]
+                .iter()
+                .zip(column)
+                .fold(T::zero(), |acc, (&a, &b)| acc + a * b);
+            let value = if r == c { T::one() } else { T::zero() } - product;
+            entries[c * n + r] = value;
+            entries[r * n + c] = value;
         }
     }
 }

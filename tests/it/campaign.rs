@@ -870,8 +870,10 @@ fn record_failures_keeps_only_the_failing_worst_samples_recordings() {
 }
 
 /// The six quantities that change the plant's own parameters, through `Plant::perturb` since the
-/// quantities act on any plant: on MuJoCo they give the numbers they gave as direct edits of the
-/// compiled model (main 362a903, on each engine CI tests), to the bit.
+/// quantities act on any plant: on MuJoCo they give the true φ they gave as direct edits of the
+/// compiled model (main 362a903, on each engine CI tests) to the bit, and the run's numbers to
+/// 1e-9 relative, the golden test's bound (to the bit until issue 36 reorganised the tick's
+/// arithmetic, which moves the last bits).
 #[test]
 fn the_plant_quantities_through_the_plant_trait_give_the_former_numbers() {
     let text = mjharness::scenario::DEFAULT_SCENARIO.replace(
@@ -922,6 +924,19 @@ fn the_plant_quantities_through_the_plant_trait_give_the_former_numbers() {
             ],
         ),
     };
-    assert_eq!(report.metrics.position_error.rms.to_bits(), rms.to_bits());
-    assert_eq!(report.final_q, final_q);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    assert!(
+        close(report.metrics.position_error.rms, rms),
+        "rms {} against {rms}",
+        report.metrics.position_error.rms
+    );
+    assert!(
+        report
+            .final_q
+            .iter()
+            .zip(&final_q)
+            .all(|(&a, &b)| close(a, b)),
+        "final θ {:?} against {final_q:?}",
+        report.final_q
+    );
 }

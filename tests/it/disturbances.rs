@@ -180,23 +180,29 @@ fn run_with_kinds(disturbance: &str, registry: &Registry) -> RunReport {
 
 /// The numbers one `kind = "measurement"` table (noise, bias and delay together) gave before the
 /// measurement disturbances became three kinds (main 362a903, on each engine CI tests): the kinds
-/// apart, listed bias, noise, delay, must give them to the bit.
+/// apart, listed bias, noise, delay, must give them to 1e-9 relative, the golden test's bound.
+/// (They gave them to the bit until issue 36 reorganised the tick's arithmetic, which moves the
+/// last bits.)
 #[test]
 fn the_measurement_kinds_apart_give_the_numbers_of_the_former_combined_table() {
-    let bits = |r: &RunReport| {
-        (
-            r.metrics.position_error.rms.to_bits(),
-            r.metrics.controller_position_error.window_max.to_bits(),
+    let figures = |r: &RunReport| {
+        [
+            r.metrics.position_error.rms,
+            r.metrics.controller_position_error.window_max,
             r.metrics
                 .lyapunov_true_state
-                .map(|l| l.final_value.to_bits()),
-        )
+                .map_or(f64::NAN, |l| l.final_value),
+        ]
+    };
+    let agree = |now: [f64; 3], former: [f64; 3]| {
+        now.iter()
+            .zip(&former)
+            .all(|(a, b)| (a - b).abs() <= 1e-9 * b.abs())
     };
     let (noise_and_delay, _) = run_with(
         "[[disturbance]]\nkind = \"measurement-noise\"\nq = 1e-4\nqd = 1e-2\nseed = 7\n\n\
          [[disturbance]]\nkind = \"measurement-delay\"\nticks = 2",
     );
-    let former = |x: [f64; 3]| (x[0].to_bits(), x[1].to_bits(), Some(x[2].to_bits()));
     let (noise_delay_before, bias_noise_before) = match crate::common::engine_major() {
         2 => (
             [
@@ -223,17 +229,20 @@ fn the_measurement_kinds_apart_give_the_numbers_of_the_former_combined_table() {
             ],
         ),
     };
-    assert_eq!(
-        bits(&noise_and_delay),
-        former(noise_delay_before),
-        "{:?}",
-        noise_and_delay.metrics.position_error
+    assert!(
+        agree(figures(&noise_and_delay), noise_delay_before),
+        "{:?} against {noise_delay_before:?}",
+        figures(&noise_and_delay)
     );
     let (bias_and_noise, _) = run_with(
         "[[disturbance]]\nkind = \"measurement-bias\"\nq = [0.0, 0.005, 0.0, 0.0, 0.0, 0.0, 0.0]\n\n\
          [[disturbance]]\nkind = \"measurement-noise\"\nq = 2e-5\nseed = 3",
     );
-    assert_eq!(bits(&bias_and_noise), former(bias_noise_before));
+    assert!(
+        agree(figures(&bias_and_noise), bias_noise_before),
+        "{:?} against {bias_noise_before:?}",
+        figures(&bias_and_noise)
+    );
 }
 
 mod user_kinds {

@@ -212,7 +212,11 @@ fn pseudo_inverse_and_projector_identities_hold() {
             (&jp - DMatrix::identity(6, 6)).amax() <= tol,
             "J J⁺ = I (full row rank)"
         );
-        assert!((&n - n.transpose()).amax() <= tol, "N symmetric");
+        assert_eq!(
+            n,
+            n.transpose(),
+            "N exactly symmetric: each pair formed once"
+        );
         assert!((&n * &n - &n).amax() <= tol, "N idempotent");
         assert!((&jd * &n).amax() <= tol, "J N = 0");
         // σ_min against nalgebra's SVD, an independent computation.

@@ -62,8 +62,6 @@ struct Signals {
     /// Y φ̂ and Yᵀ r (`Chain::regressor_products`).
     y_phi: DVector<f64>,
     y_transpose_r: DVector<f64>,
-    /// h and ḣ when there is no sub-task.
-    zero: DVector<f64>,
 }
 
 impl TrackingController {
@@ -146,7 +144,6 @@ impl TrackingController {
                 previous_u_d: DVector::zeros(n),
                 y_phi: DVector::zeros(n),
                 y_transpose_r: DVector::zeros(parameters),
-                zero: DVector::zeros(n),
             },
             chain,
         }
@@ -203,9 +200,10 @@ impl TrackingController {
         if let (Some((task, ws)), Some(evaluation)) = (&mut self.sub_task, &mut out.sub_task) {
             task.evaluate_into(&self.chain, geometry, q, qd, ws, evaluation);
         }
+        // Without a sub-task h = ḣ = 0, and the products with N and Ṅ are skipped.
         let (h, h_dot) = match &out.sub_task {
-            Some(s) => (&s.h, &s.h_dot),
-            None => (&sig.zero, &sig.zero),
+            Some(s) => (Some(&s.h), Some(&s.h_dot)),
+            None => (None, None),
         };
         let pose = self.pose.track(
             &geometry.kin.tip_position,
@@ -218,7 +216,9 @@ impl TrackingController {
         let x = task_velocity(&self.gains, self.lambda, desired, &errors);
         // u_d = J⁺x + Nh (32).
         sig.u_d.gemv(1.0, &geometry.pinv, &x, 0.0);
-        sig.u_d.gemv(1.0, &geometry.projector, h, 1.0);
+        if let Some(h) = h {
+            sig.u_d.gemv(1.0, &geometry.projector, h, 1.0);
+        }
         match self.ud_dot {
             UdDotMethod::Exact => exact_ud_dot(
                 &self.gains,
@@ -360,8 +360,8 @@ fn exact_ud_dot(
     desired: &DesiredState,
     errors: &TrackingErrors,
     x: &Vector6<f64>,
-    h: &DVector<f64>,
-    h_dot: &DVector<f64>,
+    h: Option<&DVector<f64>>,
+    h_dot: Option<&DVector<f64>>,
     out: &mut DVector<f64>,
 ) {
     let kin = &geometry.kin;
@@ -385,8 +385,10 @@ fn exact_ud_dot(
     out.fill(0.0);
     geometry.add_pinv_dot_times(x, 1.0, out);
     out.gemv(1.0, &geometry.pinv, &x_dot, 1.0);
-    out.gemv(1.0, &geometry.projector, h_dot, 1.0);
-    if h.iter().any(|&v| v != 0.0) {
+    if let Some(h_dot) = h_dot {
+        out.gemv(1.0, &geometry.projector, h_dot, 1.0);
+    }
+    if let Some(h) = h.filter(|h| h.iter().any(|&v| v != 0.0)) {
         geometry.add_projector_dot_times(h, 1.0, out);
     }
 }
