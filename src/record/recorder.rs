@@ -12,6 +12,7 @@ use super::scene_columns::{Pose, SceneColumns};
 use super::series::{SeriesBuffer, TIMELINE};
 use crate::plant::{BodyPose, Plant};
 use crate::robot::quaternion::{Quaternion, rotation_from_quaternion};
+use crate::robot::smallest_singular_value;
 use crate::sim::{Event, Observer, Run, RunReport, TickSample};
 
 /// Why a recording could not be made.
@@ -114,6 +115,14 @@ pub struct RerunRecorder {
     delta_bar: f64,
     /// The URDF's joint names, for events.
     joint_names: Vec<String>,
+    /// m̂ᵢ of the tick being recorded, in storage kept across ticks.
+    link_masses: Vec<f64>,
+}
+
+/// σ_min(J) (Remark 1) of a 6×n Jacobian given column by column, exactly.
+fn sigma_min_of_columns(entries: &[f64]) -> f64 {
+    let columns = entries.len() / 6;
+    smallest_singular_value(&nalgebra::MatrixView6xX::from_slice(entries, columns))
 }
 
 /// Handles of the scene's moving entities in [`SceneColumns`].
@@ -187,6 +196,7 @@ impl RerunRecorder {
             error: None,
             delta_bar: 0.0,
             joint_names: Vec::new(),
+            link_masses: Vec::new(),
         })
     }
 
@@ -452,7 +462,8 @@ impl RerunRecorder {
             lyapunov: contents
                 .lyapunov
                 .then(|| (s.add("lyapunov/V", 1), s.add("lyapunov/increase", 1))),
-            sigma_min: s.add("jacobian/sigma_min", 1),
+            // σ_min(J) from the kept rows' J only: an exact eigen-solve per kept row, not per tick.
+            sigma_min: s.add_derived("jacobian/sigma_min", 6 * n, sigma_min_of_columns),
             self_motion: s.add("jacobian/self_motion", 1),
             friction: run.friction.as_ref().map(|_| s.add("friction/torque", n)),
             interface: run.hardware.as_ref().map(|_| s.add("torque/interface", n)),
@@ -518,10 +529,11 @@ impl RerunRecorder {
         }
         if let (Some((norm, link_mass)), Some(phi)) = (h.adaptation, s.phi_hat) {
             b.push(norm, &[phi.norm()]);
-            let masses: Vec<f64> = (0..s.q.len())
-                .map(|i| phi[crate::robot::parameters::PARAMS_PER_JOINT * i])
-                .collect();
-            b.push(link_mass, &masses);
+            self.link_masses.clear();
+            self.link_masses.extend(
+                (0..s.q.len()).map(|i| phi[crate::robot::parameters::PARAMS_PER_JOINT * i]),
+            );
+            b.push(link_mass, &self.link_masses);
         }
         if let (Some((v, increase)), Some(value), Some(delta)) =
             (h.lyapunov, s.lyapunov, s.lyapunov_increase)
@@ -529,7 +541,7 @@ impl RerunRecorder {
             b.push(v, &[value]);
             b.push(increase, &[delta]);
         }
-        b.push(h.sigma_min, &[s.sigma_min]);
+        b.push(h.sigma_min, s.output.jacobian.as_slice());
         b.push(h.self_motion, &[s.output.self_motion.norm()]);
         if let Some(friction) = h.friction {
             b.push(friction, s.friction_torque);
@@ -601,10 +613,6 @@ impl RerunRecorder {
 impl Observer for RerunRecorder {
     fn start(&mut self, run: &Run) {
         self.attempt(|s| s.start_run(run));
-    }
-
-    fn uses_sigma_min(&self) -> bool {
-        true
     }
 
     fn tick(&mut self, sample: &TickSample<'_>) {

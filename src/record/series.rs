@@ -18,9 +18,23 @@ struct Series {
     entity: String,
     width: usize,
     values: Vec<f64>,
-    /// The row being written, and the best row of the current bucket.
+    /// The row being written, and the best row of the current bucket (for a derived series, the
+    /// payload it is derived from).
     candidate: Vec<f64>,
     best: Vec<f64>,
+    /// For a series derived from a payload ([`SeriesBuffer::add_derived`]): the one value of a
+    /// kept row, from its payload.
+    derive: Option<fn(&[f64]) -> f64>,
+}
+
+impl Series {
+    /// Appends a kept row (a payload becomes its derived value).
+    fn keep(values: &mut Vec<f64>, derive: Option<fn(&[f64]) -> f64>, row: &[f64]) {
+        match derive {
+            Some(derive) => values.push(derive(row)),
+            None => values.extend_from_slice(row),
+        }
+    }
 }
 
 /// All series of a run, sharing one time column.
@@ -55,12 +69,35 @@ impl SeriesBuffer {
 
     /// Declares a series; returns its handle for [`SeriesBuffer::push`].
     pub fn add(&mut self, entity: impl Into<String>, width: usize) -> usize {
+        self.declare(entity.into(), width, width, None)
+    }
+
+    /// Declares a series of one value per row that is costly to compute: each row pushes a
+    /// `payload_width` payload, and `derive` turns it into the value for the rows kept only (one
+    /// in a bucket), not for every tick.
+    pub fn add_derived(
+        &mut self,
+        entity: impl Into<String>,
+        payload_width: usize,
+        derive: fn(&[f64]) -> f64,
+    ) -> usize {
+        self.declare(entity.into(), 1, payload_width, Some(derive))
+    }
+
+    fn declare(
+        &mut self,
+        entity: String,
+        width: usize,
+        payload_width: usize,
+        derive: Option<fn(&[f64]) -> f64>,
+    ) -> usize {
         self.series.push(Series {
-            entity: entity.into(),
+            entity,
             width,
             values: Vec::with_capacity(BATCH_ROWS * width),
-            candidate: Vec::with_capacity(width),
-            best: Vec::with_capacity(width),
+            candidate: Vec::with_capacity(payload_width),
+            best: Vec::with_capacity(payload_width),
+            derive,
         });
         self.series.len() - 1
     }
@@ -76,7 +113,7 @@ impl SeriesBuffer {
 
     pub fn push(&mut self, handle: usize, values: &[f64]) {
         let series = &mut self.series[handle];
-        debug_assert_eq!(values.len(), series.width);
+        debug_assert!(series.derive.is_some() || values.len() == series.width);
         series.candidate.extend_from_slice(values);
     }
 
@@ -105,7 +142,7 @@ impl SeriesBuffer {
         }
         self.times.push(self.best_time);
         for series in &mut self.series {
-            series.values.extend_from_slice(&series.best);
+            Series::keep(&mut series.values, series.derive, &series.best);
         }
         self.in_bucket = 0;
         self.best_score = f64::NEG_INFINITY;
@@ -119,7 +156,7 @@ impl SeriesBuffer {
         if !self.last_is_best {
             self.times.push(self.candidate_time);
             for series in &mut self.series {
-                series.values.extend_from_slice(&series.candidate);
+                Series::keep(&mut series.values, series.derive, &series.candidate);
             }
             self.last_is_best = true;
         }

@@ -7,7 +7,7 @@
 //! holds to σ_min ≈ 1e-6, which no run that meets its σ criterion needs. Below 1e-10 the residual
 //! check refuses J.
 
-use nalgebra::{DMatrix, Dyn, Matrix6, OMatrix, RealField, U6};
+use nalgebra::{DMatrix, Dyn, Matrix, Matrix6, OMatrix, RealField, Storage, U6};
 
 use super::kinematics::Jacobian;
 
@@ -119,15 +119,15 @@ pub fn null_space_projector_into<T: RealField + Copy>(
 }
 
 /// JJᵀ as Σ_c J_c J_cᵀ: a 6×6 result with no heap temporary.
-fn gram<T: RealField + Copy>(j: &Jacobian<T>) -> Matrix6<T> {
+fn gram<T: RealField + Copy, S: Storage<T, U6, Dyn>>(j: &Matrix<T, U6, Dyn, S>) -> Matrix6<T> {
     j.column_iter()
         .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose())
 }
 
-/// The smallest singular value of J: √λ_min(JJᵀ).
+/// The smallest singular value of J (a 6×n matrix, or a view of one): √λ_min(JJᵀ).
 /// NaN when J holds a non-finite entry: the eigen-solve would never converge on it. (A finite
 /// 6×6 converges in a few sweeps; the eigenvalues-only solve keeps the tick cheap.)
-pub fn smallest_singular_value(j: &Jacobian<f64>) -> f64 {
+pub fn smallest_singular_value<S: Storage<f64, U6, Dyn>>(j: &Matrix<f64, U6, Dyn, S>) -> f64 {
     let jjt = gram(j);
     if !jjt.iter().all(|x| x.is_finite()) {
         return f64::NAN;

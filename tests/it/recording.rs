@@ -421,3 +421,49 @@ fn the_series_rate_decimates_by_buckets_that_keep_the_largest_error() {
         );
     }
 }
+
+/// The σ_min(J) series is exact on every row it keeps, though only the kept rows' σ is solved
+/// for (one tick in four at the default series rate, not every tick): each row equals σ_min of
+/// the URDF chain's Jacobian at that row's recorded joint angles.
+#[test]
+fn the_recorded_sigma_min_is_exact_at_every_kept_row() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("s.toml");
+    std::fs::write(
+        &file,
+        DEFAULT_SCENARIO.replace("duration = 10.0", "duration = 3.0"),
+    )
+    .expect("write");
+    let out = mjharness(&["run", path_str(&file), "--out", path_str(dir.path())]);
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
+    let csv = dir.path().join("csv");
+    let o = mjharness(&[
+        "export",
+        path_str(&dir.path().join("default.rrd")),
+        "--csv",
+        path_str(&csv),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    let rows = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(csv.join(name))
+            .expect("csv")
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().expect("number")).collect())
+            .collect()
+    };
+    let (sigma, angles) = (rows("jacobian-sigma_min.csv"), rows("joints-angle.csv"));
+    assert_eq!(sigma.len(), angles.len());
+    assert!(sigma.len() >= 750, "{} rows", sigma.len());
+    let chain = crate::common::panda_chain();
+    for (s, a) in sigma.iter().zip(&angles) {
+        assert_eq!(s[0], a[0], "the same kept tick");
+        let exact = mjharness::robot::smallest_singular_value(&chain.kinematics(&a[2..]).jacobian);
+        assert!(
+            (s[2] - exact).abs() <= 1e-12 * exact,
+            "t = {}: recorded {} against σ_min {exact}",
+            s[1],
+            s[2]
+        );
+    }
+}
