@@ -118,10 +118,24 @@ pub fn null_space_projector_into<T: RealField + Copy>(
     }
 }
 
-/// JJᵀ as Σ_c J_c J_cᵀ: a 6×6 result with no heap temporary.
+/// JJᵀ as Σ_c J_c J_cᵀ: a 6×6 result with no heap temporary. Each product J_ic J_jc is formed
+/// once for i ≤ j and mirrored (the same number either way round, so JJᵀ is exactly symmetric).
 fn gram<T: RealField + Copy, S: Storage<T, U6, Dyn>>(j: &Matrix<T, U6, Dyn, S>) -> Matrix6<T> {
-    j.column_iter()
-        .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose())
+    let mut out = Matrix6::zeros();
+    for column in j.column_iter() {
+        let c: [T; 6] = std::array::from_fn(|i| column[i]);
+        for col in 0..6 {
+            for row in col..6 {
+                out[(row, col)] += c[row] * c[col];
+            }
+        }
+    }
+    for col in 0..6 {
+        for row in col + 1..6 {
+            out[(col, row)] = out[(row, col)];
+        }
+    }
+    out
 }
 
 /// The smallest singular value of J (a 6×n matrix, or a view of one): √λ_min(JJᵀ).
