@@ -11,7 +11,7 @@ use crate::robot::Chain;
 /// terms completed with the plant's true M and φ, which only the harness knows (the proof of
 /// Theorem 1). ½rᵀMr is `true_kinetic_energy` when the plant gave it from its own M at θ;
 /// otherwise `chain`'s kinematics with the true φ compute it (the kinetic energy at joint
-/// velocity r: one forward pass, no M). `tests/it/lyapunov.rs` checks that the two agree.
+/// velocity r: one forward pass, no M). `tests/it/mujoco_dynamics.rs` checks that the two agree.
 pub(super) fn complete(
     chain: &Chain,
     true_phi: &DVector<f64>,

@@ -75,7 +75,8 @@ pub trait Observer {
     fn start(&mut self, _run: &Run) {}
     fn tick(&mut self, _sample: &TickSample<'_>) {}
     /// Whether this observer reads `TickSample::sigma_min` as a value (a plot), not only
-    /// against the threshold: then σ_min is evaluated exactly at every tick.
+    /// against the threshold: then σ_min is evaluated exactly at every tick. (The Rerun recorder
+    /// does not ask: it solves for σ_min of the rows it keeps only, from their J.)
     fn uses_sigma_min(&self) -> bool {
         false
     }
@@ -112,7 +113,6 @@ pub struct Run {
     pub(super) velocity_limits: Vec<f64>,
     pub(super) initial_position_error: f64,
     pub(super) initial_orientation_error: f64,
-    /// The law's sampled-data figure at the start, when it offers one.
     /// The law's sampled-data figures at the start, on the plant and on its nominal model.
     pub sampled_data: Option<super::sampled_data::SampledDataFigures>,
     /// The task pre-flight's roll-out.
