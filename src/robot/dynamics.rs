@@ -192,6 +192,43 @@ impl Chain {
         self.slotine_li_torque_into(q, &zero, &zero, a, phi, Terms::INERTIAL, out);
     }
 
+    /// [`Chain::mass_times_into`] at θ given by the joints' rotations about their axes
+    /// ([`Chain::joint_rotations_into`], or the [`Frames::joint_rotations`] a caller has already):
+    /// sin and cos of θ are not evaluated again. With every velocity zero and no gravity the
+    /// Newton–Euler pass carries only the accelerations αᵢ = Xᵢαᵢ₋₁ + Sᵢaᵢ and the forces
+    /// fᵢ = Iᵢαᵢ + Xᵢ₊₁ᵀfᵢ₊₁ (the general pass's velocity terms are zero there: the same numbers).
+    ///
+    /// [`Frames::joint_rotations`]: super::Frames::joint_rotations
+    pub fn mass_times_at<T: RealField + Copy>(
+        &self,
+        joint_rotations: &[Matrix3<T>],
+        a: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
+        let n = self.dof();
+        assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
+        assert!(joint_rotations.len() == n && a.len() == n && out.len() == n);
+        let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
+        let mut acceleration = Motion::zero();
+        for ((joint, about_axis), &rate) in self.joints.iter().zip(joint_rotations).zip(a) {
+            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
+            let origin = lift_vector::<T>(&joint.origin_translation);
+            acceleration = acceleration.in_child_frame(&rotation, &origin);
+            acceleration.angular += lift_vector::<T>(&joint.axis) * rate;
+            links.push((rotation, origin, acceleration));
+        }
+        let mut carried = Force::<T>::zero();
+        for i in (0..n).rev() {
+            let block = &phi.as_slice()[PARAMS_PER_JOINT * i..PARAMS_PER_JOINT * (i + 1)];
+            let (rotation, origin, acceleration) = &links[i];
+            let total = inertia_times(block, acceleration).add(&carried);
+            let axis = lift_vector::<T>(&self.joints[i].axis);
+            out[i] = axis.dot(&total.moment) + lift::<T>(block[ARMATURE]) * a[i];
+            carried = total.in_parent_frame(rotation, origin);
+        }
+    }
+
     /// The gravity torque G(θ) (1): the torque that holds the arm at rest.
     pub fn gravity_torque<T: RealField + Copy>(&self, q: &[T], phi: &DVector<f64>) -> DVector<T> {
         let mut out = DVector::zeros(self.dof());
@@ -271,15 +308,29 @@ impl Chain {
         phi: &DVector<f64>,
         out: &mut [T],
     ) {
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
+        self.kinetic_energy_gradient_at(&rotations, x, phi, out);
+    }
+
+    /// [`Chain::kinetic_energy_gradient_into`] at θ given by the joints' rotations about their
+    /// axes, as for [`Chain::mass_times_at`].
+    pub fn kinetic_energy_gradient_at<T: RealField + Copy>(
+        &self,
+        joint_rotations: &[Matrix3<T>],
+        x: &[T],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert_eq!(out.len(), n, "∂T/∂θ has one entry per joint");
+        assert_eq!(joint_rotations.len(), n, "one rotation per joint");
         // Velocities only: the general forward pass would also carry two zero motions.
         let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
         let mut velocity = Motion::zero();
-        for ((joint, &angle), &rate) in self.joints.iter().zip(q).zip(x) {
-            let rotation =
-                lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle);
+        for ((joint, about_axis), &rate) in self.joints.iter().zip(joint_rotations).zip(x) {
+            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
             let origin = lift_vector::<T>(&joint.origin_translation);
             velocity = velocity.in_child_frame(&rotation, &origin);
             velocity.angular += lift_vector::<T>(&joint.axis) * rate;

@@ -315,3 +315,23 @@ fn a_non_finite_loop_matrix_is_refused_not_iterated_forever() {
         .expect("the eigen-solve answered");
     assert_eq!((first, second), (f64::INFINITY, f64::INFINITY));
 }
+
+/// The inertial-only pass M(θ)a at given joint rotations (`Chain::mass_times_at`, which the
+/// impact-force derivatives run in dual numbers) equals the composite-rigid-body M times a, with
+/// random inertias.
+#[test]
+fn the_inertial_pass_at_given_joint_rotations_is_the_mass_matrix_times_a() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(77);
+    for _ in 0..50 {
+        let (q, a) = random_state(&chain, &mut rng);
+        let phi = random_parameters(&chain, &mut rng);
+        let mut rotations = mjharness::robot::PerJoint::new();
+        chain.joint_rotations_into(&q, &mut rotations);
+        let mut ours = vec![0.0; 7];
+        chain.mass_times_at(&rotations, &a, &phi, &mut ours);
+        let explicit = chain.mass_matrix(&q, &phi) * DVector::from_column_slice(&a);
+        let scale = explicit.amax();
+        assert!(max_abs_diff(&ours, explicit.as_slice()) <= 1e-12 * scale);
+    }
+}

@@ -172,7 +172,8 @@ impl ImpactForceWorkspace {
 ///
 /// ∇²βθ̇ is the derivative of that gradient along θ̇: the gradient is evaluated in dual numbers
 /// at θ + εθ̇, with x + εẋ from ẋ = M₀⁻¹(ẇ − Ṁ₀x) (Ṁ₀x by one dual-number pass of M₀x), so M₀
-/// is formed and factorised once, in plain numbers.
+/// is formed and factorised once, in plain numbers. The three dual-number passes (frames, M₀x,
+/// the gradient) share the joints' rotations, so sin and cos of θ + εθ̇ are evaluated once.
 pub fn derivatives_into(
     chain: &Chain,
     nominal: &DVector<f64>,
@@ -203,7 +204,7 @@ pub fn derivatives_into(
     // Ṁ₀x: M₀(θ + εθ̇)x, differentiated in ε.
     let x_fixed: PerJoint<D> = ws.x.iter().map(|&v| D::from_re(v)).collect();
     let mut m_x = x_fixed.clone();
-    chain.mass_times_into(&along, &x_fixed, nominal, &mut m_x);
+    chain.mass_times_at(&kin.joint_rotations, &x_fixed, nominal, &mut m_x);
     for ((x_dot, w), m_x) in ws.x_dot.iter_mut().zip(&w).zip(&m_x) {
         *x_dot = w.eps - m_x.eps;
     }
@@ -217,7 +218,7 @@ pub fn derivatives_into(
     let beta = w.iter().zip(&ws.x).map(|(w, x)| w.re * x).sum();
 
     let mut gradient = x.clone();
-    chain.kinetic_energy_gradient_into(&along, &x, nominal, &mut gradient);
+    chain.kinetic_energy_gradient_at(&kin.joint_rotations, &x, nominal, &mut gradient);
     // Aᵢ, from the tip down; Bᵢ accumulates on the way up.
     let mut suffix = per_joint(Vector3::<D>::zeros(), n + 1);
     for c in (0..n).rev() {
