@@ -188,15 +188,14 @@ impl Chain {
         phi: &DVector<f64>,
         out: &mut [T],
     ) {
-        let zero = per_joint(T::zero(), self.dof());
-        self.slotine_li_torque_into(q, &zero, &zero, a, phi, Terms::INERTIAL, out);
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
+        self.mass_times_at(&rotations, a, phi, out);
     }
 
     /// [`Chain::mass_times_into`] at θ given by the joints' rotations about their axes
     /// ([`Chain::joint_rotations_into`], or the [`Frames::joint_rotations`] a caller has already):
-    /// sin and cos of θ are not evaluated again. With every velocity zero and no gravity the
-    /// Newton–Euler pass carries only the accelerations αᵢ = Xᵢαᵢ₋₁ + Sᵢaᵢ and the forces
-    /// fᵢ = Iᵢαᵢ + Xᵢ₊₁ᵀfᵢ₊₁ (the general pass's velocity terms are zero there: the same numbers).
+    /// sin and cos of θ are not evaluated again.
     ///
     /// [`Frames::joint_rotations`]: super::Frames::joint_rotations
     pub fn mass_times_at<T: RealField + Copy>(
@@ -206,11 +205,30 @@ impl Chain {
         phi: &DVector<f64>,
         out: &mut [T],
     ) {
+        self.resting_pass(joint_rotations, a, &Vector3::zeros(), phi, out);
+    }
+
+    /// The Newton–Euler pass of an arm at rest (every velocity zero): M(θ)a + (the torque of a
+    /// base acceleration `base`), carrying only the accelerations αᵢ = Xᵢαᵢ₋₁ + Sᵢaᵢ (α₀ = base)
+    /// and the forces fᵢ = Iᵢαᵢ + Xᵢ₊₁ᵀfᵢ₊₁. The general pass's velocity terms are exactly zero
+    /// at rest, so it gives the same numbers for a third of the work; M a and G(θ) (base = −g,
+    /// a = 0) use it.
+    fn resting_pass<T: RealField + Copy>(
+        &self,
+        joint_rotations: &[Matrix3<T>],
+        a: &[T],
+        base: &Vector3<T>,
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert!(joint_rotations.len() == n && a.len() == n && out.len() == n);
         let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
-        let mut acceleration = Motion::zero();
+        let mut acceleration = Motion {
+            angular: Vector3::zeros(),
+            linear: *base,
+        };
         for ((joint, about_axis), &rate) in self.joints.iter().zip(joint_rotations).zip(a) {
             let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
             let origin = lift_vector::<T>(&joint.origin_translation);
@@ -243,8 +261,11 @@ impl Chain {
         phi: &DVector<f64>,
         out: &mut [T],
     ) {
+        let mut rotations = PerJoint::new();
+        self.joint_rotations_into(q, &mut rotations);
         let zero = per_joint(T::zero(), self.dof());
-        self.slotine_li_torque_into(q, &zero, &zero, &zero, phi, Terms::GRAVITY, out);
+        let base = -lift_vector::<T>(&self.gravity);
+        self.resting_pass(&rotations, &zero, &base, phi, out);
     }
 
     /// V_m(θ, θ̇) v, the Coriolis/centripetal term of (1) applied to v.
@@ -374,10 +395,6 @@ impl Terms {
     const ALL: Self = Self {
         gravity: true,
         viscous: true,
-    };
-    const GRAVITY: Self = Self {
-        gravity: true,
-        viscous: false,
     };
     const INERTIAL: Self = Self {
         gravity: false,
