@@ -72,7 +72,7 @@ pub fn pseudo_inverse_into<T: RealField + Copy>(
         acc + j.fixed_view::<6, 1>(0, k) * scratch.fixed_view::<6, 1>(0, k).transpose()
     });
     let tolerance = T::from_subset(&RIGHT_INVERSE_TOLERANCE);
-    if !residual.iter().all(|x| x.abs() <= tolerance) {
+    if !residual.as_slice().iter().all(|x| x.abs() <= tolerance) {
         return Err(SingularJacobian);
     }
     Ok(())
@@ -143,7 +143,7 @@ fn gram<T: RealField + Copy, S: Storage<T, U6, Dyn>>(j: &Matrix<T, U6, Dyn, S>) 
 /// 6×6 converges in a few sweeps; the eigenvalues-only solve keeps the tick cheap.)
 pub fn smallest_singular_value<S: Storage<f64, U6, Dyn>>(j: &Matrix<f64, U6, Dyn, S>) -> f64 {
     let jjt = gram(j);
-    if !jjt.iter().all(|x| x.is_finite()) {
+    if !jjt.as_slice().iter().all(|x| x.is_finite()) {
         return f64::NAN;
     }
     jjt.symmetric_eigenvalues().min().max(0.0).sqrt()
