@@ -32,11 +32,11 @@ pub(super) struct LinkMotion<T: RealField + Copy> {
 impl Chain {
     /// Forward pass in body coordinates into `out`: v_i, v_r,i = J_i v and a_r,i = J_i a + J̇_i v
     /// (− g). Filled in place, since a returned array of links would be copied.
-    /// `joint_rotations` are the joints' rotations about their axes at θ
-    /// ([`Chain::joint_rotations_into`]).
+    /// `link_rotations` are the joint frames' rotations in their parents' at θ
+    /// ([`Chain::link_rotations_into`]).
     pub(super) fn forward_pass<T: RealField + Copy>(
         &self,
-        joint_rotations: &[Matrix3<T>],
+        link_rotations: &[Matrix3<T>],
         qd: &[T],
         v: &[T],
         a: &[T],
@@ -44,7 +44,7 @@ impl Chain {
         out: &mut PerJoint<LinkMotion<T>>,
     ) {
         let n = self.dof();
-        assert!(joint_rotations.len() == n && qd.len() == n && v.len() == n && a.len() == n);
+        assert!(link_rotations.len() == n && qd.len() == n && v.len() == n && a.len() == n);
         out.clear();
         let mut velocity = Motion::zero();
         let mut reference_velocity = Motion::zero();
@@ -56,8 +56,7 @@ impl Chain {
                 Vector3::zeros()
             },
         };
-        for (i, (joint, about_axis)) in self.joints.iter().zip(joint_rotations).enumerate() {
-            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
+        for (i, (joint, &rotation)) in self.joints.iter().zip(link_rotations).enumerate() {
             let origin = lift_vector::<T>(&joint.origin_translation);
             let axis = Motion {
                 angular: lift_vector::<T>(&joint.axis),
@@ -145,7 +144,7 @@ impl Chain {
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert_eq!(tau.len(), n, "τ has one entry per joint");
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
         let mut links = PerJoint::new();
         self.forward_pass(&rotations, qd, v, a, terms.gravity, &mut links);
         let mut carried = Force::<T>::zero();
@@ -189,23 +188,23 @@ impl Chain {
         out: &mut [T],
     ) {
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
         self.mass_times_at(&rotations, a, phi, out);
     }
 
-    /// [`Chain::mass_times_into`] at θ given by the joints' rotations about their axes
-    /// ([`Chain::joint_rotations_into`], or the [`Frames::joint_rotations`] a caller has already):
+    /// [`Chain::mass_times_into`] at θ given by the joint frames' rotations in their parents'
+    /// ([`Chain::link_rotations_into`], or the [`Frames::link_rotations`] a caller has already):
     /// sin and cos of θ are not evaluated again.
     ///
-    /// [`Frames::joint_rotations`]: super::Frames::joint_rotations
+    /// [`Frames::link_rotations`]: super::Frames::link_rotations
     pub fn mass_times_at<T: RealField + Copy>(
         &self,
-        joint_rotations: &[Matrix3<T>],
+        link_rotations: &[Matrix3<T>],
         a: &[T],
         phi: &DVector<f64>,
         out: &mut [T],
     ) {
-        self.resting_pass(joint_rotations, a, &Vector3::zeros(), phi, out);
+        self.resting_pass(link_rotations, a, &Vector3::zeros(), phi, out);
     }
 
     /// The Newton–Euler pass of an arm at rest (every velocity zero): M(θ)a + (the torque of a
@@ -215,7 +214,7 @@ impl Chain {
     /// a = 0) use it.
     fn resting_pass<T: RealField + Copy>(
         &self,
-        joint_rotations: &[Matrix3<T>],
+        link_rotations: &[Matrix3<T>],
         a: &[T],
         base: &Vector3<T>,
         phi: &DVector<f64>,
@@ -223,14 +222,13 @@ impl Chain {
     ) {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
-        assert!(joint_rotations.len() == n && a.len() == n && out.len() == n);
+        assert!(link_rotations.len() == n && a.len() == n && out.len() == n);
         let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
         let mut acceleration = Motion {
             angular: Vector3::zeros(),
             linear: *base,
         };
-        for ((joint, about_axis), &rate) in self.joints.iter().zip(joint_rotations).zip(a) {
-            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
+        for ((joint, &rotation), &rate) in self.joints.iter().zip(link_rotations).zip(a) {
             let origin = lift_vector::<T>(&joint.origin_translation);
             acceleration = acceleration.in_child_frame(&rotation, &origin);
             acceleration.angular += lift_vector::<T>(&joint.axis) * rate;
@@ -262,10 +260,21 @@ impl Chain {
         out: &mut [T],
     ) {
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
+        self.gravity_torque_at(&rotations, phi, out);
+    }
+
+    /// [`Chain::gravity_torque_into`] at θ given by the link rotations, as for
+    /// [`Chain::mass_times_at`].
+    pub fn gravity_torque_at<T: RealField + Copy>(
+        &self,
+        link_rotations: &[Matrix3<T>],
+        phi: &DVector<f64>,
+        out: &mut [T],
+    ) {
         let zero = per_joint(T::zero(), self.dof());
         let base = -lift_vector::<T>(&self.gravity);
-        self.resting_pass(&rotations, &zero, &base, phi, out);
+        self.resting_pass(link_rotations, &zero, &base, phi, out);
     }
 
     /// V_m(θ, θ̇) v, the Coriolis/centripetal term of (1) applied to v.
@@ -330,15 +339,15 @@ impl Chain {
         out: &mut [T],
     ) {
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
         self.kinetic_energy_gradient_at(&rotations, x, phi, out);
     }
 
-    /// [`Chain::kinetic_energy_gradient_into`] at θ given by the joints' rotations about their
-    /// axes, as for [`Chain::mass_times_at`].
+    /// [`Chain::kinetic_energy_gradient_into`] at θ given by the joint frames' rotations in
+    /// their parents', as for [`Chain::mass_times_at`].
     pub fn kinetic_energy_gradient_at<T: RealField + Copy>(
         &self,
-        joint_rotations: &[Matrix3<T>],
+        link_rotations: &[Matrix3<T>],
         x: &[T],
         phi: &DVector<f64>,
         out: &mut [T],
@@ -346,12 +355,11 @@ impl Chain {
         let n = self.dof();
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert_eq!(out.len(), n, "∂T/∂θ has one entry per joint");
-        assert_eq!(joint_rotations.len(), n, "one rotation per joint");
+        assert_eq!(link_rotations.len(), n, "one rotation per joint");
         // Velocities only: the general forward pass would also carry two zero motions.
         let mut links: PerJoint<(Matrix3<T>, Vector3<T>, Motion<T>)> = PerJoint::new();
         let mut velocity = Motion::zero();
-        for ((joint, about_axis), &rate) in self.joints.iter().zip(joint_rotations).zip(x) {
-            let rotation = lift_matrix::<T>(&joint.origin_rotation) * about_axis;
+        for ((joint, &rotation), &rate) in self.joints.iter().zip(link_rotations).zip(x) {
             let origin = lift_vector::<T>(&joint.origin_translation);
             velocity = velocity.in_child_frame(&rotation, &origin);
             velocity.angular += lift_vector::<T>(&joint.axis) * rate;

@@ -3,6 +3,7 @@
 use std::ops::Deref;
 
 use nalgebra::{Dyn, Matrix3, OMatrix, RealField, U6, Vector3};
+use num_dual::Dual64;
 
 use super::chain::Chain;
 use super::spatial::{axis_angle, lift_matrix, lift_vector};
@@ -15,8 +16,9 @@ pub type Jacobian<T> = OMatrix<T, U6, Dyn>;
 /// [`super::STACK_JOINTS`] joints.
 #[derive(Debug, Clone)]
 pub struct Frames<T: RealField + Copy> {
-    /// Each joint's rotation by θᵢ about its axis ([`Chain::joint_rotations_into`]).
-    pub joint_rotations: PerJoint<Matrix3<T>>,
+    /// Each joint frame's rotation in its parent's at θ: the joint's origin rotation times its
+    /// rotation by θᵢ about its axis ([`Chain::link_rotations_into`]).
+    pub link_rotations: PerJoint<Matrix3<T>>,
     /// Rotation of each joint frame in the root frame.
     pub rotations: PerJoint<Matrix3<T>>,
     /// Origin of each joint frame in the root frame.
@@ -55,15 +57,25 @@ impl Chain {
 
     /// [`Chain::frames`] into `out`, in place (a returned `Frames` would be copied).
     pub fn frames_into<T: RealField + Copy>(&self, q: &[T], out: &mut Frames<T>) {
-        self.joint_rotations_into(q, &mut out.joint_rotations);
+        assert_eq!(
+            q.len(),
+            self.dof(),
+            "configuration length must equal the joint count"
+        );
+        out.link_rotations.clear();
         out.rotations.clear();
         out.origins.clear();
         out.axes.clear();
         let mut rotation = Matrix3::<T>::identity();
         let mut origin = Vector3::<T>::zeros();
-        for (joint, about_axis) in self.joints.iter().zip(&out.joint_rotations) {
+        for (joint, &angle) in self.joints.iter().zip(q) {
+            let about_axis = axis_angle(&joint.axis, angle);
+            let origin_rotation = lift_matrix::<T>(&joint.origin_rotation);
+            out.link_rotations.push(origin_rotation * about_axis);
             origin += rotation * lift_vector::<T>(&joint.origin_translation);
-            rotation *= lift_matrix::<T>(&joint.origin_rotation);
+            // (R Oᵢ) R(aᵢ, θᵢ), not R (Oᵢ R(aᵢ, θᵢ)): the same rotation, rounded as it always
+            // was (the shipped scenarios' numbers hold to the bit).
+            rotation *= origin_rotation;
             out.axes.push(rotation * lift_vector::<T>(&joint.axis));
             rotation *= about_axis;
             out.rotations.push(rotation);
@@ -73,9 +85,10 @@ impl Chain {
         out.tip_rotation = rotation * lift_matrix::<T>(&self.tip_rotation);
     }
 
-    /// Each joint's rotation by θᵢ about its axis (Rodrigues): the only part of the kinematics
-    /// that needs sin and cos, shared by the frames and the Newton–Euler passes of a tick.
-    pub fn joint_rotations_into<T: RealField + Copy>(
+    /// Each joint frame's rotation in its parent's, Oᵢ R(aᵢ, θᵢ) (Rodrigues): the only part of
+    /// the kinematics that needs sin and cos, shared by the frames and the Newton–Euler passes
+    /// of a tick, which then need no product with Oᵢ of their own.
+    pub fn link_rotations_into<T: RealField + Copy>(
         &self,
         q: &[T],
         out: &mut PerJoint<Matrix3<T>>,
@@ -86,12 +99,9 @@ impl Chain {
             "configuration length must equal the joint count"
         );
         out.clear();
-        out.extend(
-            self.joints
-                .iter()
-                .zip(q)
-                .map(|(joint, &angle)| axis_angle(&joint.axis, angle)),
-        );
+        out.extend(self.joints.iter().zip(q).map(|(joint, &angle)| {
+            lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle)
+        }));
     }
 
     /// Forward kinematics and the geometric Jacobian at `q` (length n).
@@ -109,11 +119,96 @@ impl Chain {
     }
 }
 
+impl Chain {
+    /// The frames at θ + εθ̇ in dual numbers, from `frames`, the frames at θ: the real parts are
+    /// `frames`' own numbers, the ε parts their derivatives along θ̇, in closed form. With
+    /// ωᵢ = Σ_{k≤i} z_k θ̇_k the angular velocity of joint frame i and ω₋₁ = 0:
+    /// * ȯᵢ = ȯᵢ₋₁ + ωᵢ₋₁ × (oᵢ − oᵢ₋₁) and żᵢ = ωᵢ₋₁ × zᵢ (zᵢ is fixed in frame i − 1);
+    /// * Ṙᵢ = [ωᵢ×]Rᵢ, and the link rotations as [`Chain::link_rotations_along_into`];
+    /// * ṗ = ȯₙ₋₁ + ωₙ₋₁ × (p − oₙ₋₁) and Ṙ_tip = [ωₙ₋₁×]R_tip.
+    ///
+    /// The same frames as [`Chain::frames_into`] at the dual configuration θ + εθ̇ (to rounding,
+    /// `tests/it/robot_properties.rs`), without its dual sines, cosines and matrix products.
+    pub fn frames_along_into(&self, frames: &Frames<f64>, qd: &[f64], out: &mut Frames<Dual64>) {
+        let n = self.dof();
+        assert!(
+            qd.len() == n && frames.axes.len() == n,
+            "frames and joint velocities must have one entry per joint"
+        );
+        self.link_rotations_along_into(&frames.link_rotations, qd, &mut out.link_rotations);
+        out.rotations.clear();
+        out.origins.clear();
+        out.axes.clear();
+        // ωᵢ₋₁ and ȯᵢ₋₁ on entry to joint i.
+        let mut omega = Vector3::zeros();
+        let mut origin_velocity = Vector3::zeros();
+        for (i, &rate) in qd.iter().enumerate() {
+            if i > 0 {
+                origin_velocity += omega.cross(&(frames.origins[i] - frames.origins[i - 1]));
+            }
+            let axis = frames.axes[i];
+            out.axes.push(dual_vector(&axis, &omega.cross(&axis)));
+            out.origins
+                .push(dual_vector(&frames.origins[i], &origin_velocity));
+            omega += axis * rate;
+            let rotation = &frames.rotations[i];
+            out.rotations
+                .push(dual_matrix(rotation, &cross_columns(&omega, rotation)));
+        }
+        let last = frames.origins[n - 1];
+        let tip_velocity = origin_velocity + omega.cross(&(frames.tip_position - last));
+        out.tip_position = dual_vector(&frames.tip_position, &tip_velocity);
+        out.tip_rotation = dual_matrix(
+            &frames.tip_rotation,
+            &cross_columns(&omega, &frames.tip_rotation),
+        );
+    }
+}
+
+impl Chain {
+    /// The link rotations Lᵢ = Oᵢ R(aᵢ, θᵢ) at θ + εθ̇ from those at θ (`link_rotations`, as
+    /// [`Chain::link_rotations_into`] gives them): L̇ᵢ = θ̇ᵢ Lᵢ[aᵢ×] = θ̇ᵢ [(Lᵢaᵢ)×]Lᵢ, without
+    /// dual sines and cosines.
+    pub fn link_rotations_along_into(
+        &self,
+        link_rotations: &[Matrix3<f64>],
+        qd: &[f64],
+        out: &mut PerJoint<Matrix3<Dual64>>,
+    ) {
+        assert!(
+            link_rotations.len() == self.dof() && qd.len() == self.dof(),
+            "link rotations and joint velocities must have one entry per joint"
+        );
+        out.clear();
+        for ((joint, link), &rate) in self.joints.iter().zip(link_rotations).zip(qd) {
+            let link_axis = link * joint.axis;
+            out.push(dual_matrix(link, &(cross_columns(&link_axis, link) * rate)));
+        }
+    }
+}
+
+/// [w×]M, column by column.
+fn cross_columns(w: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        w.cross(&m.column(0).into_owned()),
+        w.cross(&m.column(1).into_owned()),
+        w.cross(&m.column(2).into_owned()),
+    ])
+}
+
+fn dual_vector(re: &Vector3<f64>, eps: &Vector3<f64>) -> Vector3<Dual64> {
+    Vector3::from_fn(|r, _| Dual64::new(re[r], eps[r]))
+}
+
+fn dual_matrix(re: &Matrix3<f64>, eps: &Matrix3<f64>) -> Matrix3<Dual64> {
+    Matrix3::from_fn(|r, c| Dual64::new(re[(r, c)], eps[(r, c)]))
+}
+
 impl<T: RealField + Copy> Frames<T> {
     /// No frames yet, for [`Chain::frames_into`].
     pub fn empty() -> Self {
         Self {
-            joint_rotations: PerJoint::new(),
+            link_rotations: PerJoint::new(),
             rotations: PerJoint::new(),
             origins: PerJoint::new(),
             axes: PerJoint::new(),

@@ -42,7 +42,7 @@ impl Chain {
         );
         y.fill(0.0);
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
         let mut links = PerJoint::new();
         self.forward_pass(&rotations, qd, v, a, true, &mut links);
         // Axes of joints 0..=i in the coordinates of body i, carried down the chain.
@@ -100,19 +100,20 @@ impl Chain {
         ytr: &mut DVector<f64>,
     ) {
         let mut rotations = PerJoint::new();
-        self.joint_rotations_into(q, &mut rotations);
+        self.link_rotations_into(q, &mut rotations);
         self.regressor_products_at(&rotations, qd, v, a, phi, r, torque, ytr);
     }
 
-    /// [`Chain::regressor_products`] at θ given by the joints' rotations about their axes
-    /// ([`Chain::joint_rotations_into`], or [`Frames::joint_rotations`] of a tick that has them
-    /// already: sin and cos of θ are then not evaluated twice).
+    /// [`Chain::regressor_products`] at θ given by the joint frames' rotations in their parents'
+    /// ([`Chain::link_rotations_into`], or [`Frames::link_rotations`] of a tick that has them
+    /// already: sin and cos of θ, and the products with the origin rotations, are then not
+    /// evaluated twice).
     ///
-    /// [`Frames::joint_rotations`]: super::Frames::joint_rotations
+    /// [`Frames::link_rotations`]: super::Frames::link_rotations
     #[allow(clippy::too_many_arguments)]
     pub fn regressor_products_at(
         &self,
-        joint_rotations: &[Matrix3<f64>],
+        link_rotations: &[Matrix3<f64>],
         qd: &[f64],
         v: &[f64],
         a: &[f64],
@@ -125,7 +126,7 @@ impl Chain {
         assert_eq!(phi.len(), self.parameter_count(), "φ has the wrong length");
         assert!(r.len() == n && torque.len() == n && ytr.len() == self.parameter_count());
         let mut links = PerJoint::new();
-        self.forward_pass(joint_rotations, qd, v, a, true, &mut links);
+        self.forward_pass(link_rotations, qd, v, a, true, &mut links);
         let mut own = per_joint(Force::zero(), n);
         let mut z = Motion::zero();
         for (i, link) in links.iter().enumerate() {

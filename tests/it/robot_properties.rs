@@ -316,22 +316,72 @@ fn a_non_finite_loop_matrix_is_refused_not_iterated_forever() {
     assert_eq!((first, second), (f64::INFINITY, f64::INFINITY));
 }
 
-/// The inertial-only pass M(θ)a at given joint rotations (`Chain::mass_times_at`, which the
+/// The inertial-only pass M(θ)a at given link rotations (`Chain::mass_times_at`, which the
 /// impact-force derivatives run in dual numbers) equals the composite-rigid-body M times a, with
 /// random inertias.
 #[test]
-fn the_inertial_pass_at_given_joint_rotations_is_the_mass_matrix_times_a() {
+fn the_inertial_pass_at_given_link_rotations_is_the_mass_matrix_times_a() {
     let chain = panda_chain();
     let mut rng = Lcg::new(77);
     for _ in 0..50 {
         let (q, a) = random_state(&chain, &mut rng);
         let phi = random_parameters(&chain, &mut rng);
         let mut rotations = mjharness::robot::PerJoint::new();
-        chain.joint_rotations_into(&q, &mut rotations);
+        chain.link_rotations_into(&q, &mut rotations);
         let mut ours = vec![0.0; 7];
         chain.mass_times_at(&rotations, &a, &phi, &mut ours);
         let explicit = chain.mass_matrix(&q, &phi) * DVector::from_column_slice(&a);
         let scale = explicit.amax();
         assert!(max_abs_diff(&ours, explicit.as_slice()) <= 1e-12 * scale);
+    }
+}
+
+/// The frames at θ + εθ̇ built in closed form from the frames at θ (`Chain::frames_along_into`,
+/// which the sub-tasks' derivatives run on) are the frames that dual-number evaluation of the
+/// forward kinematics gives: real parts to the bit, ε parts (the time derivatives) to 1e-12.
+/// The link rotations alone (`Chain::link_rotations_along_into`) are those of the frames.
+#[test]
+fn the_frames_along_the_velocity_are_the_dual_number_frames() {
+    let chain = panda_chain();
+    let mut rng = Lcg::new(91);
+    let entries = |m: &Matrix3<Dual64>| m.iter().copied().collect::<Vec<_>>();
+    let vector = |v: &Vector3<Dual64>| v.iter().copied().collect::<Vec<_>>();
+    for _ in 0..50 {
+        let (q, qd) = random_state(&chain, &mut rng);
+        let dual = chain.frames(&along(&q, &qd));
+        let mut closed_form = mjharness::robot::Frames::empty();
+        chain.frames_along_into(&chain.frames(&q), &qd, &mut closed_form);
+        let mut pairs: Vec<(Vec<Dual64>, Vec<Dual64>)> = Vec::new();
+        for i in 0..chain.dof() {
+            pairs.push((
+                entries(&closed_form.link_rotations[i]),
+                entries(&dual.link_rotations[i]),
+            ));
+            pairs.push((
+                entries(&closed_form.rotations[i]),
+                entries(&dual.rotations[i]),
+            ));
+            pairs.push((vector(&closed_form.origins[i]), vector(&dual.origins[i])));
+            pairs.push((vector(&closed_form.axes[i]), vector(&dual.axes[i])));
+        }
+        pairs.push((
+            vector(&closed_form.tip_position),
+            vector(&dual.tip_position),
+        ));
+        pairs.push((
+            entries(&closed_form.tip_rotation),
+            entries(&dual.tip_rotation),
+        ));
+        for (ours, theirs) in &pairs {
+            for (a, b) in ours.iter().zip(theirs) {
+                assert_eq!(a.re, b.re, "real parts are the frames at θ");
+                assert!((a.eps - b.eps).abs() <= 1e-12, "{} vs {}", a.eps, b.eps);
+            }
+        }
+        let mut links = mjharness::robot::PerJoint::new();
+        chain.link_rotations_along_into(&chain.frames(&q).link_rotations, &qd, &mut links);
+        for (ours, frame) in links.iter().zip(&closed_form.link_rotations) {
+            assert_eq!(entries(ours), entries(frame));
+        }
     }
 }

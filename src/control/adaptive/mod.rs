@@ -248,7 +248,7 @@ impl TrackingController {
 
         // Y(θ, θ̇, u_d, u̇_d) φ̂ of (29) and Yᵀr of (30), recursively without forming Y.
         self.chain.regressor_products_at(
-            &geometry.kin.joint_rotations,
+            &geometry.kin.link_rotations,
             qd,
             sig.u_d.as_slice(),
             sig.u_d_dot.as_slice(),

@@ -100,7 +100,7 @@ impl Measure for ImpactForce {
     fn derivatives_into(
         &self,
         chain: &Chain,
-        _: &Frames<f64>,
+        frames: &Frames<f64>,
         q: &[f64],
         qd: &[f64],
         out: &mut BetaDerivatives,
@@ -110,7 +110,16 @@ impl Measure for ImpactForce {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let workspace = workspace.get_or_insert_with(|| ImpactForceWorkspace::new(q.len()));
-        derivatives_into(chain, &self.nominal, &self.direction, q, qd, workspace, out)
+        derivatives_into(
+            chain,
+            &self.nominal,
+            &self.direction,
+            frames,
+            q,
+            qd,
+            workspace,
+            out,
+        )
     }
 
     /// uᵀJ_pM⁻¹J_pᵀu with MuJoCo's mass matrix of the arm's dofs (armature included) and its
@@ -174,10 +183,12 @@ impl ImpactForceWorkspace {
 /// at θ + εθ̇, with x + εẋ from ẋ = M₀⁻¹(ẇ − Ṁ₀x) (Ṁ₀x by one dual-number pass of M₀x), so M₀
 /// is formed and factorised once, in plain numbers. The three dual-number passes (frames, M₀x,
 /// the gradient) share the joints' rotations, so sin and cos of θ + εθ̇ are evaluated once.
+#[allow(clippy::too_many_arguments)]
 pub fn derivatives_into(
     chain: &Chain,
     nominal: &DVector<f64>,
     direction: &Vector3<f64>,
+    frames: &Frames<f64>,
     q: &[f64],
     qd: &[f64],
     ws: &mut ImpactForceWorkspace,
@@ -185,9 +196,8 @@ pub fn derivatives_into(
 ) -> bool {
     type D = Dual64;
     let n = q.len();
-    let along: PerJoint<D> = q.iter().zip(qd).map(|(&x, &v)| D::new(x, v)).collect();
     let mut kin = Frames::empty();
-    chain.frames_into(&along, &mut kin);
+    chain.frames_along_into(frames, qd, &mut kin);
     let u = lift_vector::<D>(direction);
     // w = J_pᵀu and ẇ.
     let linear: PerJoint<Vector3<D>> = (0..n).map(|i| kin.jacobian_column(i).0).collect();
@@ -204,7 +214,7 @@ pub fn derivatives_into(
     // Ṁ₀x: M₀(θ + εθ̇)x, differentiated in ε.
     let x_fixed: PerJoint<D> = ws.x.iter().map(|&v| D::from_re(v)).collect();
     let mut m_x = x_fixed.clone();
-    chain.mass_times_at(&kin.joint_rotations, &x_fixed, nominal, &mut m_x);
+    chain.mass_times_at(&kin.link_rotations, &x_fixed, nominal, &mut m_x);
     for ((x_dot, w), m_x) in ws.x_dot.iter_mut().zip(&w).zip(&m_x) {
         *x_dot = w.eps - m_x.eps;
     }
@@ -218,7 +228,7 @@ pub fn derivatives_into(
     let beta = w.iter().zip(&ws.x).map(|(w, x)| w.re * x).sum();
 
     let mut gradient = x.clone();
-    chain.kinetic_energy_gradient_at(&kin.joint_rotations, &x, nominal, &mut gradient);
+    chain.kinetic_energy_gradient_at(&kin.link_rotations, &x, nominal, &mut gradient);
     // Aᵢ, from the tip down; Bᵢ accumulates on the way up.
     let mut suffix = per_joint(Vector3::<D>::zeros(), n + 1);
     for c in (0..n).rev() {

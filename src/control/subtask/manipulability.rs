@@ -50,12 +50,12 @@ impl Measure for Manipulability {
     fn derivatives_into(
         &self,
         chain: &Chain,
-        _: &Frames<f64>,
-        q: &[f64],
+        frames: &Frames<f64>,
+        _: &[f64],
         qd: &[f64],
         out: &mut BetaDerivatives,
     ) -> bool {
-        derivatives_into(chain, q, qd, out)
+        derivatives_into(chain, frames, qd, out)
     }
 
     /// √det(JJᵀ) with MuJoCo's Jacobian.
@@ -89,12 +89,11 @@ fn column<T: RealField + Copy>(frames: &Frames<T>, c: usize) -> Vector6<T> {
 /// β and ∇β analytically: ∂β/∂θᵢ = β ⟨(JJᵀ)⁻¹J, ∂J/∂θᵢ⟩ (from ∂ log det A = tr(A⁻¹∂A)), with the
 /// geometric Jacobian's own derivative, column j of ∂J/∂θᵢ being
 /// [zᵢ × (z_j × (p − o_j)); zᵢ × z_j] for i ≤ j and [z_j × (zᵢ × (p − oᵢ)); 0] for i > j.
-/// `gradient` gets ∇β (n entries); `None` at a singularity. Allocates nothing.
-fn beta_and_gradient<T: RealField + Copy>(chain: &Chain, q: &[T], gradient: &mut [T]) -> Option<T> {
-    let mut kin = Frames::empty();
-    chain.frames_into(q, &mut kin);
-    let n = q.len();
-    let columns: PerJoint<Vector6<T>> = (0..n).map(|c| column(&kin, c)).collect();
+/// `kin` are the joint frames; `gradient` gets ∇β (n entries); `None` at a singularity.
+/// Allocates nothing.
+fn beta_and_gradient<T: RealField + Copy>(kin: &Frames<T>, gradient: &mut [T]) -> Option<T> {
+    let n = gradient.len();
+    let columns: PerJoint<Vector6<T>> = (0..n).map(|c| column(kin, c)).collect();
     let jjt: Matrix6<T> = columns
         .iter()
         .fold(Matrix6::zeros(), |acc, c| acc + c * c.transpose());
@@ -124,12 +123,18 @@ fn beta_and_gradient<T: RealField + Copy>(chain: &Chain, q: &[T], gradient: &mut
     Some(beta)
 }
 
-/// β, ∇β and ∇²βθ̇ into `out`, in one dual-number evaluation of the analytic gradient along θ̇;
-/// false at a singularity.
-pub fn derivatives_into(chain: &Chain, q: &[f64], qd: &[f64], out: &mut BetaDerivatives) -> bool {
-    let along: PerJoint<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-    let mut gradient: PerJoint<Dual64> = along.iter().map(|_| Dual64::from_re(0.0)).collect();
-    let Some(beta) = beta_and_gradient(chain, &along, &mut gradient) else {
+/// β, ∇β and ∇²βθ̇ into `out`, in one dual-number evaluation of the analytic gradient along θ̇
+/// (on the frames at θ + εθ̇ from those at θ, `frames`); false at a singularity.
+pub fn derivatives_into(
+    chain: &Chain,
+    frames: &Frames<f64>,
+    qd: &[f64],
+    out: &mut BetaDerivatives,
+) -> bool {
+    let mut along = Frames::empty();
+    chain.frames_along_into(frames, qd, &mut along);
+    let mut gradient: PerJoint<Dual64> = qd.iter().map(|_| Dual64::from_re(0.0)).collect();
+    let Some(beta) = beta_and_gradient(&along, &mut gradient) else {
         return false;
     };
     out.set(beta.re, &gradient);

@@ -79,13 +79,14 @@ impl Measure for PotentialEnergy {
         &self,
         chain: &Chain,
         frames: &Frames<f64>,
-        q: &[f64],
+        _: &[f64],
         qd: &[f64],
         out: &mut BetaDerivatives,
     ) -> bool {
-        let along: PerJoint<Dual64> = q.iter().zip(qd).map(|(&x, &v)| Dual64::new(x, v)).collect();
-        let mut g = along.clone();
-        chain.gravity_torque_into(&along, &self.nominal, &mut g);
+        let mut along = PerJoint::new();
+        chain.link_rotations_along_into(&frames.link_rotations, qd, &mut along);
+        let mut g: PerJoint<Dual64> = qd.iter().map(|_| Dual64::from_re(0.0)).collect();
+        chain.gravity_torque_at(&along, &self.nominal, &mut g);
         out.beta = self.p_max - potential_at(chain, frames);
         for (i, g) in g.iter().enumerate() {
             out.gradient[i] = -g.re;
