@@ -7,7 +7,7 @@ use super::PerJoint;
 use super::chain::Chain;
 use super::parameters::{ARMATURE, PARAMS_PER_JOINT};
 use super::quaternion::skew;
-use super::spatial::{Force, axis_angle, lift, lift_matrix, lift_vector};
+use super::spatial::{Force, lift, lift_vector};
 
 /// A rigid body's inertia about a frame's origin, in that frame's coordinates: mass m, first
 /// moment h = m c and rotational inertia I_o.
@@ -80,8 +80,24 @@ impl Chain {
         phi: &DVector<f64>,
         m: &mut DMatrix<T>,
     ) {
+        let mut rotations = PerJoint::new();
+        self.link_rotations_into(q, &mut rotations);
+        self.mass_matrix_at(&rotations, phi, m);
+    }
+
+    /// [`Chain::mass_matrix_into`] at θ given by the link rotations ([`Chain::link_rotations_into`],
+    /// or the [`Frames::link_rotations`] a caller has already): sin and cos of θ are not
+    /// evaluated again.
+    ///
+    /// [`Frames::link_rotations`]: super::Frames::link_rotations
+    pub fn mass_matrix_at<T: RealField + Copy>(
+        &self,
+        link_rotations: &[Matrix3<T>],
+        phi: &DVector<f64>,
+        m: &mut DMatrix<T>,
+    ) {
         let n = self.dof();
-        assert!(q.len() == n && phi.len() == self.parameter_count());
+        assert!(link_rotations.len() == n && phi.len() == self.parameter_count());
         if m.shape() != (n, n) {
             *m = DMatrix::zeros(n, n);
         }
@@ -90,13 +106,8 @@ impl Chain {
         let frames: PerJoint<(Matrix3<T>, Vector3<T>)> = self
             .joints
             .iter()
-            .zip(q)
-            .map(|(joint, &angle)| {
-                (
-                    lift_matrix::<T>(&joint.origin_rotation) * axis_angle(&joint.axis, angle),
-                    lift_vector::<T>(&joint.origin_translation),
-                )
-            })
+            .zip(link_rotations)
+            .map(|(joint, &rotation)| (rotation, lift_vector::<T>(&joint.origin_translation)))
             .collect();
         let axes: PerJoint<Vector3<T>> = self.joints.iter().map(|j| lift_vector(&j.axis)).collect();
         let mut composite: PerJoint<BodyInertia<T>> = (0..n)

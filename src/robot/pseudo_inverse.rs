@@ -138,13 +138,8 @@ fn gram<T: RealField + Copy, S: Storage<T, U6, Dyn>>(j: &Matrix<T, U6, Dyn, S>) 
     out
 }
 
-/// The smallest singular value of J (a 6×n matrix, or a view of one): √λ_min(JJᵀ).
-/// NaN when J holds a non-finite entry: the eigen-solve would never converge on it. (A finite
-/// 6×6 converges in a few sweeps; the eigenvalues-only solve keeps the tick cheap.)
+/// The smallest singular value of J (a 6×n matrix, or a view of one): √λ_min(JJᵀ), from
+/// [`super::eigen::smallest_symmetric_eigenvalue6`]. NaN when J holds a non-finite entry.
 pub fn smallest_singular_value<S: Storage<f64, U6, Dyn>>(j: &Matrix<f64, U6, Dyn, S>) -> f64 {
-    let jjt = gram(j);
-    if !jjt.as_slice().iter().all(|x| x.is_finite()) {
-        return f64::NAN;
-    }
-    jjt.symmetric_eigenvalues().min().max(0.0).sqrt()
+    super::eigen::smallest_symmetric_eigenvalue6(&gram(j)).map_or(f64::NAN, |l| l.max(0.0).sqrt())
 }

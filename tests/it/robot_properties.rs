@@ -385,3 +385,57 @@ fn the_frames_along_the_velocity_are_the_dual_number_frames() {
         }
     }
 }
+
+/// The smallest eigenvalue from the tridiagonal reduction (which σ_min uses) is the smallest of
+/// nalgebra's QR eigenvalues, to the accuracy either can claim (a few ε‖A‖), on Gram matrices
+/// of random Jacobians near and at rank loss, on indefinite symmetric matrices, on rotated
+/// spectra whose smallest eigenvalue is double, triple or nearly double, and on matrices already
+/// diagonal or a multiple of I.
+#[test]
+fn the_smallest_eigenvalue_from_the_tridiagonal_is_the_qr_eigen_solves() {
+    use mjharness::robot::eigen::smallest_symmetric_eigenvalue6;
+    use nalgebra::{Matrix6, Matrix6xX};
+    let mut rng = Lcg::new(57);
+    let mut cases: Vec<Matrix6<f64>> = Vec::new();
+    for k in 0..300 {
+        let mut j = Matrix6xX::from_fn(7, |_, _| rng.uniform(-1.0, 1.0));
+        match k % 4 {
+            // A row shrunk towards rank loss, down to exactly singular.
+            1 => j.row_mut(k % 6).scale_mut(10f64.powi(-(k as i32 % 9))),
+            2 => j.row_mut(3).fill(0.0),
+            3 => {
+                let r = j.row(0).into_owned();
+                j.row_mut(5).copy_from(&(r * 2.0));
+            }
+            _ => {}
+        }
+        cases.push(&j * j.transpose());
+        let s = Matrix6::from_fn(|_, _| rng.uniform(-5.0, 5.0));
+        cases.push(s + s.transpose());
+        let q = (s + s.transpose()).symmetric_eigen().eigenvectors;
+        let low = rng.uniform(0.0, 1.0);
+        let spectrum = match k % 3 {
+            0 => [low, low, 2.0, 3.0, 4.0, 5.0],
+            1 => [low, low, low, 2.0, 3.0, 4.0],
+            _ => [low, low * (1.0 + 1e-9), 1.5, 3.0, 4.0, 5.0],
+        };
+        cases.push(q * Matrix6::from_diagonal(&nalgebra::Vector6::from(spectrum)) * q.transpose());
+    }
+    cases.push(Matrix6::identity() * 3.0);
+    cases.push(Matrix6::from_diagonal(&nalgebra::Vector6::new(
+        4.0, -2.0, 1e-9, 7.0, 0.0, 3.0,
+    )));
+    cases.push(Matrix6::zeros());
+    for a in &cases {
+        let qr = a.symmetric_eigenvalues().min();
+        let ours = smallest_symmetric_eigenvalue6(a).expect("a finite matrix");
+        let bound = 8.0 * f64::EPSILON * a.amax().max(f64::MIN_POSITIVE) * 6.0;
+        assert!(
+            (ours - qr).abs() <= bound,
+            "λ_min {ours} against {qr} (bound {bound})"
+        );
+    }
+    let mut bad = Matrix6::identity();
+    bad[(2, 4)] = f64::NAN;
+    assert_eq!(smallest_symmetric_eigenvalue6(&bad), None);
+}

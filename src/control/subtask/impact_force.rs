@@ -202,7 +202,7 @@ pub fn derivatives_into(
     // w = J_pᵀu and ẇ.
     let linear: PerJoint<Vector3<D>> = (0..n).map(|i| kin.jacobian_column(i).0).collect();
     let w: PerJoint<D> = linear.iter().map(|column| column.dot(&u)).collect();
-    chain.mass_matrix_into(q, nominal, &mut ws.mass);
+    chain.mass_matrix_at(&frames.link_rotations, nominal, &mut ws.mass);
     let mass = std::mem::replace(&mut ws.mass, DMatrix::zeros(0, 0));
     let Some(cholesky) = Cholesky::new(mass) else {
         return false;
