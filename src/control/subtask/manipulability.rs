@@ -86,11 +86,14 @@ fn column<T: RealField + Copy>(frames: &Frames<T>, c: usize) -> Vector6<T> {
     Vector6::new(l.x, l.y, l.z, a.x, a.y, a.z)
 }
 
-/// β and ∇β analytically: ∂β/∂θᵢ = β ⟨(JJᵀ)⁻¹J, ∂J/∂θᵢ⟩ (from ∂ log det A = tr(A⁻¹∂A)), with the
-/// geometric Jacobian's own derivative, column j of ∂J/∂θᵢ being
-/// [zᵢ × (z_j × (p − o_j)); zᵢ × z_j] for i ≤ j and [z_j × (zᵢ × (p − oᵢ)); 0] for i > j.
-/// `kin` are the joint frames; `gradient` gets ∇β (n entries); `None` at a singularity.
-/// Allocates nothing.
+/// β and ∇β analytically: ∂β/∂θᵢ = β ⟨W, ∂J/∂θᵢ⟩ with W = (JJᵀ)⁻¹J (from ∂ log det A =
+/// tr(A⁻¹∂A)), with the geometric Jacobian's own derivative, column c of ∂J/∂θᵢ being
+/// [zᵢ × (z_c × l_c); zᵢ × z_c] for i ≤ c and [z_c × (zᵢ × lᵢ); 0] for i > c (l_c = p − o_c).
+/// With a·(b × c) = b·(c × a) the double sum over (i, c) collapses to one pass:
+/// ⟨W, ∂J/∂θᵢ⟩ = zᵢ·Sᵢ + (zᵢ × lᵢ)·Pᵢ, with the suffix sums Sᵢ = Σ_{c≥i} (z_c × l_c) × w_c +
+/// z_c × ω_c and the prefix sums Pᵢ = Σ_{c<i} w_c × z_c (w_c, ω_c: the linear and angular
+/// parts of W's column c). `kin` are the joint frames; `gradient` gets ∇β (n entries); `None`
+/// at a singularity. Allocates nothing.
 fn beta_and_gradient<T: RealField + Copy>(kin: &Frames<T>, gradient: &mut [T]) -> Option<T> {
     let n = gradient.len();
     let columns: PerJoint<Vector6<T>> = (0..n).map(|c| column(kin, c)).collect();
@@ -100,25 +103,26 @@ fn beta_and_gradient<T: RealField + Copy>(kin: &Frames<T>, gradient: &mut [T]) -
     let cholesky = jjt.cholesky()?;
     let l = cholesky.l_dirty();
     let beta = (0..6).fold(T::one(), |acc, i| acc * l[(i, i)]);
-    // (JJᵀ)⁻¹J, column by column.
-    let weights: PerJoint<Vector6<T>> = columns.iter().map(|c| cholesky.solve(c)).collect();
-    for (i, out) in gradient.iter_mut().enumerate() {
-        let zi = kin.axes[i];
-        let mut sum = T::zero();
-        for (c, w) in weights.iter().enumerate() {
-            let (linear, angular) = if i <= c {
-                let zc = kin.axes[c];
-                (zi.cross(&zc.cross(&kin.lever(c))), zi.cross(&zc))
-            } else {
-                (
-                    kin.axes[c].cross(&zi.cross(&kin.lever(i))),
-                    Vector3::zeros(),
-                )
-            };
-            sum += w[0] * linear.x + w[1] * linear.y + w[2] * linear.z;
-            sum += w[3] * angular.x + w[4] * angular.y + w[5] * angular.z;
-        }
-        *out = sum * beta;
+    // (JJᵀ)⁻¹J, column by column, split into its linear and angular parts.
+    let weights: PerJoint<(Vector3<T>, Vector3<T>)> = columns
+        .iter()
+        .map(|c| {
+            let w = cholesky.solve(c);
+            (Vector3::new(w[0], w[1], w[2]), Vector3::new(w[3], w[4], w[5]))
+        })
+        .collect();
+    let mut suffix = Vector3::zeros();
+    for c in (0..n).rev() {
+        let (linear, angular) = &weights[c];
+        let (jc_linear, z) = kin.jacobian_column(c);
+        suffix += jc_linear.cross(linear) + z.cross(angular);
+        gradient[c] = kin.axes[c].dot(&suffix);
+    }
+    let mut prefix = Vector3::zeros();
+    for (i, g) in gradient.iter_mut().enumerate() {
+        let (ji_linear, z) = kin.jacobian_column(i);
+        *g = (*g + ji_linear.dot(&prefix)) * beta;
+        prefix += weights[i].0.cross(&z);
     }
     Some(beta)
 }
