@@ -413,18 +413,42 @@ impl Terms {
 /// I x for the spatial inertia of one link's 10 standard parameters (about its frame origin):
 /// [I_o ω + h × u; m u − h × ω] for x = [ω; u].
 fn inertia_times<T: RealField + Copy>(p: &[f64], x: &Motion<T>) -> Force<T> {
-    let m = lift::<T>(p[0]);
-    let h = Vector3::<T>::new(lift(p[1]), lift(p[2]), lift(p[3]));
-    let [xx, yy, zz, xy, xz, yz]: [T; 6] = std::array::from_fn(|k| lift(p[4 + k]));
-    let w = x.angular;
-    let io_w = Vector3::new(
-        xx * w.x + xy * w.y + xz * w.z,
-        xy * w.x + yy * w.y + yz * w.z,
-        xz * w.x + yz * w.y + zz * w.z,
-    );
-    Force {
-        moment: io_w + h.cross(&x.linear),
-        force: x.linear * m - h.cross(&w),
+    BodyParameters::new(p).times(x)
+}
+
+/// One link's 10 inertial parameters (m, h, I_xx, I_yy, I_zz, I_xy, I_xz, I_yz), read once for
+/// several products.
+struct BodyParameters<T: RealField + Copy> {
+    mass: T,
+    first_moment: Vector3<T>,
+    rotational: [T; 6],
+}
+
+impl<T: RealField + Copy> BodyParameters<T> {
+    #[inline]
+    fn new(p: &[f64]) -> Self {
+        Self {
+            mass: lift(p[0]),
+            first_moment: Vector3::new(lift(p[1]), lift(p[2]), lift(p[3])),
+            rotational: std::array::from_fn(|k| lift(p[4 + k])),
+        }
+    }
+
+    /// I x = [I_o ω + h × u; m u − h × ω] for x = [ω; u].
+    #[inline]
+    fn times(&self, x: &Motion<T>) -> Force<T> {
+        let [xx, yy, zz, xy, xz, yz] = self.rotational;
+        let (m, h) = (self.mass, self.first_moment);
+        let w = x.angular;
+        let io_w = Vector3::new(
+            xx * w.x + xy * w.y + xz * w.z,
+            xy * w.x + yy * w.y + yz * w.z,
+            xz * w.x + yz * w.y + zz * w.z,
+        );
+        Force {
+            moment: io_w + h.cross(&x.linear),
+            force: x.linear * m - h.cross(&w),
+        }
     }
 }
 
@@ -439,9 +463,10 @@ pub(super) fn body_force<T: RealField + Copy>(
     let half: T = lift(0.5);
     let vxw = velocity.cross_motion(reference_velocity);
     let shifted = reference_acceleration.add_scaled(&vxw, -half);
-    let f_a = inertia_times(p, &shifted);
-    let f_1 = velocity.cross_force(&inertia_times(p, reference_velocity));
-    let f_2 = reference_velocity.cross_force(&inertia_times(p, velocity));
+    let body = BodyParameters::new(p);
+    let f_a = body.times(&shifted);
+    let f_1 = velocity.cross_force(&body.times(reference_velocity));
+    let f_2 = reference_velocity.cross_force(&body.times(velocity));
     Force {
         moment: f_a.moment + (f_1.moment + f_2.moment) * half,
         force: f_a.force + (f_1.force + f_2.force) * half,

@@ -102,12 +102,15 @@ pub fn null_space_projector_into<T: RealField + Copy>(
     if out.shape() != (n, n) {
         *out = DMatrix::zeros(n, n);
     }
-    let (jacobian, x) = (j.as_slice(), j_pinv_transposed.as_slice());
     let entries = out.as_mut_slice();
-    for c in 0..n {
-        let column = &jacobian[6 * c..6 * c + 6];
-        for r in 0..=c {
-            let product = x[6 * r..6 * r + 6]
+    for (c, column) in j.as_slice().chunks_exact(6).enumerate() {
+        for (r, row) in j_pinv_transposed
+            .as_slice()
+            .chunks_exact(6)
+            .enumerate()
+            .take(c + 1)
+        {
+            let product = row
                 .iter()
                 .zip(column)
                 .fold(T::zero(), |acc, (&a, &b)| acc + a * b);

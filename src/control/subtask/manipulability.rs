@@ -108,7 +108,10 @@ fn beta_and_gradient<T: RealField + Copy>(kin: &Frames<T>, gradient: &mut [T]) -
         .iter()
         .map(|c| {
             let w = cholesky.solve(c);
-            (Vector3::new(w[0], w[1], w[2]), Vector3::new(w[3], w[4], w[5]))
+            (
+                Vector3::new(w[0], w[1], w[2]),
+                Vector3::new(w[3], w[4], w[5]),
+            )
         })
         .collect();
     let mut suffix = Vector3::zeros();
