@@ -181,8 +181,10 @@ impl ImpactForceWorkspace {
 ///
 /// ∇²βθ̇ is the derivative of that gradient along θ̇: the gradient is evaluated in dual numbers
 /// at θ + εθ̇, with x + εẋ from ẋ = M₀⁻¹(ẇ − Ṁ₀x) (Ṁ₀x by one dual-number pass of M₀x), so M₀
-/// is formed and factorised once, in plain numbers. The three dual-number passes (frames, M₀x,
-/// the gradient) share the joints' rotations, so sin and cos of θ + εθ̇ are evaluated once.
+/// is formed and factorised once, in plain numbers, at the tick's link rotations. The frames at
+/// θ + εθ̇ come in closed form from the tick's `frames` ([`Chain::frames_along_into`]: no dual
+/// sines, cosines or matrix products), and the two dual-number passes (M₀x, the gradient) share
+/// their link rotations.
 #[allow(clippy::too_many_arguments)]
 pub fn derivatives_into(
     chain: &Chain,
